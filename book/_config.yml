@@ -1,0 +1,27 @@
+# Jupyter Book 1.x configuration. The book shows the outputs of the papermill run
+# (scripts/reproduce.sh); it never executes notebooks itself and needs no network.
+title: "Primitive approximation for robot grasping: an executable reproduction"
+author: "The repro team"
+copyright: "2026"
+only_build_toc_files: true
+execute:
+  execute_notebooks: "off"
+bibtex_bibfiles:
+  - references.bib
+sphinx:
+  config:
+    bibtex_reference_style: author_year
+    html_show_copyright: false
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+parse:
+  myst_enable_extensions:
+    - dollarmath
+    - amsmath
+html:
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+launch_buttons:
+  notebook_interface: "jupyterlab"
+  binderhub_url: ""
+  thebe: false

@@ -1,0 +1,6 @@
+format: jb-book
+root: intro
+chapters:
+  - file: notebooks/01_scans
+  - file: notebooks/90_performance
+  - file: references

@@ -1,0 +1,50 @@
+"""Benchmarks that print their figures (the performance chapter collects them).
+
+Targets are checked here, by measurement, never by timed unit tests. Each benchmark
+returns a one-row-per-measure :class:`pandas.DataFrame` with the target beside it.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+import pandas as pd
+
+
+def machine() -> str:
+    """A short description of the machine the figures come from."""
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = 500_000) -> pd.DataFrame:
+    """Scan generation rate for ``n_objects``-object scenes (render + back-projection + ground truth).
+
+    Target (issue "Executable book foundation"): >= 10 scans/s on 2 cores.
+    """
+    from .scene import Renderer, SceneConfig, render_scan, sample_scene
+
+    cfg = SceneConfig(n_objects=n_objects)
+    times = {"sample": [], "render+truth+noise": [], "total": []}
+    with Renderer() as r:
+        for i in range(n):
+            rng = np.random.default_rng(seed0 + i)
+            t0 = time.perf_counter()
+            spec = sample_scene(rng, cfg)
+            t1 = time.perf_counter()
+            render_scan(spec, cfg, rng, r)
+            t2 = time.perf_counter()
+            times["sample"].append(t1 - t0)
+            times["render+truth+noise"].append(t2 - t1)
+            times["total"].append(t2 - t0)
+    rows = [{"benchmark": "scan generation", "measure": f"{k} (ms, median)",
+             "value": round(1e3 * float(np.median(v)), 1), "target": ""} for k, v in times.items()]
+    rows.append({"benchmark": "scan generation", "measure": "scans per second (mean)",
+                 "value": round(n / float(np.sum(times["total"])), 1), "target": ">= 10"})
+    return pd.DataFrame(rows)
+
+
+BENCHMARKS = {"scans": bench_scans}
+"""Name -> benchmark function (``repro bench NAME``)."""

@@ -1,0 +1,72 @@
+"""The ``repro`` command line: ``repro simulate``, ``repro bench`` (later stages add more).
+
+Errors in the input (impossible parameters, unreadable files) end with a one-line
+message naming the problem and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _simulate(args) -> int:
+    from . import io
+    from .dataset import config_with
+    from .scene import SceneConfig, simulate
+
+    cfg = config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise)
+    scan = simulate(args.seed, cfg)
+    if args.no_rgb:
+        scan.rgb = None
+    out = io.save_npz(scan, Path(args.out))
+    n = int(scan.valid.sum())
+    print(f"wrote {out}: {len(scan.meta['objects'])} objects, {n} valid points")
+    return 0
+
+
+def _bench(args) -> int:
+    from . import benchmarks
+
+    for name in args.what:
+        print(benchmarks.BENCHMARKS[name]().to_string(index=False))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the docs and tests)."""
+    p = argparse.ArgumentParser(prog="repro", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("simulate", help="render one simulated Kinect V2 desk scan to .npz")
+    s.add_argument("--seed", type=int, default=0, help="scene seed (same seed, same scan)")
+    s.add_argument("--objects", type=int, default=10, help="objects on the desk (paper: 10)")
+    s.add_argument("--out", required=True, help="output .npz file")
+    s.add_argument("--no-noise", action="store_true", help="exact geometry, no Kinect noise")
+    s.add_argument("--no-rgb", action="store_true", help="leave the colour image out")
+    s.set_defaults(func=_simulate)
+
+    from .benchmarks import BENCHMARKS
+
+    b = sub.add_parser("bench", help="run benchmarks and print their figures")
+    b.add_argument("what", nargs="*", choices=sorted(BENCHMARKS), default=sorted(BENCHMARKS))
+    b.set_defaults(func=_bench)
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``repro`` console script."""
+    from .io import ScanFormatError
+    from .scene import SceneError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (SceneError, ScanFormatError, ValueError, OSError) as e:
+        print(f"repro {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

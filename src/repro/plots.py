@@ -1,0 +1,111 @@
+"""Figures the notebooks draw (matplotlib; one function per figure kind)."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+
+from .camera import axial_sigma
+from .primitives import ObjectPrimitive, SurfacePrimitive
+
+SURFACE_COLORS = {SurfacePrimitive.RECTANGLE: "#d62728", SurfacePrimitive.DISK: "#2ca02c",
+                  SurfacePrimitive.CYLINDRICAL_SURFACE: "#ff7f0e", SurfacePrimitive.SPHERICAL_CAP: "#1f77b4"}
+"""Colour of each surface primitive in every figure of the book."""
+OBJECT_COLORS = {ObjectPrimitive.HEXAHEDRON: "red", ObjectPrimitive.CYLINDER: "green",
+                 ObjectPrimitive.SPHERE: "blue"}
+"""The paper's Figure 9 colours: hexahedron red, cylinder green, sphere blue."""
+
+
+def _surface_cmap():
+    return ListedColormap(["#dddddd"] + [SURFACE_COLORS[s] for s in SurfacePrimitive])
+
+
+def _legend(ax, colors: dict, **kw):
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color=c, label=k.label) for k, c in colors.items()], **kw)
+
+
+def scan_overview(scan, figsize=(15, 4.2)):
+    """Colour image, depth image and surface-primitive ground truth of one scan, side by side."""
+    fig, axes = plt.subplots(1, 3, figsize=figsize, constrained_layout=True)
+    if scan.rgb is not None:
+        axes[0].imshow(scan.rgb)
+    axes[0].set_title("colour (pybullet TinyRenderer)")
+    im = axes[1].imshow(scan.points[..., 2], cmap="viridis")
+    fig.colorbar(im, ax=axes[1], label="depth z [m]", shrink=0.8)
+    axes[1].set_title("depth (white: no return)")
+    sp = scan.labels.get("surface_primitive")
+    if sp is not None:
+        axes[2].imshow(sp.astype(int) + 1, cmap=_surface_cmap(), vmin=0, vmax=4, interpolation="nearest")
+        _legend(axes[2], SURFACE_COLORS, loc="lower right", fontsize=8)
+    axes[2].set_title("ground truth: surface primitive")
+    for a in axes:
+        a.set_xticks([])
+        a.set_yticks([])
+    return fig
+
+
+def point_cloud(scan, stride: int = 3, figsize=(8, 6), elev: float = 35, azim: float = -60):
+    """The scan's points in the world frame, coloured by surface primitive (desk grey)."""
+    pts = scan.points[::stride, ::stride].reshape(-1, 3).astype(np.float64)
+    sp = scan.labels["surface_primitive"][::stride, ::stride].ravel()
+    ok = np.all(np.isfinite(pts), axis=1)
+    pts, sp = pts[ok], sp[ok]
+    T = scan.T_world_camera
+    pw = pts @ T[:3, :3].T + T[:3, 3]
+    fig = plt.figure(figsize=figsize)
+    ax = fig.add_subplot(projection="3d")
+    desk = sp < 0
+    ax.scatter(*pw[desk].T, s=0.3, c="#bbbbbb", alpha=0.3)
+    for s, c in SURFACE_COLORS.items():
+        m = sp == s
+        ax.scatter(*pw[m].T, s=1.0, c=c, label=s.label)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    obj = pw[~desk]
+    if len(obj):
+        lo, hi = obj.min(0) - 0.05, obj.max(0) + 0.05
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(-0.02, max(hi[2], 0.3))
+        ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], max(hi[2], 0.3) + 0.02))
+    ax.view_init(elev=elev, azim=azim)
+    ax.legend(loc="upper left", markerscale=6, fontsize=8)
+    ax.set_title("point cloud (world frame), coloured by surface primitive")
+    return fig
+
+
+def noise_model(z=np.linspace(0.5, 4.5, 100), thetas_deg=(0, 30, 50, 65, 75), figsize=(6, 4)):
+    """Axial noise of the Kinect V2 model against depth, one curve per incidence angle."""
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    for t in thetas_deg:
+        ax.plot(z, 1e3 * axial_sigma(z, math.radians(t)), label=f"θ = {t}°")
+    ax.set_xlabel("depth z [m]")
+    ax.set_ylabel("axial σ [mm]")
+    ax.set_title("Kinect V2 axial noise (Fankhauser et al. 2015)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def pixels_by_primitive(surfaces, figsize=(11, 4)):
+    """Box plots of visible pixels per surface (by surface primitive) and per object (by object primitive)."""
+    fig, axes = plt.subplots(1, 2, figsize=figsize, constrained_layout=True)
+    order = [s.label for s in SurfacePrimitive]
+    data = [surfaces.loc[surfaces.surface_primitive == k, "pixels"] for k in order]
+    axes[0].boxplot(data, tick_labels=order, showfliers=False)
+    axes[0].set_ylabel("pixels per visible surface")
+    axes[0].set_yscale("log")
+    per_obj = surfaces.groupby(["scene", "object_id", "object_primitive"])["pixels"].sum().reset_index()
+    oorder = [o.label for o in ObjectPrimitive]
+    axes[1].boxplot([per_obj.loc[per_obj.object_primitive == k, "pixels"] for k in oorder], tick_labels=oorder,
+                    showfliers=False)
+    axes[1].set_ylabel("pixels per object")
+    for a in axes:
+        a.grid(alpha=0.3, axis="y")
+    return fig

@@ -1,0 +1,120 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""        # where CSV/PNG results go; "" = build/results
+n_scenes = 30          # scenes for the statistics (the paper's test set has 30 of 10 objects)
+n_objects = 10         # objects per scene (paper: 10)
+example_seed = 7       # the scene shown below (a training seed, never a test seed)
+
+# %% [markdown]
+# # 1. The data: simulated Kinect V2 desk scans
+#
+# The paper's experiments (Sec. 4.1) use single depth views from a Microsoft Kinect V2 of
+# objects standing on a desk: 30 tests of 10 objects each, every object a hexahedron,
+# cylinder or sphere between 10 × 5 × 10 and 25 × 17 × 31 cm (width × height × depth),
+# no object touching or hiding another. Those recordings are not public, so this chapter
+# builds a scanner that produces the same kind of data, with ground truth the original
+# never had: for every pixel, which object, which surface and which primitive it shows.
+#
+# **What a Kinect V2 sees.** The depth camera is a time-of-flight sensor of 512 × 424
+# pixels with a 70.6° × 60° field of view, measuring from about 0.5 m to 4.5 m. Its
+# errors grow with distance and, strongly, with the angle at which a surface is seen;
+# returns vanish at grazing angles and along depth edges ("flying pixels" filtered out by
+# the driver).
+#
+# **How we simulate it** (`repro.scene`, `repro.camera`):
+#
+# 1. *Sampling.* A camera 0.8–1.5 m from the desk centre looks down at 30–60° (both drawn
+#    per scene; the paper gives no pose, these bracket a sensor on a stand over a desk).
+#    Objects are placed by rejection under random pixels: a footprint gap of 2 cm (no
+#    contact), projected bounding boxes inside the image and apart from each other (so no
+#    object can occlude another). The number of tries is bounded: an impossible request
+#    is an error, not a hang.
+# 2. *Rendering.* pybullet's CPU renderer (TinyRenderer) rasterizes colour and a
+#    segmentation mask through the exact Kinect V2 intrinsics.
+# 3. *Exact ground truth.* TinyRenderer tessellates cylinders and spheres, so each pixel's
+#    depth is replaced by the exact intersection of its ray with the true shape of the
+#    body seen there; the same intersection says which face was hit, hence the surface
+#    id and the surface primitive (Figure 1 of the paper: a hexahedron's faces are
+#    rectangles; a cylinder shows disks and a cylindrical surface; a sphere a spherical
+#    cap).
+# 4. *Noise* (switchable): the Kinect V2 model of Fankhauser et al. (2015), below.
+
+# %%
+import numpy as np
+import pandas as pd
+from pathlib import Path
+from IPython.display import display
+
+from repro import paths, plots
+from repro.camera import KINECT_V2, KinectV2Noise
+from repro.dataset import load_or_simulate, summarize, surface_statistics, train_seeds
+from repro.scene import SceneConfig, simulate
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+cfg = SceneConfig(n_objects=n_objects)
+print("Kinect V2 intrinsics:", KINECT_V2)
+print("field of view (deg): %.1f x %.1f" % KINECT_V2.fov_deg)
+
+# %% [markdown]
+# ## The noise model
+#
+# Fankhauser, Bloesch, Rodriguez, Kaestner, Hutter and Siegwart ("Kinect v2 for mobile
+# robot navigation: evaluation and modeling", ICAR 2015) measured the sensor's axial
+# noise and fitted
+#
+# $$\sigma_z(z, \theta) = 1.5 - 0.5 z + 0.3 z^2 + 0.1\, z^{3/2} \frac{\theta^2}{(\pi/2 - \theta)^2}\ \text{mm}$$
+#
+# with $z$ the depth in metres and $\theta$ the angle between the viewing ray and the
+# surface normal. They found the lateral noise to be of the order of a pixel and nearly
+# independent of distance; we shift each point by a Gaussian of 0.5 pixel in the image
+# plane (our choice). Returns drop out with a probability that rises from 0 at 75° to 1
+# at 87° incidence and with probability 0.5 next to a depth jump of more than 2 cm
+# (our choices, matching the ragged silhouettes of real Kinect V2 frames).
+
+# %%
+print(KinectV2Noise())
+fig = plots.noise_model()
+
+# %% [markdown]
+# ## One scene
+#
+# Colour image, depth image (white where no return came back) and the ground-truth
+# surface primitive of every pixel.
+
+# %%
+scan = simulate(example_seed, cfg)
+fig = plots.scan_overview(scan)
+fig = plots.point_cloud(scan)
+objects = pd.DataFrame(scan.meta["objects"])[["primitive", "extents"]]
+objects["extents (cm)"] = objects.pop("extents").map(lambda e: " × ".join(f"{100 * x:.1f}" for x in e))
+display(objects)
+
+# %% [markdown]
+# ## How much of each surface the sensor sees
+#
+# The network of chapter 3 learns from these surfaces, so it matters how many pixels each
+# kind gets. Statistics over `n_scenes` generated training scenes (seeds disjoint from
+# the test scenes of the experiments):
+
+# %%
+scans = list(load_or_simulate(train_seeds(n_scenes), cfg))
+surfaces = surface_statistics(scans)
+per_object, per_surface = summarize(surfaces)
+display(per_object.round(1))
+display(per_surface.round(1))
+fig = plots.pixels_by_primitive(surfaces)
+per_surface.assign(table="per surface").to_csv(out / "scan_statistics_surfaces.csv", index=False)
+per_object.assign(table="per object").to_csv(out / "scan_statistics_objects.csv", index=False)
+fig.savefig(out / "scan_statistics.png", dpi=120)
+
+# %% [markdown]
+# Spheres show one cap and cylinders usually two surfaces; a box shows up to three
+# rectangles, the top one largest. Small surfaces (a box's side seen almost edge-on, the
+# disk of a lying cylinder) have few pixels: those are the hard cases for segmentation
+# (chapter 2) and classification (chapter 3).
+#
+# **Scan files.** `repro simulate --seed S --objects K --out scan.npz` writes one scan in
+# the layout documented in the README (points, intrinsics, camera pose and the four
+# ground-truth label images); `repro.io.load_scan` also reads other tools' PCD/PLY files.
