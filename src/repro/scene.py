@@ -6,11 +6,14 @@ cylinder or sphere whose size lies in the paper's range (Sec. 4.1: 10 x 5 x 10 t
 Sampling guarantees what the paper's data had: every object inside the field of view,
 no two objects touching, none occluding another.
 
-Rendering: pybullet's CPU renderer (TinyRenderer) rasterizes colour and a segmentation
-mask through the Kinect V2 intrinsics. TinyRenderer tessellates curved shapes, so the
-depth of every pixel is then replaced by the exact intersection of its ray with the true
-shape of the body the rasterizer saw there; face, surface primitive and normal come from
-the same exact intersection. Finally :mod:`repro.camera` adds Kinect V2 noise.
+Rendering: pybullet's CPU renderer (TinyRenderer) rasterizes the colour image and a
+segmentation mask through the Kinect V2 intrinsics. TinyRenderer tessellates curved
+shapes (its spheres lose about 8 % of their silhouette), so depth, visibility, face,
+surface primitive and normal of every pixel come from an exact z-buffer instead: each
+pixel's ray is intersected with the desk plane and with the true shape of every object
+whose projected bounding box covers it. Rasterizer and exact z-buffer agree on more than
+95 % of the object pixels (a test checks it). Finally :mod:`repro.camera` adds Kinect V2
+noise.
 """
 
 from __future__ import annotations
@@ -291,9 +294,9 @@ def projection_matrix(intr: Intrinsics, near: float = 0.05, far: float = 10.0) -
     w, h = intr.width, intr.height
     P = np.zeros((4, 4))
     P[0, 0] = 2 * intr.fx / w
-    P[0, 2] = 1 - 2 * (intr.cx + 0.5) / w
+    P[0, 2] = 1 - 2 * intr.cx / w
     P[1, 1] = 2 * intr.fy / h
-    P[1, 2] = 2 * (intr.cy + 0.5) / h - 1
+    P[1, 2] = 2 * (intr.cy + 1.0) / h - 1
     P[2, 2] = -(far + near) / (far - near)
     P[2, 3] = -2 * far * near / (far - near)
     P[3, 2] = -1
@@ -437,33 +440,44 @@ def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.rando
     T_cw = np.linalg.inv(spec.T_world_camera)
     rays, ray_norm = _rays(intr)
     h, w = seg.shape
-    seg = seg.ravel()
-    # Desk pixels: whatever the rasterizer left empty, where the ray meets the desk.
+    # Exact z-buffer: the desk plane everywhere, then each object inside its projected box.
     plane = desk_plane_camera(spec.T_world_camera)
     along = rays @ plane[:3]
     with np.errstate(divide="ignore"):
         t_desk = -plane[3] / along
     xy = (rays @ spec.T_world_camera[:2, :3].T) * t_desk[:, None] + spec.T_world_camera[:2, 3]
-    desk_px = (seg < 0) & (t_desk > 0) & np.all(np.abs(xy) <= cfg.desk_half_size, axis=1)
-    depth = np.where(desk_px, t_desk, np.nan)
-    cos_theta = np.where(desk_px, -along / ray_norm, 0.0)
+    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= cfg.desk_half_size, axis=1)
+    depth = np.where(on_desk, t_desk, np.inf)
+    cos_theta = np.where(on_desk, -along / ray_norm, 0.0)
     face = np.full(h * w, -1, np.int32)
-    # Object pixels: the exact shape of the body the rasterizer saw.
+    owner = np.full(h * w, -1, np.int32)
     for i, o in enumerate(spec.objects):
-        idx = np.flatnonzero(seg == i)
-        if idx.size:
-            t, f, n = exact_intersection(o, T_cw, rays[idx])
-            depth[idx], face[idx] = t, f
-            cos_theta[idx] = -np.einsum("ij,ij->i", rays[idx], n) / ray_norm[idx]
+        sil = _silhouette(o, T_cw, intr)
+        if sil is None:
+            continue
+        u0, v0 = np.maximum(np.floor(sil.min(0)).astype(int) - 1, 0)
+        u1, v1 = np.minimum(np.ceil(sil.max(0)).astype(int) + 1, [w - 1, h - 1])
+        if u0 > u1 or v0 > v1:
+            continue
+        idx = (np.arange(v0, v1 + 1)[:, None] * w + np.arange(u0, u1 + 1)[None, :]).ravel()
+        t, f, n = exact_intersection(o, T_cw, rays[idx])
+        closer = t < depth[idx]
+        idx, t, f, n = idx[closer], t[closer], f[closer], n[closer]
+        depth[idx], face[idx], owner[idx] = t, f, i
+        cos_theta[idx] = -np.einsum("ij,ij->i", rays[idx], n) / ray_norm[idx]
+    desk_px = (owner < 0) & on_desk & (seg.ravel() < 0)
     depth[~np.isfinite(depth)] = np.nan
     theta = np.arccos(np.clip(cos_theta, 0.0, 1.0)).reshape(h, w)
     depth = depth.reshape(h, w)
     rgb = rgb.copy()
     rgb.reshape(-1, 3)[desk_px] = (np.asarray(_DESK_RGBA[:3]) * 255
                                    * (0.55 + 0.45 * cos_theta[desk_px])[:, None]).astype(np.uint8)
+    rim = (owner >= 0) & (seg.ravel() < 0)       # exact silhouette beyond the tessellated one
+    rgb.reshape(-1, 3)[rim] = (_PALETTE[owner[rim] % len(_PALETTE)] * 255
+                               * (0.55 + 0.45 * cos_theta[rim])[:, None]).astype(np.uint8)
     points, keep = apply_kinect_noise(depth, theta, intr, rng, cfg.noise)
-    seg, face = seg.reshape(h, w), face.reshape(h, w)
-    obj = np.where(keep & (seg >= 0) & (face >= 0), seg, NONE).astype(np.int32)
+    owner, face = owner.reshape(h, w), face.reshape(h, w)
+    obj = np.where(keep & (owner >= 0), owner, NONE).astype(np.int32)
     surf = np.where(obj >= 0, SURFACES_PER_OBJECT * obj + face, NONE).astype(np.int32)
     # Lookup tables object index -> object primitive, (object primitive, face) -> surface primitive.
     prim_of = np.array([int(o.primitive) for o in spec.objects] + [NONE], np.int8)
@@ -483,7 +497,7 @@ def simulate(seed: int, cfg: SceneConfig = SceneConfig(), renderer: Renderer | N
     Examples
     --------
     >>> scan = simulate(0, SceneConfig(n_objects=3))
-    >>> scan.points.shape, sorted(set(scan.labels["object_id"].ravel()))
+    >>> scan.points.shape, np.unique(scan.labels["object_id"]).tolist()
     ((424, 512, 3), [-1, 0, 1, 2])
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
