@@ -197,7 +197,8 @@ def axial_sigma(z, theta) -> np.ndarray:
     """
     z = np.asarray(z, dtype=np.float64)
     theta = np.clip(np.asarray(theta, dtype=np.float64), 0.0, math.pi / 2 - 1e-3)
-    mm = 1.5 - 0.5 * z + 0.3 * z**2 + 0.1 * z**1.5 * theta**2 / (math.pi / 2 - theta) ** 2
+    r = theta / (math.pi / 2 - theta)
+    mm = 1.5 - 0.5 * z + 0.3 * z * z + 0.1 * z * np.sqrt(z) * r * r
     return mm * 1e-3
 
 

@@ -50,7 +50,7 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
     progress : bool
         Show a progress bar.
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm   # plain text bar: it shows in the built book as well
 
     seeds = list(seeds)
     folder = scan_cache_dir(cfg)

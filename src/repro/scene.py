@@ -18,13 +18,15 @@ noise.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import json
 import math
+import os
+import sys
 
 import numpy as np
-from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from . import raycast
@@ -177,7 +179,8 @@ def sample_camera(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) ->
 def sample_shape(rng: np.random.Generator, primitive: ObjectPrimitive, cfg: SceneConfig = SceneConfig()):
     """Draw extents and a resting orientation (rotation matrix) for one primitive."""
     lo, hi = np.asarray(cfg.size_min, float), np.asarray(cfg.size_max, float)
-    yaw = Rotation.from_euler("z", rng.uniform(0, 2 * math.pi)).as_matrix()
+    a = rng.uniform(0, 2 * math.pi)
+    yaw = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
     primitive = ObjectPrimitive(primitive)
     if primitive == ObjectPrimitive.HEXAHEDRON:
         w, h, d = rng.uniform(lo, hi)
@@ -188,16 +191,32 @@ def sample_shape(rng: np.random.Generator, primitive: ObjectPrimitive, cfg: Scen
     if rng.random() < cfg.cylinder_lying:          # axis horizontal, length = width
         dia = rng.uniform(max(lo[1], lo[2]), min(hi[1], hi[2]))
         length = rng.uniform(lo[0], hi[0])
-        lie = Rotation.from_euler("y", math.pi / 2).as_matrix()
+        lie = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])   # 90 degrees about y
         return np.array([dia, dia, length]), yaw @ lie
     dia = rng.uniform(max(lo[0], lo[2]), min(hi[0], hi[2]))
     return np.array([dia, dia, rng.uniform(lo[1], hi[1])]), yaw
 
 
+def convex_hull_2d(pts: np.ndarray) -> np.ndarray:
+    """Convex hull of a few 2-D points, counter-clockwise (Andrew's monotone chain)."""
+    p = sorted(map(tuple, np.asarray(pts, float)))
+
+    def half(seq):
+        out = []
+        for q in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(q)
+        return out
+
+    lower, upper = half(p), half(reversed(p))
+    return np.array(lower[:-1] + upper[:-1])
+
+
 def _footprint(spec: ObjectSpec) -> np.ndarray:
     """The object's bounding rectangle on the desk (convex polygon, world xy)."""
-    c = spec.corners_world()[:, :2]
-    return c[ConvexHull(c).vertices]
+    return convex_hull_2d(spec.corners_world()[:, :2])
 
 
 def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
@@ -223,7 +242,7 @@ def _silhouette(spec: ObjectSpec, T_cam_world: np.ndarray, intr: Intrinsics):
     if np.any(c[:, 2] < 0.1):
         return None
     uv = np.stack([intr.fx * c[:, 0] / c[:, 2] + intr.cx, intr.fy * c[:, 1] / c[:, 2] + intr.cy], axis=1)
-    return uv[ConvexHull(uv).vertices]
+    return convex_hull_2d(uv)
 
 
 def sample_scene(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) -> SceneSpec:
@@ -247,7 +266,7 @@ def sample_scene(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) -> 
     for _ in range(cfg.restarts):
         T_wc = sample_camera(rng, cfg)
         T_cw = np.linalg.inv(T_wc)
-        prims = rng.permutation(np.arange(k) % 3)
+        prims = rng.permutation((np.arange(k) + rng.integers(3)) % 3)   # balanced; the extra ones rotate
         placed, feet, sils = [], [], []
         for prim in prims:
             for _ in range(cfg.attempts):
@@ -309,6 +328,31 @@ def view_matrix(T_world_camera: np.ndarray) -> list:
     return np.linalg.inv(gl).T.ravel().tolist()
 
 
+@contextlib.contextmanager
+def quiet_c_output():
+    """Silence what C code writes to the process's stdout/stderr (file descriptors 1, 2)."""
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except (AttributeError, ValueError):
+            pass
+    saved = []
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        for fd in (1, 2):
+            saved.append((fd, os.dup(fd)))
+            os.dup2(null, fd)
+        os.close(null)
+    except OSError:                                 # no real descriptors (embedded use): skip
+        pass
+    try:
+        yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+
+
 class Renderer:
     """pybullet's CPU renderer with its own physics client (never the implicit default one).
 
@@ -322,11 +366,12 @@ class Renderer:
     """
 
     def __init__(self) -> None:
-        import pybullet
-        from pybullet_utils import bullet_client
+        with quiet_c_output():                     # pybullet prints its build date and argv[0]
+            import pybullet
+            from pybullet_utils import bullet_client
 
-        self._p = pybullet
-        self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+            self._p = pybullet
+            self.client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
 
     def close(self) -> None:
         """Disconnect the physics client."""
