@@ -9,6 +9,8 @@ execute:
 bibtex_bibfiles:
   - references.bib
 sphinx:
+  extra_extensions:
+    - sphinx-mathjax-offline
   config:
     bibtex_reference_style: author_year
     html_show_copyright: false

@@ -34,8 +34,9 @@ def train_seeds(n: int, start: int = 0) -> list[int]:
 
 
 def scan_cache_dir(cfg: SceneConfig = SceneConfig()) -> Path:
-    """Cache folder of scans made with ``cfg`` (keyed by a hash of the configuration)."""
-    return paths.build_dir() / "scans" / paths.config_hash(config_to_dict(cfg))
+    """Cache folder of scans made with ``cfg`` (keyed by a hash of the configuration and scanner code)."""
+    code = ("repro.scene", "repro.camera", "repro.raycast")
+    return paths.build_dir() / "scans" / paths.config_hash(config_to_dict(cfg), code)
 
 
 def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True, progress: bool = True):
@@ -55,7 +56,7 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
     seeds = list(seeds)
     folder = scan_cache_dir(cfg)
     with Renderer() as renderer:
-        for seed in tqdm(seeds, desc="scans", disable=not progress, leave=False):
+        for seed in tqdm(seeds, desc="scans", disable=not progress, mininterval=2.0):
             f = folder / f"{seed}.npz"
             if cache and f.is_file():
                 try:

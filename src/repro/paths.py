@@ -30,6 +30,15 @@ def data_dir() -> Path:
     return ROOT / "data"
 
 
-def config_hash(obj) -> str:
-    """Short stable hash of a JSON-serializable configuration (cache keys)."""
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:12]
+def config_hash(obj, code=()) -> str:
+    """Short stable hash of a JSON-serializable configuration (cache keys).
+
+    ``code`` names modules (e.g. ``("repro.scene",)``) whose source text joins the hash,
+    so a cache made by older code is never mistaken for a current one.
+    """
+    import importlib
+
+    h = hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode())
+    for name in code:
+        h.update(Path(importlib.import_module(name).__file__).read_bytes())
+    return h.hexdigest()[:12]

@@ -65,6 +65,18 @@ def run_notebooks(out_dir: Path, results_dir: Path, profile: str = "full", only=
     return times
 
 
+def _fold_injected_parameters(nb_path: Path) -> None:
+    """Fold papermill's injected-parameters cell in the book (it repeats machine paths)."""
+    import nbformat
+
+    nb = nbformat.read(nb_path, as_version=4)
+    for cell in nb.cells:
+        tags = cell.metadata.get("tags", [])
+        if "injected-parameters" in tags and "hide-cell" not in tags:
+            cell.metadata["tags"] = tags + ["hide-cell"]
+    nbformat.write(nb, nb_path)
+
+
 def build_book(executed_dir: Path, out_dir: Path) -> Path:
     """Assemble ``book/`` with the executed notebooks and build the HTML book offline.
 
@@ -75,6 +87,8 @@ def build_book(executed_dir: Path, out_dir: Path) -> Path:
         shutil.rmtree(src)
     shutil.copytree(paths.ROOT / "book", src)
     shutil.copytree(executed_dir, src / "notebooks")
+    for nb_path in (src / "notebooks").glob("*.ipynb"):
+        _fold_injected_parameters(nb_path)
     if (paths.ROOT / "results").is_dir():
         shutil.copytree(paths.ROOT / "results", src / "results", dirs_exist_ok=True)
     jb = Path(sys.executable).with_name("jupyter-book")
@@ -104,8 +118,8 @@ def main(argv=None) -> int:
     build = paths.build_dir()
     staging = build / "results-staging"
     executed = build / "executed"
-    for d in (staging, executed):
-        if d.exists():
+    for d in (staging, executed) if not args.only else (staging,):
+        if d.exists():           # a fresh output folder; --only keeps the other notebooks
             shutil.rmtree(d)
     t0 = time.perf_counter()
     try:
