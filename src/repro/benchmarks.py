@@ -46,5 +46,34 @@ def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = 500_000) -> pd.Da
     return pd.DataFrame(rows)
 
 
-BENCHMARKS = {"scans": bench_scans}
+def bench_segmentation(n: int = 30, seed0: int = 600_000) -> pd.DataFrame:
+    """Whole segmentation (plane, normals, objects, step 1, step 2) of 512x424 frames with 10 objects.
+
+    Target (issue "Surface segmentation"): <= 100 ms median on 2 cores. The numba
+    compilation (cached on disk after the first run) is excluded by a warm-up call.
+    """
+    import warnings
+
+    from .scene import Renderer, SceneConfig, simulate
+    from .segmentation import segment
+
+    with Renderer() as r:
+        scans = [simulate(seed0 + i, SceneConfig(), renderer=r) for i in range(n)]
+    times = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        segment(scans[0])
+        for s in scans:
+            t = time.perf_counter()
+            segment(s)
+            times.append(time.perf_counter() - t)
+    return pd.DataFrame([
+        {"benchmark": "segmentation", "measure": "per frame (ms, median)", "value": round(1e3 * float(np.median(times)), 1),
+         "target": "<= 100"},
+        {"benchmark": "segmentation", "measure": "per frame (ms, 90th percentile)",
+         "value": round(1e3 * float(np.percentile(times, 90)), 1), "target": ""},
+    ])
+
+
+BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation}
 """Name -> benchmark function (``repro bench NAME``)."""

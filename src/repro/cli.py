@@ -1,4 +1,4 @@
-"""The ``repro`` command line: ``repro simulate``, ``repro bench`` (later stages add more).
+"""The ``repro`` command line: ``repro simulate``, ``repro segment``, ``repro bench``.
 
 Errors in the input (impossible parameters, unreadable files) end with a one-line
 message naming the problem and exit status 2, never a traceback.
@@ -26,6 +26,25 @@ def _simulate(args) -> int:
     return 0
 
 
+def _segment(args) -> int:
+    import warnings
+
+    from . import io
+    from .segmentation import SegmentationConfig, save_segmentation, segment
+
+    scan = io.load_scan(Path(args.scan))
+    cfg = SegmentationConfig(step2=not args.step1_only)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # reported below, once
+        seg = segment(scan, cfg)
+    for note in seg.warnings:
+        print(f"repro segment: warning: {note}", file=sys.stderr)
+    save_segmentation(seg, Path(args.out))
+    n_seg = int(seg.segment_label.max()) + 1
+    print(f"wrote {args.out}: {seg.n_objects} objects, {n_seg} surface segments")
+    return 0
+
+
 def _bench(args) -> int:
     from . import benchmarks
 
@@ -47,6 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-rgb", action="store_true", help="leave the colour image out")
     s.set_defaults(func=_simulate)
 
+    g = sub.add_parser("segment", help="desk removal, object split and two-step surface segmentation")
+    g.add_argument("scan", help="scan file: .npz (repro simulate), .pcd or .ply")
+    g.add_argument("--out", required=True, help="output .npz with object_label and segment_label")
+    g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
+    g.set_defaults(func=_segment)
+
     from .benchmarks import BENCHMARKS
 
     b = sub.add_parser("bench", help="run benchmarks and print their figures")
@@ -59,11 +84,12 @@ def main(argv=None) -> int:
     """Entry point of the ``repro`` console script."""
     from .io import ScanFormatError
     from .scene import SceneError
+    from .segmentation import SegmentationError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, ScanFormatError, ValueError, OSError) as e:
+    except (SceneError, ScanFormatError, SegmentationError, ValueError, OSError) as e:
         print(f"repro {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,125 @@
+"""Scores against ground truth: segmentation quality (and, later, success rates with intervals)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a binomial rate (``(nan, nan)`` for ``n = 0``).
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval(9, 10)
+    >>> round(lo, 3), round(hi, 3)
+    (0.596, 0.982)
+    """
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def _overlap(a: np.ndarray, b: np.ndarray):
+    """Contingency of two label arrays over pixels where both are >= 0."""
+    m = (a >= 0) & (b >= 0)
+    pairs, counts = np.unique(np.stack([a[m], b[m]]), axis=1, return_counts=True)
+    return pairs[0], pairs[1], counts
+
+
+def score_surfaces(surface_id: np.ndarray, object_id: np.ndarray, segment_label: np.ndarray,
+                   min_pixels: int = 100, cover: float = 0.8, purity: float = 0.8) -> pd.DataFrame:
+    """One row per visible true surface with at least ``min_pixels`` pixels.
+
+    Columns: ``object_id, surface_id, pixels, best_segment, coverage`` (share of the
+    surface in its best segment), ``purity`` (share of that segment on the surface),
+    ``pieces`` (segments holding >= 10 % of the surface), and the verdicts ``found``
+    (coverage >= ``cover`` and purity >= ``purity``), ``over`` (split: best coverage
+    below ``cover`` and at least two pieces) and ``under`` (merged: best purity below
+    ``purity``).
+    """
+    sid, seg = np.asarray(surface_id).ravel(), np.asarray(segment_label).ravel()
+    oid = np.asarray(object_id).ravel()
+    ids, counts = np.unique(sid[sid >= 0], return_counts=True)
+    seg_size = np.bincount(seg[seg >= 0]) if (seg >= 0).any() else np.zeros(0, int)
+    s_ids, g_ids, inter = _overlap(sid, seg)
+    rows = []
+    for s, n in zip(ids, counts):
+        if n < min_pixels:
+            continue
+        m = s_ids == s
+        g, k = g_ids[m], inter[m]
+        obj = int(oid[np.flatnonzero(sid == s)[0]])
+        if len(g) == 0:
+            rows.append(dict(object_id=obj, surface_id=int(s), pixels=int(n), best_segment=-1, coverage=0.0,
+                             purity=0.0, pieces=0))
+            continue
+        j = int(np.argmax(k))
+        rows.append(dict(object_id=obj, surface_id=int(s), pixels=int(n), best_segment=int(g[j]),
+                         coverage=k[j] / n, purity=k[j] / seg_size[g[j]], pieces=int((k >= 0.1 * n).sum())))
+    df = pd.DataFrame(rows, columns=["object_id", "surface_id", "pixels", "best_segment", "coverage", "purity",
+                                     "pieces"])
+    df["found"] = (df.coverage >= cover) & (df.purity >= purity)
+    df["over"] = (df.coverage < cover) & (df.pieces >= 2)
+    df["under"] = df.purity < purity
+    return df
+
+
+def score_objects(object_id: np.ndarray, object_label: np.ndarray, share: float = 0.9) -> pd.DataFrame:
+    """One row per true object: was it separated from the others and kept in one piece?
+
+    ``assigned`` is the share of the object's pixels given to any found object (the rest
+    went to the support band or were dropped); ``coverage`` the share of the *assigned*
+    pixels in the best found object; ``purity`` that found object's share on this object.
+    Separated: coverage and purity >= ``share``.
+    """
+    t, f = np.asarray(object_id).ravel(), np.asarray(object_label).ravel()
+    ids, counts = np.unique(t[t >= 0], return_counts=True)
+    f_size = np.bincount(f[f >= 0]) if (f >= 0).any() else np.zeros(0, int)
+    t_ids, f_ids, inter = _overlap(t, f)
+    rows = []
+    for o, n in zip(ids, counts):
+        m = t_ids == o
+        if not m.any():
+            rows.append(dict(object_id=int(o), pixels=int(n), assigned=0.0, coverage=0.0, purity=0.0))
+            continue
+        j = int(np.argmax(inter[m]))
+        k, g, assigned = inter[m][j], f_ids[m][j], inter[m].sum()
+        rows.append(dict(object_id=int(o), pixels=int(n), assigned=assigned / n, coverage=k / assigned,
+                         purity=k / f_size[g]))
+    df = pd.DataFrame(rows, columns=["object_id", "pixels", "assigned", "coverage", "purity"])
+    df["separated"] = (df.coverage >= share) & (df.purity >= share)
+    return df
+
+
+def segment_purity(surface_id: np.ndarray, segment_label: np.ndarray) -> pd.DataFrame:
+    """Per found segment: size and the share of its pixels on its majority true surface (-1 counts as a surface)."""
+    sid, seg = np.asarray(surface_id).ravel(), np.asarray(segment_label).ravel()
+    m = seg >= 0
+    pairs, counts = np.unique(np.stack([seg[m], sid[m]]), axis=1, return_counts=True)
+    df = pd.DataFrame({"segment": pairs[0], "surface": pairs[1], "n": counts})
+    g = df.groupby("segment")["n"]
+    return pd.DataFrame({"size": g.sum(), "purity": g.max() / g.sum()}).reset_index()
+
+
+def summarize_segmentation(surfaces: pd.DataFrame, objects: pd.DataFrame, purity: pd.DataFrame) -> dict:
+    """The headline rates of a segmentation run (fractions in [0, 1])."""
+    return {
+        "surfaces": len(surfaces),
+        "found": float(surfaces.found.mean()) if len(surfaces) else math.nan,
+        "over_segmented": float(surfaces.over.mean()) if len(surfaces) else math.nan,
+        "under_segmented": float(surfaces.under.mean()) if len(surfaces) else math.nan,
+        "objects": len(objects),
+        "objects_separated": float(objects.separated.mean()) if len(objects) else math.nan,
+        "object_pixels_assigned": float((objects.assigned * objects.pixels).sum() / objects.pixels.sum())
+        if len(objects) else math.nan,
+        "segments": len(purity),
+        "pixel_weighted_purity": float((purity["size"] * purity["purity"]).sum() / purity["size"].sum())
+        if len(purity) else math.nan,
+    }

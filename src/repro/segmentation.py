@@ -1,0 +1,569 @@
+"""Support removal, object split and the paper's two-step surface segmentation (Sec. 3.2).
+
+Pipeline for one scan (:func:`segment`):
+
+1. **Support plane.** Open3D's RANSAC plane fit on a subsample of the valid points; the
+   plane's points (and everything behind it) are the support. The normal is turned
+   towards the camera, so "above the support" has a sign, whatever the support's height
+   or tilt.
+2. **Normals.** On an organized cloud, from the pixel grid: points averaged over a
+   small window of object pixels, then the cross product of the horizontal and vertical
+   differences of those averages (the idea of PCL's integral-image normals, compiled
+   with numba).
+   Unorganized clouds fall back to Open3D's k-d-tree estimator.
+3. **Objects.** Connected components of the neighbour graph (pixel neighbours, or k
+   nearest neighbours) whose edges are shorter than ``cluster_distance``: Euclidean
+   clustering. Clusters under ``min_object_points`` are dropped, with a warning.
+4. **Step 1** (Eq. 1, after Aldoma et al.): region growing in which a neighbour ``j`` of
+   the current point ``h`` joins the segment when ``|p_h - p_j| < t_d`` and the angle
+   between ``n_j`` and the segment's running mean normal is below ``t_n``. The paper
+   prints the second condition as ``n_h . n_j < t_n``; read literally it would join
+   points whose normals *disagree*, so we implement the intent (an angle below a
+   threshold, i.e. ``n_h . n_j > cos t_n``). Seeds are taken smoothest first.
+5. **Step 2**: two adjacent step-1 segments merge when the share of their boundary
+   neighbour pairs whose normals agree within ``boundary_angle`` reaches
+   ``merge_ratio`` (the paper's ratio of similar-normal boundary points to boundary
+   points). Merges are transitive (a cylinder side cut into strips becomes one).
+   Segments still under ``min_segment_points`` join the neighbour they share the longest
+   boundary with.
+
+The growing loop is compiled with numba; everything else is vectorized numpy/scipy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numba
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .io import Scan
+
+
+class SegmentationError(ValueError):
+    """The scan cannot be segmented (nothing valid, no support plane)."""
+
+
+class SegmentationWarning(UserWarning):
+    """Something was dropped or could not be done; the result is still usable."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SegmentationConfig:
+    """Thresholds of the segmentation. Distances in metres, angles in degrees.
+
+    The paper gives no values; these were chosen on training scenes (chapter 2 shows
+    how the scores move with them).
+    """
+
+    plane_distance: float = 0.008
+    plane_iterations: int = 200
+    plane_sample_stride: int = 5
+    min_support_fraction: float = 0.05
+    max_object_height: float = 0.6
+    normal_radius_px: int = 1
+    knn: int = 12
+    cluster_distance: float = 0.02
+    min_object_points: int = 100
+    t_d: float = 0.015
+    t_n: float = 35.0
+    boundary_angle: float = 20.0
+    merge_ratio: float = 0.6
+    min_boundary_pairs: int = 4
+    min_segment_points: int = 60
+    step2: bool = True
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("plane_distance", "cluster_distance", "t_d", "max_object_height"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        for name in ("t_n", "boundary_angle"):
+            if not 0 < getattr(self, name) < 180:
+                raise ValueError(f"{name} is an angle in (0, 180) degrees, got {getattr(self, name)}")
+        if not 0 <= self.merge_ratio <= 1:
+            raise ValueError(f"merge_ratio must lie in [0, 1], got {self.merge_ratio}")
+        if self.normal_radius_px < 1 or self.knn < 3 or self.plane_iterations < 1 or self.plane_sample_stride < 1:
+            raise ValueError("normal_radius_px >= 1, knn >= 3, plane_iterations >= 1 and plane_sample_stride >= 1")
+
+
+@dataclasses.dataclass(eq=False)
+class Segmentation:
+    """Result of :func:`segment`, shaped like the scan (H x W, or N for unorganized clouds).
+
+    Attributes
+    ----------
+    object_label, segment_label : numpy.ndarray
+        int32; -1 = support, invalid or unassigned. Segment labels are unique over the scan.
+    step1_label : numpy.ndarray
+        Segment labels after step 1 only.
+    normals : numpy.ndarray
+        Unit normals (towards the camera), NaN where none.
+    plane : numpy.ndarray or None
+        Support plane ``(n, c)``, ``n . p + c = 0``, normal towards the camera.
+    support : numpy.ndarray
+        bool, the support plane's points.
+    warnings : list of str
+    """
+
+    object_label: np.ndarray
+    segment_label: np.ndarray
+    step1_label: np.ndarray
+    normals: np.ndarray
+    plane: np.ndarray | None
+    support: np.ndarray
+    warnings: list
+
+    @property
+    def n_objects(self) -> int:
+        """Number of objects found."""
+        return int(self.object_label.max()) + 1 if self.object_label.size else 0
+
+
+# ----------------------------------------------------------------------------- plane
+
+def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = SegmentationConfig()) -> np.ndarray:
+    """RANSAC plane (Open3D) of the largest plane among ``points`` (N x 3, finite).
+
+    Returns ``(a, b, c, d)`` with ``a x + b y + c z + d = 0``, unit normal, turned towards
+    the camera at the origin (``d > 0``).
+
+    Raises
+    ------
+    SegmentationError
+        Too few points, or no plane holding ``min_support_fraction`` of them.
+    """
+    import open3d as o3d
+
+    pts = np.asarray(points, np.float64)
+    if len(pts) < 3:
+        raise SegmentationError(f"cannot fit a support plane to {len(pts)} points")
+    sample = pts[:: cfg.plane_sample_stride] if len(pts) > 3 * cfg.plane_sample_stride else pts
+    o3d.utility.random.seed(cfg.seed)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model, inliers = pcd.segment_plane(cfg.plane_distance, 3, cfg.plane_iterations)
+    model = np.asarray(model, float)
+    norm = np.linalg.norm(model[:3])
+    if not np.isfinite(norm) or norm == 0 or len(inliers) < cfg.min_support_fraction * len(sample):
+        raise SegmentationError(
+            f"no support plane: the best plane holds {len(inliers)} of {len(sample)} sampled points "
+            f"(< {cfg.min_support_fraction:.0%}); is there a desk or floor in view?")
+    model = model / norm
+    return -model if model[3] < 0 else model
+
+
+# ----------------------------------------------------------------------------- normals
+
+@numba.njit(cache=True)
+def _window_mean(points, mask, v, u, k, out):  # pragma: no cover - compiled
+    h, w = mask.shape
+    n = 0
+    out[0] = out[1] = out[2] = 0.0
+    for y in range(max(v - k, 0), min(v + k + 1, h)):
+        for x in range(max(u - k, 0), min(u + k + 1, w)):
+            if mask[y, x]:
+                out[0] += points[y, x, 0]
+                out[1] += points[y, x, 1]
+                out[2] += points[y, x, 2]
+                n += 1
+    out[0] /= n
+    out[1] /= n
+    out[2] /= n
+
+
+@numba.njit(cache=True)
+def _grid_normals(points, mask, k):  # pragma: no cover - compiled
+    h, w = mask.shape
+    normals = np.full((h, w, 3), np.nan, np.float32)
+    c = np.empty(3)
+    a = np.empty(3)
+    b = np.empty(3)
+    du = np.empty(3)
+    dv = np.empty(3)
+    for v in range(h):
+        for u in range(w):
+            if not mask[v, u]:
+                continue
+            _window_mean(points, mask, v, u, k, c)
+            ok = True
+            for axis in range(2):
+                d = du if axis == 0 else dv
+                v1, u1 = (v, u + k) if axis == 0 else (v + k, u)
+                v0, u0 = (v, u - k) if axis == 0 else (v - k, u)
+                has1 = 0 <= v1 < h and 0 <= u1 < w and mask[v1, u1]
+                has0 = 0 <= v0 < h and 0 <= u0 < w and mask[v0, u0]
+                if has1:
+                    _window_mean(points, mask, v1, u1, k, a)
+                else:
+                    a[:] = c
+                if has0:
+                    _window_mean(points, mask, v0, u0, k, b)
+                else:
+                    b[:] = c
+                if not (has0 or has1):
+                    ok = False
+                d[:] = a - b
+            if not ok:
+                continue
+            nx = du[1] * dv[2] - du[2] * dv[1]
+            ny = du[2] * dv[0] - du[0] * dv[2]
+            nz = du[0] * dv[1] - du[1] * dv[0]
+            norm = math.sqrt(nx * nx + ny * ny + nz * nz)
+            if norm == 0:
+                continue
+            if nx * c[0] + ny * c[1] + nz * c[2] > 0:   # turn towards the camera
+                norm = -norm
+            normals[v, u, 0] = nx / norm
+            normals[v, u, 1] = ny / norm
+            normals[v, u, 2] = nz / norm
+    return normals
+
+
+def grid_normals(points: np.ndarray, mask: np.ndarray, radius: int = 1) -> np.ndarray:
+    """Normals of an organized cloud from its pixel grid (NaN outside ``mask``).
+
+    Points are averaged over a ``(2 radius + 1)^2`` window of ``mask`` pixels; the normal
+    is the cross product of the differences of those averages ``radius`` pixels to either
+    side along the row and the column (one-sided where a side is outside the mask),
+    turned towards the camera. Only ``mask`` pixels enter any average, so objects do not
+    blur into the desk behind them.
+    """
+    p = np.ascontiguousarray(points, np.float64)
+    m = np.ascontiguousarray(mask, np.bool_)
+    if p.shape[:2] != m.shape:
+        raise ValueError(f"points {p.shape} and mask {m.shape} differ in size")
+    return _grid_normals(np.nan_to_num(p), m, int(radius))
+
+
+def knn_normals(points: np.ndarray, k: int = 12) -> np.ndarray:
+    """Normals of an unorganized cloud (Open3D k-d-tree estimator), turned towards the camera."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
+    n = np.asarray(pcd.normals)
+    flip = np.einsum("ij,ij->i", n, points) > 0
+    n[flip] *= -1
+    return n
+
+
+# ----------------------------------------------------------------------------- graph
+
+def grid_edges(mask: np.ndarray) -> np.ndarray:
+    """Pixel-neighbour pairs (8-neighbourhood) between ``mask`` pixels, as flat indices (E x 2)."""
+    h, w = mask.shape
+    idx = np.arange(h * w).reshape(h, w)
+    m = mask.ravel()
+    out = []
+    for dv, du in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = idx[: h - dv, max(0, -du): w - max(0, du)].ravel()
+        b = idx[dv:, max(0, du): w - max(0, -du)].ravel()
+        keep = m[a] & m[b]
+        out.append(np.stack([a[keep], b[keep]], axis=1))
+    return np.concatenate(out)
+
+
+def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
+    """k-nearest-neighbour pairs of an unorganized cloud (E x 2, each pair once)."""
+    from scipy.spatial import cKDTree
+
+    _, nb = cKDTree(points).query(points, k=k + 1)
+    i = np.repeat(np.arange(len(points)), k)
+    j = nb[:, 1:].ravel()
+    e = np.sort(np.stack([i, j], axis=1), axis=1)
+    return np.unique(e[e[:, 0] != e[:, 1]], axis=0)
+
+
+def _components(n: int, edges: np.ndarray) -> np.ndarray:
+    g = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(g, directed=False)[1]
+
+
+def _csr(n: int, edges: np.ndarray):
+    both = np.concatenate([edges, edges[:, ::-1]])
+    order = np.argsort(both[:, 0], kind="stable")
+    both = both[order]
+    indptr = np.zeros(n + 1, np.int64)
+    np.add.at(indptr, both[:, 0] + 1, 1)
+    return np.cumsum(indptr), both[:, 1].astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _grow(indptr, indices, pts, nrm, order, td2, cos_tn):  # pragma: no cover - compiled
+    n = pts.shape[0]
+    labels = np.full(n, -1, np.int64)
+    queue = np.empty(n, np.int64)
+    nxt = 0
+    for s in order:
+        if labels[s] != -1:
+            continue
+        labels[s] = nxt
+        sx, sy, sz = nrm[s, 0], nrm[s, 1], nrm[s, 2]
+        head, tail = 0, 1
+        queue[0] = s
+        while head < tail:
+            h = queue[head]
+            head += 1
+            norm = math.sqrt(sx * sx + sy * sy + sz * sz)
+            mx, my, mz = sx / norm, sy / norm, sz / norm
+            for e in range(indptr[h], indptr[h + 1]):
+                j = indices[e]
+                if labels[j] != -1:
+                    continue
+                dx = pts[h, 0] - pts[j, 0]
+                dy = pts[h, 1] - pts[j, 1]
+                dz = pts[h, 2] - pts[j, 2]
+                if dx * dx + dy * dy + dz * dz >= td2:
+                    continue
+                if mx * nrm[j, 0] + my * nrm[j, 1] + mz * nrm[j, 2] <= cos_tn:
+                    continue
+                labels[j] = nxt
+                sx += nrm[j, 0]
+                sy += nrm[j, 1]
+                sz += nrm[j, 2]
+                queue[tail] = j
+                tail += 1
+        nxt += 1
+    return labels
+
+
+def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothness: np.ndarray,
+                   t_d: float = 0.015, t_n_deg: float = 25.0) -> np.ndarray:
+    """Step 1 (Eq. 1): region growing over the neighbour graph ``edges`` of ``pts``.
+
+    Parameters
+    ----------
+    pts, nrm : (N, 3) points and unit normals.
+    edges : (E, 2) neighbour pairs.
+    smoothness : (N,) seeds are taken in increasing order of this (e.g. local normal spread).
+    t_d : distance threshold between the attention point and its neighbour (metres).
+    t_n_deg : largest angle between a neighbour's normal and the segment's mean normal.
+
+    Returns
+    -------
+    (N,) int labels 0..S-1.
+    """
+    n = len(pts)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    indptr, indices = _csr(n, edges)
+    order = np.argsort(smoothness, kind="stable").astype(np.int64)
+    return _grow(indptr, indices, np.ascontiguousarray(pts, np.float64), np.ascontiguousarray(nrm, np.float64),
+                 order, t_d * t_d, math.cos(math.radians(t_n_deg)))
+
+
+def merge_segments(labels: np.ndarray, nrm: np.ndarray, edges: np.ndarray, boundary_angle: float = 10.0,
+                   merge_ratio: float = 0.6, min_boundary_pairs: int = 4, min_segment_points: int = 30):
+    """Step 2: merge adjacent segments whose boundary normals mostly agree; absorb tiny segments.
+
+    Parameters
+    ----------
+    labels : (N,) step-1 labels (-1 = none).
+    nrm : (N, 3) unit normals.
+    edges : (E, 2) neighbour pairs (only pairs that step 1 could have joined by distance).
+    boundary_angle : two boundary points agree when their normals differ by less (degrees).
+    merge_ratio : share of agreeing boundary pairs needed to merge.
+
+    Returns
+    -------
+    (N,) relabelled 0..S'-1 (-1 stays -1).
+    """
+    labels = np.asarray(labels)
+    n_seg = int(labels.max()) + 1 if labels.size and labels.max() >= 0 else 0
+    if n_seg == 0:
+        return labels.copy()
+    la, lb = labels[edges[:, 0]], labels[edges[:, 1]]
+    cross = (la != lb) & (la >= 0) & (lb >= 0)
+    a, b = np.minimum(la, lb)[cross], np.maximum(la, lb)[cross]
+    agree = np.einsum("ij,ij->i", nrm[edges[cross, 0]], nrm[edges[cross, 1]]) > math.cos(math.radians(boundary_angle))
+    key = a * n_seg + b
+    uk, inv = np.unique(key, return_inverse=True)
+    total = np.bincount(inv)
+    good = np.bincount(inv, weights=agree)
+    pa, pb = uk // n_seg, uk % n_seg
+    join = (total >= min_boundary_pairs) & (good >= merge_ratio * total)
+    merged = _components(n_seg, np.stack([pa[join], pb[join]], axis=1)) if join.any() else np.arange(n_seg)
+    _, relabel = np.unique(merged, return_inverse=True)
+    out = np.full(labels.shape, -1, np.int64)
+    out[labels >= 0] = relabel[labels[labels >= 0]]
+    return absorb_fragments(out, edges, min_segment_points)
+
+
+def absorb_fragments(labels: np.ndarray, edges: np.ndarray, min_points: int = 30, rounds: int = 10) -> np.ndarray:
+    """Hand the points of segments under ``min_points`` to the neighbouring large segments.
+
+    Large-segment labels spread over the neighbour graph, one ring per round, into the
+    points of small segments (rims of surfaces where normals are blurred, noise specks).
+    Points no large segment reaches keep their small segment. Labels are renumbered.
+    """
+    labels = np.asarray(labels).copy()
+    if not (labels >= 0).any():
+        return labels
+    size = np.bincount(labels[labels >= 0])
+    small = (labels >= 0) & (size[np.maximum(labels, 0)] < min_points)
+    free = small.copy()
+    for _ in range(rounds):
+        if not free.any():
+            break
+        a, b = edges[:, 0], edges[:, 1]
+        moved = False
+        for x, y in ((a, b), (b, a)):                # a free point takes a settled neighbour's label
+            take = free[x] & ~free[y] & (labels[y] >= 0)
+            if take.any():
+                labels[x[take]] = labels[y[take]]
+                free[x[take]] = False
+                moved = True
+        if not moved:
+            break
+    _, relabel = np.unique(labels[labels >= 0], return_inverse=True)
+    labels[labels >= 0] = relabel
+    return labels
+
+
+# ----------------------------------------------------------------------------- pipeline
+
+def _smoothness(nrm: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """1 - mean normal agreement with the graph neighbours (0 on a perfect plane)."""
+    n = len(nrm)
+    dots = np.einsum("ij,ij->i", nrm[edges[:, 0]], nrm[edges[:, 1]])
+    tot = np.bincount(edges[:, 0], dots, n) + np.bincount(edges[:, 1], dots, n)
+    cnt = np.bincount(edges[:, 0], minlength=n) + np.bincount(edges[:, 1], minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(cnt > 0, 1 - tot / np.maximum(cnt, 1), 2.0)
+
+
+class _Clock:
+    """Adds the seconds since the previous call to ``timings[stage]`` (no-op without a dict)."""
+
+    def __init__(self, timings):
+        import time
+
+        self._time, self.timings = time.perf_counter, timings
+        self.t = self._time()
+
+    def __call__(self, stage: str) -> None:
+        if self.timings is not None:
+            now = self._time()
+            self.timings[stage] = self.timings.get(stage, 0.0) + now - self.t
+            self.t = now
+
+
+def _empty(shape, normals, plane, support, notes) -> Segmentation:
+    minus = np.full(shape, -1, np.int32)
+    return Segmentation(minus, minus.copy(), minus.copy(), normals, plane, support, notes)
+
+
+def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings: dict | None = None) -> Segmentation:
+    """Support removal, object split, step 1 and step 2 for one scan.
+
+    Works on organized (H x W x 3) and unorganized (N x 3) clouds, simulated or real.
+    Pass a dict as ``timings`` to get the seconds spent per stage.
+
+    Raises
+    ------
+    SegmentationError
+        No valid point, or no support plane.
+
+    Examples
+    --------
+    >>> from repro.scene import SceneConfig, simulate
+    >>> seg = segment(simulate(0, SceneConfig(n_objects=3)))
+    >>> seg.n_objects
+    3
+    """
+    pts = np.asarray(scan.points, np.float64)
+    shape = pts.shape[:-1]
+    flat = pts.reshape(-1, 3)
+    valid = np.all(np.isfinite(flat), axis=1)
+    if not valid.any():
+        raise SegmentationError("the scan holds no valid (finite) point")
+    notes: list[str] = []
+    clock = _Clock(timings)
+    plane = fit_support_plane(flat[valid], cfg)
+    clock("support plane")
+    with np.errstate(invalid="ignore"):
+        height = flat @ plane[:3] + plane[3]
+    support = valid & (height < cfg.plane_distance)
+    cand = valid & (height >= cfg.plane_distance) & (height < cfg.max_object_height)
+    normals = np.full(flat.shape, np.nan)
+    if scan.organized:
+        normals = grid_normals(pts, cand.reshape(shape), cfg.normal_radius_px).reshape(-1, 3)
+        edges = grid_edges(cand.reshape(shape))
+    else:
+        ci = np.flatnonzero(cand)
+        if len(ci) > cfg.knn:
+            normals[ci] = knn_normals(flat[ci], cfg.knn)
+            edges = ci[knn_edges(flat[ci], min(cfg.knn, len(ci) - 1))]
+        else:
+            edges = np.zeros((0, 2), np.int64)
+    ok = np.all(np.isfinite(normals), axis=1)
+    edges = edges[ok[edges[:, 0]] & ok[edges[:, 1]]]
+    clock("normals and neighbours")
+    length = np.linalg.norm(flat[edges[:, 0]] - flat[edges[:, 1]], axis=1)
+    # Objects: Euclidean clustering = connected components of short neighbour edges.
+    close = edges[length < cfg.cluster_distance]
+    nodes = np.flatnonzero(np.bincount(close.ravel(), minlength=len(flat)))
+    obj = np.full(len(flat), -1, np.int64)
+    if len(nodes):
+        local = np.searchsorted(nodes, close)
+        comp = _components(len(nodes), local)
+        sizes = np.bincount(comp)
+        big = sizes >= cfg.min_object_points
+        if (~big).any():
+            notes.append(f"dropped {int((~big).sum())} cluster(s) under {cfg.min_object_points} points "
+                         f"({int(sizes[~big].sum())} points)")
+        # Number objects by their mean image position / index for a stable order.
+        first = np.full(len(sizes), np.iinfo(np.int64).max)
+        np.minimum.at(first, comp, nodes)
+        keep_ids = np.flatnonzero(big)
+        keep_ids = keep_ids[np.argsort(first[keep_ids])]
+        remap = np.full(len(sizes), -1, np.int64)
+        remap[keep_ids] = np.arange(len(keep_ids))
+        obj[nodes] = remap[comp]
+    clock("objects")
+    if obj.max() < 0:
+        notes.append("no object above the support plane")
+        for m in notes:
+            warnings.warn(m, SegmentationWarning, stacklevel=2)
+        return _empty(shape, normals.reshape(shape + (3,)), plane, support.reshape(shape), notes)
+    # Steps 1 and 2 run on the object points, over edges inside one object.
+    e = edges[(length < cfg.t_d) & (obj[edges[:, 0]] >= 0) & (obj[edges[:, 0]] == obj[edges[:, 1]])]
+    members = np.flatnonzero(obj >= 0)
+    le = np.searchsorted(members, e)
+    nrm = normals[members]
+    lab1 = region_growing(flat[members], nrm, le, _smoothness(nrm, le), cfg.t_d, cfg.t_n)
+    clock("step 1")
+    lab2 = merge_segments(lab1, nrm, le, cfg.boundary_angle, cfg.merge_ratio, cfg.min_boundary_pairs,
+                          cfg.min_segment_points) if cfg.step2 else lab1
+    clock("step 2")
+    s1 = np.full(len(flat), -1, np.int32)
+    s2 = np.full(len(flat), -1, np.int32)
+    s1[members], s2[members] = lab1, lab2
+    for m in notes:
+        warnings.warn(m, SegmentationWarning, stacklevel=2)
+    return Segmentation(obj.astype(np.int32).reshape(shape), s2.reshape(shape), s1.reshape(shape),
+                        normals.reshape(shape + (3,)), plane, support.reshape(shape), notes)
+
+
+def save_segmentation(seg: Segmentation, path) -> None:
+    """Write ``object_label`` and ``segment_label`` (and the step-1 labels, plane) as ``.npz``."""
+    from pathlib import Path
+
+    from .io import _atomic_write
+
+    arrays = {"object_label": seg.object_label.astype(np.int32), "segment_label": seg.segment_label.astype(np.int32),
+              "step1_label": seg.step1_label.astype(np.int32)}
+    if seg.plane is not None:
+        arrays["support_plane"] = np.asarray(seg.plane, np.float64)
+
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
+
+    _atomic_write(Path(path), write)
