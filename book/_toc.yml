@@ -2,5 +2,6 @@ format: jb-book
 root: intro
 chapters:
   - file: notebooks/01_scans
+  - file: notebooks/02_segmentation
   - file: notebooks/90_performance
   - file: references

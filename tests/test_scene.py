@@ -11,18 +11,14 @@ from repro import raycast
 from repro.camera import KINECT_V2, KinectV2Noise, depth_to_points, look_at, pixel_rays, project_points
 from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
 from repro.scene import (SURFACES_PER_OBJECT, ObjectSpec, Renderer, SceneConfig, SceneError, SceneSpec,
-                         exact_intersection, render_scan, sample_scene, simulate)
+                         exact_intersection, render_scan, sample_scene, simulate, single_object)
 
 EXACT = SceneConfig(noise=KinectV2Noise(enabled=False))
 
 
-def single(prim, extents, R=np.eye(3), eye=(0.35, 0.0, 1.0)):
+def single(prim, extents, R=None, eye=(0.35, 0.0, 1.0)):
     """One object at the desk centre seen from ``eye`` (about 70 degrees from the desk)."""
-    extents = np.asarray(extents, float)
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[2, 3] = 0.5 * np.abs(R[2]) @ extents
-    return SceneSpec(look_at(eye, (0, 0, 0)), (ObjectSpec(OP(prim), extents, T),))
+    return single_object(prim, extents, R, eye=eye, target=(0, 0, 0))
 
 
 @pytest.fixture(scope="module")

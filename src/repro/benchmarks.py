@@ -59,15 +59,17 @@ def bench_segmentation(n: int = 30, seed0: int = 600_000) -> pd.DataFrame:
 
     with Renderer() as r:
         scans = [simulate(seed0 + i, SceneConfig(), renderer=r) for i in range(n)]
-    times = []
+    times, stages = [], {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         segment(scans[0])
         for s in scans:
             t = time.perf_counter()
-            segment(s)
+            segment(s, timings=stages)
             times.append(time.perf_counter() - t)
-    return pd.DataFrame([
+    per_stage = [{"benchmark": "segmentation", "measure": f"{k} (ms, mean)", "value": round(1e3 * v / n, 1),
+                  "target": ""} for k, v in stages.items()]
+    return pd.DataFrame(per_stage + [
         {"benchmark": "segmentation", "measure": "per frame (ms, median)", "value": round(1e3 * float(np.median(times)), 1),
          "target": "<= 100"},
         {"benchmark": "segmentation", "measure": "per frame (ms, 90th percentile)",

@@ -123,3 +123,64 @@ def summarize_segmentation(surfaces: pd.DataFrame, objects: pd.DataFrame, purity
         "pixel_weighted_purity": float((purity["size"] * purity["purity"]).sum() / purity["size"].sum())
         if len(purity) else math.nan,
     }
+
+
+def evaluate_segmentation(scans, cfg=None, progress: bool = False):
+    """Segment every scan and score it against its ground truth.
+
+    Returns
+    -------
+    summary : dict
+        :func:`summarize_segmentation` of all scans, for the step-2 result and (keys
+        prefixed ``step1_``) for step 1 alone.
+    surfaces : pandas.DataFrame
+        :func:`score_surfaces` rows of every scan (step 2), with ``scene`` and ``surface_primitive``.
+    """
+    import warnings
+
+    from tqdm import tqdm
+
+    from .primitives import SurfacePrimitive
+    from .segmentation import SegmentationConfig, SegmentationWarning, segment
+
+    cfg = cfg or SegmentationConfig()
+    rows = {"step1": ([], [], []), "step2": ([], [], [])}
+    for i, scan in enumerate(tqdm(scans, desc="segmentation", disable=not progress, mininterval=2.0)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            seg = segment(scan, cfg)
+        lab = scan.labels
+        for key, labels in (("step1", seg.step1_label), ("step2", seg.segment_label)):
+            s = score_surfaces(lab["surface_id"], lab["object_id"], labels)
+            s["scene"] = i
+            sp, sid = lab["surface_primitive"].ravel(), lab["surface_id"].ravel()
+            order = np.argsort(sid, kind="stable")
+            pos = np.searchsorted(sid[order], s.surface_id.to_numpy())
+            s["surface_primitive"] = [SurfacePrimitive(int(x)).label for x in sp[order][pos]]
+            rows[key][0].append(s)
+            o = score_objects(lab["object_id"], seg.object_label)
+            o["scene"] = i
+            rows[key][1].append(o)
+            rows[key][2].append(segment_purity(lab["surface_id"], labels))
+    summary = {}
+    tables = {}
+    for key, (s, o, p) in rows.items():
+        s, o, p = (pd.concat(x, ignore_index=True) for x in (s, o, p))
+        prefix = "" if key == "step2" else "step1_"
+        summary.update({prefix + k: v for k, v in summarize_segmentation(s, o, p).items()})
+        tables[key] = s
+    return summary, tables["step2"]
+
+
+def segmentation_sweep(scans, parameter: str, values, base=None) -> pd.DataFrame:
+    """Scores of the segmentation when one threshold of ``base`` takes each of ``values``."""
+    import dataclasses
+
+    from .segmentation import SegmentationConfig
+
+    base = base or SegmentationConfig()
+    rows = []
+    for v in values:
+        summary, _ = evaluate_segmentation(scans, dataclasses.replace(base, **{parameter: v}))
+        rows.append({"parameter": parameter, "value": v, **summary})
+    return pd.DataFrame(rows)

@@ -109,3 +109,73 @@ def pixels_by_primitive(surfaces, figsize=(11, 4)):
     for a in axes:
         a.grid(alpha=0.3, axis="y")
     return fig
+
+
+def label_image(labels: np.ndarray, background=None, seed: int = 3) -> np.ndarray:
+    """RGB image of an integer label image: each label a random colour, -1 white (or ``background``)."""
+    rng = np.random.default_rng(seed)
+    n = int(labels.max()) + 1 if labels.size and labels.max() >= 0 else 0
+    colors = rng.uniform(0.15, 0.95, (max(n, 1), 3))
+    img = np.ones(labels.shape + (3,)) if background is None else np.array(background, float)
+    m = labels >= 0
+    img[m] = colors[labels[m]]
+    return img
+
+
+def _crop(mask: np.ndarray, pad: int = 8):
+    rows, cols = np.flatnonzero(mask.any(1)), np.flatnonzero(mask.any(0))
+    if rows.size == 0:
+        return slice(None), slice(None)
+    return (slice(max(rows[0] - pad, 0), rows[-1] + pad + 1), slice(max(cols[0] - pad, 0), cols[-1] + pad + 1))
+
+
+def figure5(scans, segs, titles=("hexahedron", "cylinder", "sphere"), figsize=(11, 7.5)):
+    """The paper's Figure 5: step-1 (top row) and step-2 (bottom row) segments, one object per column."""
+    fig, axes = plt.subplots(2, len(scans), figsize=figsize, constrained_layout=True)
+    for j, (scan, seg, title) in enumerate(zip(scans, segs, titles)):
+        crop = _crop(seg.object_label >= 0)
+        for i, (labels, step) in enumerate(((seg.step1_label, "step 1"), (seg.segment_label, "step 2"))):
+            ax = axes[i, j]
+            ax.imshow(label_image(labels)[crop], interpolation="nearest")
+            n = len(np.unique(labels[labels >= 0]))
+            ax.set_title(f"{title}: {step} ({n} segments)")
+            ax.set_xticks([])
+            ax.set_yticks([])
+    return fig
+
+
+def segmentation_overlay(scan, seg, figsize=(14, 5)):
+    """Colour image (if any), objects and surface segments of one scan; the support is grey."""
+    has_rgb = scan.rgb is not None and scan.organized
+    n = 3 if has_rgb else 2
+    fig, axes = plt.subplots(1, n, figsize=figsize, constrained_layout=True)
+    k = 0
+    if has_rgb:
+        axes[0].imshow(scan.rgb)
+        axes[0].set_title("colour")
+        k = 1
+    for ax, labels, title in ((axes[k], seg.object_label, "objects"), (axes[k + 1], seg.segment_label, "surface segments")):
+        img = label_image(labels)
+        img[seg.support] = (0.75, 0.75, 0.75)
+        ax.imshow(img, interpolation="nearest")
+        ax.set_title(f"{title} ({len(np.unique(labels[labels >= 0]))}); support grey")
+    for a in axes:
+        a.set_xticks([])
+        a.set_yticks([])
+    return fig
+
+
+def sweeps(tables: dict, chosen: dict, figsize=(14, 3.6)):
+    """One panel per swept threshold: share of surfaces found, over- and under-segmented."""
+    fig, axes = plt.subplots(1, len(tables), figsize=figsize, constrained_layout=True, squeeze=False)
+    for ax, (name, df) in zip(axes[0], tables.items()):
+        ax.plot(df.value, 100 * df.found, "o-", label="found (step 2)")
+        ax.plot(df.value, 100 * df.over_segmented, "s--", label="over-segmented")
+        ax.plot(df.value, 100 * df.under_segmented, "^--", label="under-segmented")
+        ax.axvline(chosen[name], color="k", lw=0.8, ls=":")
+        ax.set_xlabel(name)
+        ax.set_ylim(0, 100)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("% of visible surfaces")
+    axes[0, 0].legend(fontsize=8)
+    return fig

@@ -161,6 +161,25 @@ class SceneSpec:
     objects: tuple
 
 
+def single_object(primitive, extents, rotation=None, eye=(0.45, -0.35, 0.75), target=(0.0, 0.0, 0.05)) -> SceneSpec:
+    """A scene of one object resting at the desk centre, seen from ``eye`` (world frame, metres).
+
+    ``rotation`` (3 x 3) turns the object about its centre before it is put on the desk
+    (e.g. 90 degrees about y lays a cylinder down). Used for the book's hand-checkable
+    cases (Figure 5) and the tests.
+
+    Examples
+    --------
+    >>> spec = single_object(ObjectPrimitive.SPHERE, (0.14, 0.14, 0.14))
+    >>> round(float(spec.objects[0].T_world_object[2, 3]), 3)
+    0.07
+    """
+    extents = np.asarray(extents, float)
+    R = np.eye(3) if rotation is None else np.asarray(rotation, float)
+    T = _pose(R, [0.0, 0.0, 0.5 * np.abs(R[2]) @ extents])
+    return SceneSpec(look_at(eye, target), (ObjectSpec(ObjectPrimitive(primitive), extents, T),))
+
+
 def _pose(R: np.ndarray, t) -> np.ndarray:
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = R, t

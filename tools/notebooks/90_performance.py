@@ -32,6 +32,18 @@ print("machine:", benchmarks.machine())
 scans = benchmarks.bench_scans(n=n_bench)
 display(scans)
 
+# %% [markdown]
+# ## Segmentation (chapter 2)
+#
+# Support plane, normals, objects, step 1 and step 2 of one 512 × 424 frame with 10
+# objects, per stage and in total. Target: at least as fast as 100 ms median on 2 cores.
+# For scale, PCL 1.13's own path (plane RANSAC, k-NN normals, RegionGrowing on the object
+# points) takes 340–550 ms on the 640 × 480 real scans of chapter 2.
+
 # %%
-table = pd.concat([scans], ignore_index=True)
+segmentation = benchmarks.bench_segmentation(n=n_bench)
+display(segmentation)
+
+# %%
+table = pd.concat([scans, segmentation], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

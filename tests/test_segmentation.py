@@ -1,0 +1,198 @@
+"""Support removal, object split and the two-step region growing."""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from repro import evaluation as ev
+from repro import io, paths
+from repro.camera import KinectV2Noise
+from repro.cli import main
+from repro.primitives import ObjectPrimitive as OP
+from repro.scene import Renderer, SceneConfig, render_scan, simulate, single_object
+from repro.segmentation import (SegmentationConfig, SegmentationError, SegmentationWarning, grid_normals,
+                                segment)
+
+EXACT = SceneConfig(noise=KinectV2Noise(enabled=False))
+NOISY = SceneConfig()
+
+
+def one_object(prim, extents, R=None, noisy=False, seed=0):
+    spec = single_object(prim, extents, R)
+    cfg = NOISY if noisy else EXACT
+    with Renderer() as r:
+        return render_scan(spec, cfg, np.random.default_rng(seed), r)
+
+
+def pieces(scan, labels, min_share=0.05):
+    """For each true surface: the segments holding at least ``min_share`` of it."""
+    sid = scan.labels["surface_id"]
+    out = {}
+    for s in np.unique(sid[sid >= 0]):
+        m = sid == s
+        segs, counts = np.unique(labels[m], return_counts=True)
+        out[int(s)] = {int(g) for g, c in zip(segs, counts) if g >= 0 and c >= min_share * m.sum()}
+    return out
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_box_faces_give_one_segment_each(noisy):
+    R = Rotation.from_euler("z", 20, degrees=True).as_matrix()
+    scan = one_object(OP.HEXAHEDRON, (0.18, 0.14, 0.12), R, noisy=noisy)
+    seg = segment(scan)
+    assert seg.n_objects == 1
+    p = pieces(scan, seg.segment_label)
+    assert len(p) == 3                                  # three faces in view
+    assert all(len(v) == 1 for v in p.values())         # each one segment
+    assert len(set().union(*p.values())) == 3           # and three different segments
+    surf = ev.score_surfaces(scan.labels["surface_id"], scan.labels["object_id"], seg.segment_label)
+    assert surf.found.all()
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_cylinder_side_split_by_step1_and_merged_by_step2(noisy):
+    R = Rotation.from_euler("y", 90, degrees=True).as_matrix()     # lying: a wide curved side
+    scan = one_object(OP.CYLINDER, (0.16, 0.16, 0.22), R, noisy=noisy)
+    seg = segment(scan)
+    side = 0                                            # face 0 of object 0
+    m = scan.labels["surface_id"] == side
+    s1, c1 = np.unique(seg.step1_label[m], return_counts=True)
+    assert (c1 >= 0.05 * m.sum()).sum() >= 2            # step 1: several segments on the side
+    s2, c2 = np.unique(seg.segment_label[m], return_counts=True)
+    assert c2.max() >= 0.9 * m.sum()                    # step 2: one segment holds it
+
+
+def test_standing_cylinder_top_and_side_stay_apart():
+    scan = one_object(OP.CYLINDER, (0.14, 0.14, 0.15))
+    seg = segment(scan)
+    p = pieces(scan, seg.segment_label)
+    assert len(p[0]) == 1 and len(p[1]) == 1 and p[0] != p[1]
+
+
+@pytest.mark.parametrize("noisy", [False, True])
+def test_sphere_is_one_segment(noisy):
+    scan = one_object(OP.SPHERE, (0.16,) * 3, noisy=noisy)
+    seg = segment(scan)
+    m = scan.labels["object_id"] == 0
+    segs, counts = np.unique(seg.segment_label[m], return_counts=True)
+    assert counts.max() >= 0.9 * m.sum()
+
+
+@pytest.fixture(scope="module")
+def scene_and_seg():
+    scan = simulate(21, NOISY)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        return scan, segment(scan)
+
+
+def test_segments_never_cross_objects(scene_and_seg):
+    _, seg = scene_and_seg
+    s, o = seg.segment_label.ravel(), seg.object_label.ravel()
+    m = s >= 0
+    pairs = np.unique(np.stack([s[m], o[m]]), axis=1)
+    assert len(np.unique(pairs[0])) == pairs.shape[1]   # each segment in exactly one object
+    assert ((s >= 0) == (o >= 0)).all()
+
+
+def test_objects_separated_and_support_found(scene_and_seg):
+    scan, seg = scene_and_seg
+    objs = ev.score_objects(scan.labels["object_id"], seg.object_label)
+    assert objs.separated.all() and seg.n_objects == 10
+    desk = (scan.labels["object_id"] < 0) & scan.valid
+    assert seg.support[desk].mean() > 0.98
+    n = np.asarray(scan.meta["desk_plane"][:3])
+    assert abs(np.dot(seg.plane[:3], n)) > 0.999       # the desk's normal, up to noise
+
+
+def test_grid_normals_of_a_plane():
+    v, u = np.mgrid[0:40, 0:50]
+    pts = np.stack([(u - 25) * 0.003, (v - 20) * 0.003, np.full(u.shape, 1.0) + 0.2 * (u - 25) * 0.003], -1)
+    n = grid_normals(pts, np.ones(u.shape, bool))
+    expect = np.array([0.2, 0, -1.0]) / np.linalg.norm([0.2, 0, -1.0])   # z = 1 + 0.2 x, towards the camera
+    np.testing.assert_allclose(n.reshape(-1, 3), np.broadcast_to(expect, (2000, 3)), atol=1e-5)
+
+
+def test_unorganized_cloud_segments_too():
+    scan = simulate(2, SceneConfig(n_objects=3, noise=KinectV2Noise(enabled=False)))
+    pts = scan.points.reshape(-1, 3)
+    keep = np.all(np.isfinite(pts), axis=1)
+    flat = io.Scan(points=pts[keep][::2])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(flat)
+    assert seg.segment_label.shape == (len(flat.points),)
+    assert seg.n_objects == 3
+
+
+def test_empty_and_all_nan_scans():
+    with pytest.raises(SegmentationError, match="no valid"):
+        segment(io.Scan(points=np.full((10, 12, 3), np.nan)))
+    with pytest.raises(SegmentationError, match="no valid"):
+        segment(io.Scan(points=np.zeros((0, 3))))
+
+
+def test_no_support_plane():
+    pts = np.random.default_rng(0).uniform(-0.5, 0.5, (20000, 3)) + [0, 0, 1.5]
+    with pytest.raises(SegmentationError, match="no support plane"):
+        segment(io.Scan(points=pts))
+
+
+def test_object_under_minimum_points_is_dropped_with_warning():
+    v, u = np.mgrid[0:100, 0:120]
+    pts = np.stack([(u - 60) * 0.004, (v - 50) * 0.004, np.ones(u.shape)], -1)
+    pts[40:45, 50:56, 2] = 0.95                    # a 30-point blob 5 cm in front of the plane
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        seg = segment(io.Scan(points=pts))
+    messages = [str(w.message) for w in caught if w.category is SegmentationWarning]
+    assert any("dropped 1 cluster(s) under 100 points (30 points)" in m for m in messages)
+    assert any("no object above the support plane" in m for m in messages)
+    assert seg.n_objects == 0 and (seg.segment_label == -1).all() and seg.warnings == messages
+
+
+def test_bad_thresholds():
+    with pytest.raises(ValueError, match="t_n is an angle"):
+        SegmentationConfig(t_n=0)
+    with pytest.raises(ValueError, match="merge_ratio"):
+        SegmentationConfig(merge_ratio=1.5)
+
+
+@pytest.mark.parametrize("name, min_objects", [("milk_cartoon_all_small_clorox.pcd", 3),
+                                               ("table_scene_mug_stereo_textured.pcd", 1)])
+def test_real_scans(name, min_objects):
+    scan = io.load_scan(paths.data_dir() / "real" / name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan)
+    assert seg.segment_label.shape == (480, 640)
+    sizes = np.bincount(seg.object_label[seg.object_label >= 0])
+    assert (sizes > 3000).sum() >= min_objects
+    assert seg.support.mean() > 0.2
+
+
+def test_cli_segment(tmp_path, capsys):
+    scan_file = tmp_path / "s.npz"
+    assert main(["simulate", "--seed", "4", "--objects", "3", "--out", str(scan_file)]) == 0
+    out = tmp_path / "seg.npz"
+    assert main(["segment", str(scan_file), "--out", str(out)]) == 0
+    with np.load(out) as z:
+        assert z["object_label"].shape == (424, 512) and z["object_label"].dtype == np.int32
+        assert z["segment_label"].shape == (424, 512) and z["segment_label"].dtype == np.int32
+        assert z["object_label"].max() == 2
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, points=np.full((4, 4, 3), np.nan, np.float32))
+    assert main(["segment", str(bad), "--out", str(tmp_path / "x.npz")]) == 2
+    assert "no valid" in capsys.readouterr().err
+
+
+def test_scoring_on_perfect_and_merged_labels(scene_and_seg):
+    scan, _ = scene_and_seg
+    sid, oid = scan.labels["surface_id"], scan.labels["object_id"]
+    perfect = ev.score_surfaces(sid, oid, sid)
+    assert perfect.found.all() and not perfect.over.any() and not perfect.under.any()
+    merged = ev.score_surfaces(sid, oid, oid)         # every object one segment
+    multi = merged.groupby("object_id").size() > 1
+    assert merged[merged.object_id.isin(multi[multi].index)].under.any()

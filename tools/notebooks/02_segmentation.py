@@ -1,0 +1,172 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; "" = build/results
+n_test_scenes = 30       # scored scenes (the paper-sized test set: 30 scenes of 10 objects)
+n_tune_scenes = 10       # training scenes for the threshold sweeps (never test scenes)
+sweep_t_d = [0.008, 0.01, 0.015, 0.02, 0.03]
+sweep_t_n = [15, 20, 25, 30, 35, 40, 45]
+sweep_merge_ratio = [0.2, 0.4, 0.6, 0.8, 0.95]
+sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
+
+# %% [markdown]
+# # 2. Segmentation: desk, objects, surfaces (Figure 5)
+#
+# Everything downstream eats segments: the network classifies one surface segment at a
+# time, so a surface cut in two or glued to its neighbour is a likely misclassification.
+# The paper (Sec. 3.2) segments in two steps; before them the desk has to go and the
+# objects have to be told apart.
+#
+# | stage | what we do | module function |
+# |---|---|---|
+# | support plane | Open3D RANSAC plane fit on a subsample; points within 8 mm, and behind it, are support | `segmentation.fit_support_plane` |
+# | normals | organized clouds: average the 3 × 3 window of object pixels, cross product of the row and column differences (the idea of PCL's integral-image normals); unorganized clouds: Open3D's k-d-tree estimator | `segmentation.grid_normals`, `knn_normals` |
+# | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm | `segmentation.segment` |
+# | step 1 | region growing with the paper's Eq. 1 | `segmentation.region_growing` |
+# | step 2 | merge neighbours whose boundary normals agree | `segmentation.merge_segments` |
+#
+# **Step 1** grows a segment from the smoothest free point. A neighbour $j$ of the current
+# point $h$ joins when $\|p_h - p_j\| < t_d$ and its normal is close to the segment's
+# running mean normal $n_h$. The paper prints the second test as $n_h \cdot n_j < t_n$;
+# read literally this would join points whose normals *disagree*. We implement the
+# evident intent, an angle below a threshold: $n_h \cdot n_j > \cos t_n$.
+#
+# Because the test is against the segment's *mean* normal, a curved surface (a cylinder's
+# side, a sphere) is cut into patches once the mean drifts too far from the newest
+# normals — the paper's Figure 5(a).
+#
+# **Step 2** looks at every pair of adjacent step-1 segments, counts the neighbouring
+# point pairs along their common boundary and how many of them have normals within
+# `boundary_angle` of each other, and merges the two segments when that share reaches
+# `merge_ratio` (the paper's ratio of similar-normal boundary points to boundary points).
+# Patches of one smooth surface meet along smooth boundaries and merge; a box's faces meet
+# at a crease and stay apart. Merges are transitive, so a side cut into strips becomes one
+# segment. Finally, segments under 60 points (rims where normals are blurred, specks of
+# noise) are handed to the neighbouring large segments — our addition, not the paper's.
+#
+# The paper gives no threshold values. Ours were chosen on training scenes (seeds 100–109)
+# and checked on seeds 110–129; the sweeps below show how the scores move around them.
+
+# %%
+import dataclasses
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from IPython.display import display
+from scipy.spatial.transform import Rotation
+
+from repro import evaluation, io, paths, plots
+from repro.dataset import load_or_simulate, test_seeds, train_seeds
+from repro.primitives import ObjectPrimitive
+from repro.scene import Renderer, SceneConfig, render_scan, single_object
+from repro.segmentation import SegmentationConfig, SegmentationWarning, segment
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+warnings.simplefilter("ignore", SegmentationWarning)   # the notes stay in seg.warnings
+cfg = SegmentationConfig()
+print(cfg)
+
+# %% [markdown]
+# ## Figure 5: step 1 and step 2 on a hexahedron, a cylinder and a sphere
+#
+# Noisy simulated Kinect V2 scans of one object each (the cylinder lies on its side so
+# that its curved surface faces the sensor).
+
+# %%
+lying = Rotation.from_euler("y", 90, degrees=True).as_matrix()
+turned = Rotation.from_euler("z", 25, degrees=True).as_matrix()
+specs = [single_object(ObjectPrimitive.HEXAHEDRON, (0.20, 0.15, 0.12), turned),
+         single_object(ObjectPrimitive.CYLINDER, (0.14, 0.14, 0.22), lying),
+         single_object(ObjectPrimitive.SPHERE, (0.16, 0.16, 0.16))]
+with Renderer() as r:
+    singles = [render_scan(s, SceneConfig(), np.random.default_rng(5), r) for s in specs]
+segs = [segment(s, cfg) for s in singles]
+fig = plots.figure5(singles, segs)
+fig.savefig(out / "fig5_segmentation.png", dpi=110)
+
+# %% [markdown]
+# As in the paper: step 1 cuts the cylinder's side and the sphere into patches and
+# leaves the box's three faces whole; step 2 joins the patches and keeps the faces apart.
+#
+# ## Scores on the test scenes
+#
+# For every visible true surface of at least 100 pixels: its best segment (most of its
+# pixels), the share of the surface in that segment (*coverage*) and the share of that
+# segment on the surface (*purity*). A surface is **found** when coverage and purity both
+# reach 80 %, **over-segmented** when it is split (coverage below 80 % and at least two
+# segments holding 10 % or more), **under-segmented** when its best segment is mostly
+# something else (purity below 80 %). An object is **separated** when one found object
+# holds at least 90 % of its assigned pixels and is at least 90 % pure. The bottom 8 mm
+# of every object is lost to the support band; `object_pixels_assigned` measures that.
+
+# %%
+test_scans = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig()))
+summary, surfaces = evaluation.evaluate_segmentation(test_scans, cfg, progress=True)
+table = pd.DataFrame({
+    "measure": ["visible surfaces (>= 100 px)", "found as one segment", "over-segmented", "under-segmented",
+                "segments", "pixel-weighted purity", "objects", "objects separated", "object pixels assigned"],
+    "step 1": [summary["step1_surfaces"], summary["step1_found"], summary["step1_over_segmented"],
+               summary["step1_under_segmented"], summary["step1_segments"], summary["step1_pixel_weighted_purity"],
+               summary["step1_objects"], summary["step1_objects_separated"], summary["step1_object_pixels_assigned"]],
+    "step 2": [summary["surfaces"], summary["found"], summary["over_segmented"], summary["under_segmented"],
+               summary["segments"], summary["pixel_weighted_purity"], summary["objects"],
+               summary["objects_separated"], summary["object_pixels_assigned"]],
+    "target": ["", ">= 0.95", "", "", "", "", "", ">= 0.98", ""],
+})
+display(table.round(3))
+table.to_csv(out / "segmentation_scores.csv", index=False)
+by_class = surfaces.groupby("surface_primitive").agg(surfaces=("found", "size"), found=("found", "mean"),
+                                                      over=("over", "mean"), under=("under", "mean"))
+display(by_class.round(3))
+by_size = surfaces.groupby(pd.cut(surfaces.pixels, [100, 300, 1000, 3000, 1e6]), observed=True).found.agg(["size", "mean"])
+display(by_size.rename(columns={"size": "surfaces", "mean": "found"}).round(3))
+
+# %% [markdown]
+# The misses are almost all small faces of boxes, seen nearly edge-on: a few pixels wide,
+# their normals blur into the neighbouring face (the 3 × 3 averaging spans the whole
+# width), so step 1 never gives them a segment of their own, or their few points fall under
+# the fragment size and join the neighbour. Larger surfaces are found almost always.
+#
+# ## How the scores move with the thresholds
+#
+# One threshold at a time around our choice (dotted line), on training scenes only.
+
+# %%
+tune_scans = list(load_or_simulate(train_seeds(n_tune_scenes, start=100), SceneConfig()))
+sweeps = {name: evaluation.segmentation_sweep(tune_scans, name, values, cfg)
+          for name, values in (("t_d", sweep_t_d), ("t_n", sweep_t_n), ("merge_ratio", sweep_merge_ratio),
+                               ("boundary_angle", sweep_boundary_angle))}
+fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps})
+fig.savefig(out / "segmentation_sweeps.png", dpi=110)
+pd.concat(sweeps.values()).to_csv(out / "segmentation_sweeps.csv", index=False)
+
+# %% [markdown]
+# Small $t_d$ breaks surfaces at depth noise; small $t_n$ cuts them into many step-1
+# patches, which step 2 then has to mend; a large $t_n$ lets a face swallow its
+# neighbour. The boundary angle is the sharpest control: below 10° the noisy normals of
+# one surface disagree across its own patch borders and nothing merges, above 25° box
+# faces start to merge through their blurred creases. The merge ratio matters little in
+# between.
+#
+# ## Real scans it has never seen
+#
+# The two Point Cloud Library scans (a Kinect-class sensor on a floor, a stereo camera
+# on a table). Nothing was tuned on them.
+
+# %%
+for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textured.pcd"):
+    real = io.load_scan(paths.data_dir() / "real" / name)
+    seg = segment(real, cfg)
+    print(f"{name}: {seg.n_objects} objects, support normal {np.round(seg.plane[:3], 3)}, notes: {seg.warnings}")
+    fig = plots.segmentation_overlay(real, seg)
+
+# %% [markdown]
+# On the floor scan the milk carton, the Clorox jug and the detergent bottle come out as
+# separate objects with their main faces as segments; small clusters along the top border
+# (furniture at the edge of the view) are objects too, as nothing tells them apart from
+# desk objects. On the stereo scan the mug separates from the table; the handle is a
+# segment of its own. Stereo depth is much noisier than a Kinect's, which shows as ragged
+# segment borders.
