@@ -77,7 +77,7 @@ print(cfg)
 
 # %%
 lying = Rotation.from_euler("y", 90, degrees=True).as_matrix()
-turned = Rotation.from_euler("z", 25, degrees=True).as_matrix()
+turned = Rotation.from_euler("z", -5, degrees=True).as_matrix()
 specs = [single_object(ObjectPrimitive.HEXAHEDRON, (0.20, 0.15, 0.12), turned),
          single_object(ObjectPrimitive.CYLINDER, (0.14, 0.14, 0.22), lying),
          single_object(ObjectPrimitive.SPHERE, (0.16, 0.16, 0.16))]
