@@ -3,5 +3,6 @@ root: intro
 chapters:
   - file: notebooks/01_scans
   - file: notebooks/02_segmentation
+  - file: notebooks/03_network
   - file: notebooks/90_performance
   - file: references

@@ -77,5 +77,38 @@ def bench_segmentation(n: int = 30, seed0: int = 600_000) -> pd.DataFrame:
     ])
 
 
-BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation}
+def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.DataFrame:
+    """Network throughput on random occupancy grids: training samples/s and inference segments/s.
+
+    Targets (issue "3D ShapeNets-style voxel CNN"): inference >= 500 segments/s; the full
+    training profile within 10 minutes (chapter 3 prints its own training time).
+    """
+    import torch
+
+    from . import network
+
+    torch.set_num_threads(2)
+    rng = np.random.default_rng(seed)
+    grids = (rng.random((n_infer, 30, 30, 30)) < 0.05).astype(np.uint8)
+    net = network.ShapeNets3D()
+    rows = []
+    for mode in ("off", "auto"):
+        if mode == "auto" and not network.use_bf16("auto"):
+            continue
+        label = "bfloat16" if mode == "auto" else "float32"
+        network.predict_proba(net, grids[:64], bf16=mode)
+        t = time.perf_counter()
+        network.predict_proba(net, grids, bf16=mode)
+        rows.append({"benchmark": "network", "measure": f"inference, {label} (segments/s)",
+                     "value": round(n_infer / (time.perf_counter() - t)), "target": ">= 500"})
+        labels = rng.integers(0, 4, n_train)
+        cfg = network.TrainConfig(epochs=1, bf16=mode)
+        t = time.perf_counter()
+        network.train(grids[:n_train], labels, cfg, progress=False)
+        rows.append({"benchmark": "network", "measure": f"training, {label} (samples/s)",
+                     "value": round(n_train / (time.perf_counter() - t)), "target": ""})
+    return pd.DataFrame(rows)
+
+
+BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network": bench_network}
 """Name -> benchmark function (``repro bench NAME``)."""

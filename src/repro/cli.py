@@ -1,4 +1,4 @@
-"""The ``repro`` command line: ``repro simulate``, ``repro segment``, ``repro bench``.
+"""The ``repro`` command line: ``simulate``, ``segment``, ``train``, ``approximate``, ``bench``.
 
 Errors in the input (impossible parameters, unreadable files) end with a one-line
 message naming the problem and exit status 2, never a traceback.
@@ -45,6 +45,31 @@ def _segment(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    from .network import TrainConfig
+    from .training import DataConfig, train_or_load
+
+    data = DataConfig(n_train_scenes=args.train_scenes, n_val_scenes=args.val_scenes)
+    net, history, _ = train_or_load(data, TrainConfig(epochs=args.epochs), retrain=args.retrain)
+    last = history.iloc[-1] if len(history) else {}
+    print(f"model ready: validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f}")
+    return 0
+
+
+def _approximate(args) -> int:
+    from . import network
+    from .pipeline import PipelineConfig, approximate_file, default_model, write_json
+
+    net = network.load(args.model) if args.model else default_model()
+    result = approximate_file(Path(args.scan), net, PipelineConfig(fusion=args.fusion))
+    for note in result.segmentation.warnings:
+        print(f"repro approximate: warning: {note}", file=sys.stderr)
+    write_json(result, Path(args.out))
+    kinds = ", ".join(o.primitive.label for o in result.objects) or "none"
+    print(f"wrote {args.out}: {len(result.objects)} objects ({kinds}) in {1e3 * result.timings['total']:.0f} ms")
+    return 0
+
+
 def _bench(args) -> int:
     from . import benchmarks
 
@@ -72,6 +97,20 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
     g.set_defaults(func=_segment)
 
+    t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network")
+    t.add_argument("--train-scenes", type=int, default=300)
+    t.add_argument("--val-scenes", type=int, default=60)
+    t.add_argument("--epochs", type=int, default=10)
+    t.add_argument("--retrain", action="store_true", help="train even when a cached model exists")
+    t.set_defaults(func=_train)
+
+    a = sub.add_parser("approximate", help="object primitives, fitted shapes and grasps of a scan, as JSON")
+    a.add_argument("scan", help="scan file: .npz (repro simulate), .pcd or .ply")
+    a.add_argument("--out", required=True, help="output .json")
+    a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached default model")
+    a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
+    a.set_defaults(func=_approximate)
+
     from .benchmarks import BENCHMARKS
 
     b = sub.add_parser("bench", help="run benchmarks and print their figures")
@@ -84,12 +123,13 @@ def main(argv=None) -> int:
     """Entry point of the ``repro`` console script."""
     from .io import ScanFormatError
     from .scene import SceneError
+    from .fitting import FitError
     from .segmentation import SegmentationError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (SceneError, ScanFormatError, SegmentationError, ValueError, OSError) as e:
+    except (SceneError, ScanFormatError, SegmentationError, FitError, ValueError, OSError) as e:
         print(f"repro {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -184,3 +184,17 @@ def segmentation_sweep(scans, parameter: str, values, base=None) -> pd.DataFrame
         summary, _ = evaluate_segmentation(scans, dataclasses.replace(base, **{parameter: v}))
         rows.append({"parameter": parameter, "value": v, **summary})
     return pd.DataFrame(rows)
+
+
+def confusion_matrix(truth, predicted, n_classes: int) -> np.ndarray:
+    """Counts ``cm[true, predicted]``."""
+    cm = np.zeros((n_classes, n_classes), np.int64)
+    np.add.at(cm, (np.asarray(truth, int), np.asarray(predicted, int)), 1)
+    return cm
+
+
+def per_class_rates(cm: np.ndarray, names) -> dict:
+    """Recall of each class (share of its samples predicted right), keyed ``rate_<name>``."""
+    cm = np.asarray(cm)
+    rec = np.diag(cm) / np.maximum(cm.sum(1), 1)
+    return {f"rate_{n.replace(' ', '_')}": float(r) for n, r in zip(names, rec)}

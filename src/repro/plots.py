@@ -179,3 +179,51 @@ def sweeps(tables: dict, chosen: dict, figsize=(14, 3.6)):
     axes[0, 0].set_ylabel("% of visible surfaces")
     axes[0, 0].legend(fontsize=8)
     return fig
+
+
+def voxel_grids(grids, titles, figsize=(13, 3.6)):
+    """3-D renderings of a few occupancy grids side by side."""
+    fig = plt.figure(figsize=figsize, constrained_layout=True)
+    for i, (g, t) in enumerate(zip(grids, titles)):
+        ax = fig.add_subplot(1, len(grids), i + 1, projection="3d")
+        ax.voxels(np.asarray(g, bool), facecolors="#4c72b0", edgecolor="#1a2a44", linewidth=0.2)
+        ax.set_title(t)
+        ax.set_axis_off()
+        ax.view_init(elev=25, azim=-60)
+    return fig
+
+
+def training_curves(history, figsize=(11, 3.6)):
+    """Loss and accuracy per epoch, training and validation."""
+    fig, axes = plt.subplots(1, 2, figsize=figsize, constrained_layout=True)
+    axes[0].plot(history.epoch, history.loss, "o-", label="training")
+    if "val_loss" in history:
+        axes[0].plot(history.epoch, history.val_loss, "s-", label="validation")
+    axes[0].set_ylabel("cross-entropy")
+    axes[1].plot(history.epoch, 100 * history.accuracy, "o-", label="training")
+    if "val_accuracy" in history:
+        axes[1].plot(history.epoch, 100 * history.val_accuracy, "s-", label="validation")
+    axes[1].set_ylabel("accuracy [%]")
+    for a in axes:
+        a.set_xlabel("epoch")
+        a.grid(alpha=0.3)
+        a.legend()
+    return fig
+
+
+def confusion(cm, names, title="", figsize=(5.2, 4.4)):
+    """Confusion matrix (rows: truth, columns: prediction) with counts and row shares."""
+    cm = np.asarray(cm)
+    share = cm / np.maximum(cm.sum(1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
+    for i in range(cm.shape[0]):
+        for j in range(cm.shape[1]):
+            ax.text(j, i, f"{cm[i, j]}\n{100 * share[i, j]:.0f}%", ha="center", va="center",
+                    color="white" if share[i, j] > 0.6 else "black", fontsize=8)
+    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
+    ax.set_yticks(range(len(names)), names)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("true")
+    ax.set_title(title)
+    return fig

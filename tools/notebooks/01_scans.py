@@ -1,7 +1,7 @@
 # %%
 # Parameters (full profile; papermill overrides them for the smoke profile).
 profile = "full"
-output_dir = ""        # where CSV/PNG results go; "" = build/results
+output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_scenes = 30          # scenes for the statistics (the paper's test set has 30 of 10 objects)
 n_objects = 10         # objects per scene (paper: 10)
 example_seed = 7       # the scene shown below (a training seed, never a test seed)

@@ -1,7 +1,7 @@
 # %%
 # Parameters (full profile; papermill overrides them for the smoke profile).
 profile = "full"
-output_dir = ""          # where CSV/PNG results go; "" = build/results
+output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # scored scenes (the paper-sized test set: 30 scenes of 10 objects)
 n_tune_scenes = 10       # training scenes for the threshold sweeps (never test scenes)
 sweep_t_d = [0.008, 0.01, 0.015, 0.02, 0.03]

@@ -1,7 +1,7 @@
 # %%
 # Parameters (full profile; papermill overrides them for the smoke profile).
 profile = "full"
-output_dir = ""   # where CSV results go; "" = build/results
+output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
 
 # %% [markdown]
@@ -44,6 +44,18 @@ display(scans)
 segmentation = benchmarks.bench_segmentation(n=n_bench)
 display(segmentation)
 
+# %% [markdown]
+# ## Network (chapter 3)
+#
+# Inference and training throughput of the 3D ShapeNets-style network on 30³ grids, in
+# float32 and (where the CPU supports it natively) bfloat16. Target: at least 500
+# segments per second for inference; training of the full profile within 10 minutes
+# (chapter 3 reports the seconds per epoch of the real run).
+
 # %%
-table = pd.concat([scans, segmentation], ignore_index=True)
+net_bench = benchmarks.bench_network()
+display(net_bench)
+
+# %%
+table = pd.concat([scans, segmentation, net_bench], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

@@ -1,0 +1,286 @@
+"""Size and pose of the chosen object primitive from its points and the support plane.
+
+A single view shows one side of an object. The support plane closes the unseen side:
+every object rests on it, so a box reaches down to it, a cylinder stands on it or lies
+on it, a sphere touches it. All fits work in a *support frame*: ``up`` is the plane's
+normal (towards the camera's side), heights are measured from the plane.
+
+* **Hexahedron**: the points projected onto the plane give the footprint as the
+  minimum-area rectangle of their convex hull (edges from the 1st to 99th percentile, to
+  shrug off noise); the height is the 99th percentile of the point heights.
+* **Cylinder**: two hypotheses, standing (axis = up) and lying (axis in the plane, found
+  as the in-plane direction the side's normals are perpendicular to); each is fitted by
+  linear (algebraic) least squares with its circle standing on or touching the plane,
+  and the one with the smaller residual wins.
+* **Sphere**: algebraic least squares for centre and radius with the sphere touching the
+  plane (centre height = radius).
+
+The algebraic fits are refitted once or twice without points more than three robust
+standard deviations off (noise specks, pixels of the desk at the object's foot).
+
+Frames and units: camera frame, metres.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .primitives import ObjectPrimitive
+
+
+class FitError(ValueError):
+    """Too few points (or a degenerate point set) to fit a primitive."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Fit:
+    """A fitted primitive in the camera frame.
+
+    ``rotation`` columns are the primitive's own axes (a box's edges; a cylinder's axis is
+    the third column; a sphere's frame is the support frame); ``extents`` are full
+    lengths along them (cylinder: diameter, diameter, length; sphere: the diameter three
+    times). ``residual`` is the RMS distance of the points from the fitted surface.
+    """
+
+    primitive: ObjectPrimitive
+    center: np.ndarray
+    rotation: np.ndarray
+    extents: np.ndarray
+    residual: float
+    detail: dict = dataclasses.field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly form (the ``fit`` object of ``repro approximate``)."""
+        d = {"type": ObjectPrimitive(self.primitive).label, "center": [float(x) for x in self.center],
+             "rotation": np.asarray(self.rotation).round(6).tolist(),
+             "extents": [float(x) for x in self.extents], "residual": float(self.residual)}
+        if self.primitive == ObjectPrimitive.CYLINDER:
+            d.update(axis=[float(x) for x in self.rotation[:, 2]], radius=float(self.extents[0] / 2),
+                     length=float(self.extents[2]), pose=self.detail.get("pose", ""))
+        elif self.primitive == ObjectPrimitive.SPHERE:
+            d.update(radius=float(self.extents[0] / 2))
+        return d
+
+    def corners(self) -> np.ndarray:
+        """The 8 corners of the fitted shape's bounding box (camera frame)."""
+        s = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+        return (s * self.extents / 2) @ self.rotation.T + self.center
+
+
+def support_frame(plane: np.ndarray):
+    """Orthonormal ``(e1, e2, up)`` of a plane ``(n, c)`` (rows), ``up`` = its unit normal."""
+    up = np.asarray(plane[:3], float)
+    up = up / np.linalg.norm(up)
+    helper = np.array([1.0, 0, 0]) if abs(up[0]) < 0.9 else np.array([0, 1.0, 0])
+    e1 = np.cross(up, helper)
+    e1 /= np.linalg.norm(e1)
+    return np.stack([e1, np.cross(up, e1), up])
+
+
+def _to_support(points, plane):
+    F = support_frame(plane)
+    q = np.asarray(points, float) @ F.T
+    q[:, 2] += plane[3] / np.linalg.norm(plane[:3])       # height above the plane
+    return F, q
+
+
+def _from_support(F, plane, q):
+    q = np.array(q, float)
+    q[..., 2] -= plane[3] / np.linalg.norm(plane[:3])
+    return q @ F
+
+
+def _min_area_rect(xy: np.ndarray, lo: float = 1.0, hi: float = 99.0):
+    """Minimum-area rectangle: ``(centre 2-vector, axis angle, (length, width))`` with percentile edges."""
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+    except QhullError as e:
+        raise FitError(f"degenerate footprint ({len(xy)} points on a line?)") from e
+    edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+    angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
+    best = None
+    for a in angles:
+        R = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
+        r = hull @ R.T
+        area = np.prod(r.max(0) - r.min(0))
+        if best is None or area < best[0]:
+            best = (area, a)
+    a = best[1]
+    R = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
+    r = xy @ R.T
+    p_lo, p_hi = np.percentile(r, lo, axis=0), np.percentile(r, hi, axis=0)
+    centre = R.T @ ((p_lo + p_hi) / 2)
+    return centre, a, p_hi - p_lo
+
+
+def fit_hexahedron(points: np.ndarray, plane: np.ndarray) -> Fit:
+    """Box resting on ``plane``: footprint rectangle from the projected points, height from the top."""
+    F, q = _to_support(points, plane)
+    centre, a, (l1, l2) = _min_area_rect(q[:, :2])
+    h = float(np.percentile(q[:, 2], 99))
+    if h <= 0:
+        raise FitError("the points lie below the support plane")
+    u = np.array([math.cos(a), math.sin(a), 0.0])
+    v = np.array([-math.sin(a), math.cos(a), 0.0])
+    c = _from_support(F, plane, [centre[0], centre[1], h / 2])
+    R = np.stack([u @ F, v @ F, F[2]], axis=1)
+    ext = np.array([l1, l2, h])
+    # residual: distance to the nearest visible face (top or sides)
+    local = (np.asarray(points, float) - c) @ R
+    d = np.min(np.abs(np.abs(local) - ext / 2), axis=1)
+    return Fit(ObjectPrimitive.HEXAHEDRON, c, R, ext, float(np.sqrt(np.mean(d ** 2))))
+
+
+def _linear_fit(A, b, residual, rounds: int = 2):
+    """Least squares ``A x = b``, refitted without points whose ``residual(x)`` exceeds 3 robust sigmas."""
+    keep = np.ones(len(b), bool)
+    x = np.linalg.lstsq(A, b, rcond=None)[0]
+    for _ in range(rounds):
+        r = residual(x)
+        sigma = 1.4826 * np.median(np.abs(r)) + 1e-6
+        new = np.abs(r) < 3 * sigma
+        if new.sum() < A.shape[1] + 2 or (new == keep).all():
+            break
+        keep = new
+        x = np.linalg.lstsq(A[keep], b[keep], rcond=None)[0]
+    return x, float(np.sqrt(np.mean(residual(x) ** 2)))
+
+
+def _fit_sphere_q(q):
+    """Sphere touching h = 0 (centre height = radius), algebraically: |p|^2 = 2 x x0 + 2 y y0 + 2 h r - (x0^2 + y0^2)."""
+    A = np.c_[2 * q[:, 0], 2 * q[:, 1], 2 * q[:, 2], -np.ones(len(q))]
+    b = (q ** 2).sum(1)
+
+    def res(x):
+        return np.sqrt((q[:, 0] - x[0]) ** 2 + (q[:, 1] - x[1]) ** 2 + (q[:, 2] - x[2]) ** 2) - x[2]
+
+    x, rms = _linear_fit(A, b, res)
+    return x[:3], rms
+
+
+def fit_sphere(points: np.ndarray, plane: np.ndarray) -> Fit:
+    """Sphere touching ``plane``: centre height equals the radius."""
+    F, q = _to_support(points, plane)
+    (x0, y0, r), rms = _fit_sphere_q(q)
+    if not r > 0:
+        raise FitError("sphere fit gave a non-positive radius")
+    c = _from_support(F, plane, [x0, y0, r])
+    return Fit(ObjectPrimitive.SPHERE, c, F.T.copy(), np.full(3, 2 * r), rms)
+
+
+def _circle_resting(s, h):
+    """Circle in the (s, h) plane touching h = 0, algebraically: ``(s0, r), rms``."""
+    A = np.c_[2 * s, 2 * h, -np.ones(len(s))]
+    b = s * s + h * h
+
+    def res(x):
+        return np.sqrt((s - x[0]) ** 2 + (h - x[1]) ** 2) - x[1]
+
+    x, rms = _linear_fit(A, b, res)
+    return x[:2], rms
+
+
+def _circle(xy):
+    """Circle through 2-D points (Kasa's algebraic fit): ``(x0, y0, r), rms``."""
+    A = np.c_[2 * xy, np.ones(len(xy))]
+    b = (xy ** 2).sum(1)
+
+    def res(x):
+        return np.hypot(xy[:, 0] - x[0], xy[:, 1] - x[1]) - np.sqrt(max(x[2] + x[0] ** 2 + x[1] ** 2, 0))
+
+    x, rms = _linear_fit(A, b, res)
+    return np.array([x[0], x[1], np.sqrt(max(x[2] + x[0] ** 2 + x[1] ** 2, 0))]), rms
+
+
+def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | None = None) -> Fit:
+    """Cylinder standing or lying on ``plane`` (the better-fitting of the two)."""
+    P = np.asarray(points, float)
+    F, q = _to_support(P, plane)
+    nq = None if normals is None else np.asarray(normals, float) @ F.T
+    top_h = float(np.percentile(q[:, 2], 99))
+    candidates = []
+    # Standing: axis = up. Side points have horizontal normals.
+    side = np.ones(len(q), bool) if nq is None else np.abs(nq[:, 2]) < 0.6
+    top = ~side
+    if side.sum() >= 20:
+        (x0, y0, r), _ = _circle(q[side, :2])
+    else:                                                    # only the top disk seen
+        x0, y0 = np.median(q[:, :2], axis=0)
+        r = float(np.percentile(np.hypot(q[:, 0] - x0, q[:, 1] - y0), 99))
+    rho = np.hypot(q[:, 0] - x0, q[:, 1] - y0)
+    d = np.where(top, np.abs(q[:, 2] - top_h), np.abs(rho - r))
+    if r > 0:
+        candidates.append((float(np.sqrt(np.mean(d ** 2))), "standing",
+                           (np.array([x0, y0, top_h / 2]), np.array([0, 0, 1.0]), r, top_h)))
+    # Lying: axis in the plane, perpendicular to the side normals' horizontal part.
+    if nq is not None:
+        hn = nq[:, :2][np.abs(nq[:, 2]) < 0.95]
+        if len(hn) >= 10:
+            w, v = np.linalg.eigh(hn.T @ hn)
+            axis2 = v[:, 0]
+        else:
+            axis2 = np.array([1.0, 0.0])
+    else:
+        w, v = np.linalg.eigh(np.cov(q[:, :2].T))
+        axis2 = v[:, 1]
+    across = np.array([-axis2[1], axis2[0]])
+    t = q[:, :2] @ axis2
+    s = q[:, :2] @ across
+    cap = np.zeros(len(q), bool) if nq is None else np.abs(nq[:, :2] @ axis2) > 0.8
+    if (~cap).sum() >= 20:
+        (s0, r_l), _ = _circle_resting(s[~cap], q[~cap, 2])
+        t_lo, t_hi = np.percentile(t, 1), np.percentile(t, 99)
+        rad = np.hypot(s - s0, q[:, 2] - r_l)
+        d = np.where(cap, np.minimum(np.abs(t - t_lo), np.abs(t - t_hi)), np.abs(rad - r_l))
+        if r_l > 0:
+            centre2 = axis2 * (t_lo + t_hi) / 2 + across * s0
+            candidates.append((float(np.sqrt(np.mean(d ** 2))), "lying",
+                               (np.array([centre2[0], centre2[1], r_l]), np.array([axis2[0], axis2[1], 0.0]),
+                                r_l, t_hi - t_lo)))
+    if not candidates:
+        raise FitError("no cylinder hypothesis could be fitted")
+    rms, pose, (c_q, a_q, r, length) = min(candidates, key=lambda x: x[0])
+    axis = a_q @ F
+    c = _from_support(F, plane, c_q)
+    x = np.cross(axis, F[2]) if pose == "lying" else F[0]
+    x = x / np.linalg.norm(x)
+    R = np.stack([x, np.cross(axis, x), axis], axis=1)
+    return Fit(ObjectPrimitive.CYLINDER, c, R, np.array([2 * r, 2 * r, length]), rms,
+               {"pose": pose, "residuals": {p: float(e) for e, p, _ in candidates}})
+
+
+MAX_FIT_POINTS = 1500
+"""Least-squares fits use at most this many points (an even subsample): enough for millimetres."""
+
+
+def fit_primitive(primitive, points: np.ndarray, plane: np.ndarray, normals: np.ndarray | None = None) -> Fit:
+    """Fit ``primitive`` to an object's points (N x 3, camera frame) resting on ``plane``.
+
+    Raises
+    ------
+    FitError
+        Fewer than 10 finite points or a degenerate set.
+    """
+    P = np.asarray(points, float)
+    ok = np.all(np.isfinite(P), axis=1)
+    if normals is not None:
+        normals = np.asarray(normals, float)
+        ok &= np.all(np.isfinite(normals), axis=1)
+        normals = normals[ok]
+    P = P[ok]
+    if len(P) < 10:
+        raise FitError(f"need at least 10 points to fit a primitive, got {len(P)}")
+    if len(P) > MAX_FIT_POINTS:
+        take = np.linspace(0, len(P) - 1, MAX_FIT_POINTS).astype(int)
+        P = P[take]
+        normals = normals[take] if normals is not None else None
+    prim = ObjectPrimitive(primitive)
+    if prim == ObjectPrimitive.HEXAHEDRON:
+        return fit_hexahedron(P, plane)
+    if prim == ObjectPrimitive.SPHERE:
+        return fit_sphere(P, plane)
+    return fit_cylinder(P, plane, normals)

@@ -1,0 +1,247 @@
+"""The 3D-DNN: a 3D ShapeNets-style voxel CNN that scores four surface primitives.
+
+Layers follow 3D ShapeNets (Wu et al. 2015), as the paper uses it (Sec. 3.3): three 3D
+convolutions (48 filters 6^3 stride 2, 160 filters 5^3 stride 2, 512 filters 4^3 stride 1)
+and two fully connected layers (1200, then one unit per class). Wu et al. pre-trained
+theirs as a convolutional deep belief network and fine-tuned it; we train the same
+layers discriminatively from scratch with cross-entropy, ReLU activations and dropout
+(modern practice; the book says so).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io as _io
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from .primitives import SurfacePrimitive
+
+
+class ShapeNets3D(nn.Module):
+    """3D ShapeNets layers: input ``B x 1 x n x n x n`` occupancy, output ``B x n_classes`` logits.
+
+    Examples
+    --------
+    >>> net = ShapeNets3D()
+    >>> net(torch.zeros(2, 1, 30, 30, 30)).shape
+    torch.Size([2, 4])
+    """
+
+    def __init__(self, n_classes: int = 4, n: int = 30, dropout: float = 0.5) -> None:
+        super().__init__()
+        self.n, self.n_classes = n, n_classes
+        self.features = nn.Sequential(
+            nn.Conv3d(1, 48, kernel_size=6, stride=2), nn.ReLU(inplace=True),
+            nn.Conv3d(48, 160, kernel_size=5, stride=2), nn.ReLU(inplace=True),
+            nn.Conv3d(160, 512, kernel_size=4, stride=1), nn.ReLU(inplace=True),
+        )
+        with torch.no_grad():
+            flat = self.features(torch.zeros(1, 1, n, n, n)).numel()
+        self.classifier = nn.Sequential(
+            nn.Flatten(), nn.Dropout(dropout), nn.Linear(flat, 1200), nn.ReLU(inplace=True),
+            nn.Dropout(dropout), nn.Linear(1200, n_classes),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Logits of a batch of voxel grids."""
+        return self.classifier(self.features(x))
+
+
+def architecture_table(net: ShapeNets3D):
+    """Layer, output shape and parameter count of every layer with weights (a pandas DataFrame)."""
+    import pandas as pd
+
+    rows = []
+    x = torch.zeros(1, 1, net.n, net.n, net.n)
+    rows.append({"layer": "input (occupancy)", "output shape": "x".join(map(str, x.shape[1:])), "parameters": 0})
+    for module in list(net.features) + list(net.classifier):
+        x = module(x)
+        if isinstance(module, (nn.Conv3d, nn.Linear)):
+            if isinstance(module, nn.Conv3d):
+                name = f"conv {module.out_channels} filters {module.kernel_size[0]}^3 stride {module.stride[0]}"
+            else:
+                name = f"fully connected {module.out_features}"
+            rows.append({"layer": name, "output shape": "x".join(map(str, x.shape[1:])),
+                         "parameters": sum(p.numel() for p in module.parameters())})
+    df = pd.DataFrame(rows)
+    return pd.concat([df, pd.DataFrame([{"layer": "total", "output shape": "",
+                                         "parameters": int(df.parameters.sum())}])], ignore_index=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """Training settings (our choices; the paper gives none)."""
+
+    epochs: int = 10
+    batch_size: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    dropout: float = 0.5
+    balance_classes: bool = True
+    augment_flips: bool = True
+    bf16: str = "auto"          # "auto": bfloat16 autocast where the CPU has native support
+    seed: int = 0
+    threads: int = 2
+
+    def __post_init__(self) -> None:
+        if self.epochs < 1 or self.batch_size < 1 or not self.lr > 0:
+            raise ValueError("epochs and batch_size must be >= 1 and lr > 0")
+        if self.bf16 not in ("auto", "on", "off"):
+            raise ValueError(f"bf16 must be 'auto', 'on' or 'off', got {self.bf16!r}")
+
+
+def use_bf16(setting: str = "auto") -> bool:
+    """Whether to autocast to bfloat16 (native AVX-512 BF16 or AMX on this CPU, unless forced)."""
+    if setting != "auto":
+        return setting == "on"
+    cpu = torch.cpu
+    return bool(getattr(cpu, "_is_avx512_bf16_supported", lambda: False)()
+                or getattr(cpu, "_is_amx_tile_supported", lambda: False)())
+
+
+def _batches(n: int, size: int, rng: np.random.Generator | None):
+    order = rng.permutation(n) if rng is not None else np.arange(n)
+    for i in range(0, n, size):
+        yield order[i:i + size]
+
+
+def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(), val=None,
+          progress: bool = True):
+    """Train a :class:`ShapeNets3D` on voxel grids.
+
+    Parameters
+    ----------
+    grids : (S, n, n, n) uint8 occupancy.
+    labels : (S,) int class (0..3, :class:`~repro.primitives.SurfacePrimitive`).
+    val : optional ``(grids, labels)`` scored after every epoch.
+
+    Returns
+    -------
+    net : ShapeNets3D (in eval mode)
+    history : list of dict, one per epoch (loss, accuracy, val_loss, val_accuracy, seconds)
+    """
+    from tqdm import tqdm
+
+    grids = np.asarray(grids)
+    labels = np.asarray(labels, np.int64)
+    if len(grids) == 0 or len(grids) != len(labels):
+        raise ValueError(f"need as many labels as grids (and at least one), got {len(grids)} and {len(labels)}")
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    rng = np.random.default_rng(cfg.seed)
+    net = ShapeNets3D(n=grids.shape[1], dropout=cfg.dropout)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    steps = cfg.epochs * math.ceil(len(grids) / cfg.batch_size)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=steps)
+    counts = np.bincount(labels, minlength=4).astype(float)
+    weight = torch.tensor(np.where(counts > 0, counts.sum() / (4 * np.maximum(counts, 1)), 0.0), dtype=torch.float32) \
+        if cfg.balance_classes else None
+    bf16 = use_bf16(cfg.bf16)
+    history = []
+    bar = tqdm(total=steps, desc="training", disable=not progress, mininterval=20.0)
+    for epoch in range(cfg.epochs):
+        net.train()
+        t0 = time.perf_counter()
+        tot, correct, loss_sum = 0, 0, 0.0
+        for idx in _batches(len(grids), cfg.batch_size, rng):
+            x = torch.from_numpy(grids[idx]).float().unsqueeze(1)
+            if cfg.augment_flips:      # the canonical frame fixes axes up to these mirror images
+                flip = rng.random(2) < 0.5
+                dims = [d for d, f in zip((2, 3), flip) if f]
+                if dims:
+                    x = torch.flip(x, dims)
+            y = torch.from_numpy(labels[idx])
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                logits = net(x)
+            loss = nn.functional.cross_entropy(logits.float(), y, weight=weight)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            loss_sum += loss.item() * len(idx)
+            correct += int((logits.argmax(1) == y).sum())
+            tot += len(idx)
+            bar.update(1)
+        row = {"epoch": epoch + 1, "loss": loss_sum / tot, "accuracy": correct / tot,
+               "seconds": time.perf_counter() - t0}
+        if val is not None and len(val[0]):
+            p = predict_proba(net, val[0], bf16=cfg.bf16)
+            yv = np.asarray(val[1])
+            row["val_loss"] = float(-np.mean(np.log(np.clip(p[np.arange(len(yv)), yv], 1e-9, 1))))
+            row["val_accuracy"] = float((p.argmax(1) == yv).mean())
+        history.append(row)
+    bar.close()
+    net.eval()
+    return net, history
+
+
+@torch.no_grad()
+def predict_proba(net: ShapeNets3D, grids: np.ndarray, batch_size: int = 256, bf16: str = "auto") -> np.ndarray:
+    """Softmax likelihoods ``(S, 4)`` of the four surface primitives for each voxel grid."""
+    net.eval()
+    grids = np.asarray(grids)
+    if len(grids) == 0:
+        return np.zeros((0, net.n_classes))
+    out = []
+    use = use_bf16(bf16)
+    for i in range(0, len(grids), batch_size):
+        x = torch.from_numpy(grids[i:i + batch_size]).float().unsqueeze(1)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=use):
+            logits = net(x)
+        out.append(torch.softmax(logits.float(), dim=1).numpy())
+    return np.concatenate(out).astype(np.float64)
+
+
+def save(net: ShapeNets3D, path, meta: dict | None = None) -> Path:
+    """Save weights (and ``meta``) atomically to ``path`` (a ``.pt`` file)."""
+    from .io import _atomic_write
+
+    path = Path(path)
+    payload = {"state_dict": net.state_dict(), "n": net.n, "n_classes": net.n_classes, "meta": meta or {}}
+
+    def write(tmp):
+        torch.save(payload, tmp)
+
+    _atomic_write(path, write)
+    return path
+
+
+def load(path) -> ShapeNets3D:
+    """Load a network written by :func:`save` (in eval mode)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such model file")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+        net = ShapeNets3D(n_classes=payload["n_classes"], n=payload["n"])
+        net.load_state_dict(payload["state_dict"])
+    except Exception as e:
+        raise ValueError(f"{path}: not a model saved by repro.network.save ({type(e).__name__}: {e})") from e
+    net.meta = payload.get("meta", {})
+    net.eval()
+    return net
+
+
+def segment_likelihoods(net: ShapeNets3D, points: np.ndarray, segment_label: np.ndarray, vox_cfg=None,
+                        min_points: int = 30, bf16: str = "auto"):
+    """Surface-primitive likelihoods of every segment of a scan with at least ``min_points`` points.
+
+    Returns
+    -------
+    ids : (S,) segment labels.
+    proba : (S, 4) softmax likelihoods, columns in :class:`~repro.primitives.SurfacePrimitive` order.
+    """
+    from .voxel import VoxelConfig, voxelize_segments
+
+    ids, grids = voxelize_segments(points, segment_label, vox_cfg or VoxelConfig(n=net.n), min_points)
+    return ids, predict_proba(net, grids, bf16=bf16)
+
+
+CLASS_NAMES = [s.label for s in SurfacePrimitive]
+"""Class index -> surface-primitive name."""

@@ -1,0 +1,167 @@
+"""From a scan to object primitives, fitted shapes and grasps: ``approximate(scan)``.
+
+Stages (each its own module): :mod:`~repro.segmentation` -> :mod:`~repro.voxel` and
+:mod:`~repro.network` (surface likelihoods) -> :mod:`~repro.fusion` (object primitive) ->
+:mod:`~repro.fitting` (size and pose) -> :mod:`~repro.grasp` (the paper's rules).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from . import fusion, grasp, network
+from .fitting import Fit, FitError, fit_primitive
+from .io import Scan, _atomic_write, load_scan
+from .primitives import ObjectPrimitive, SurfacePrimitive
+from .segmentation import SegmentationConfig, SegmentationWarning, segment
+from .voxel import VoxelConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class PipelineConfig:
+    """Settings of every stage (defaults: the values chosen in chapters 2 to 5)."""
+
+    segmentation: SegmentationConfig = SegmentationConfig()
+    voxel: VoxelConfig = VoxelConfig()
+    min_segment_points: int = 30
+    fusion: str = "weighted_sum"
+    grasp: grasp.GraspConfig = grasp.GraspConfig()
+
+    def __post_init__(self) -> None:
+        if self.fusion not in fusion.METHODS:
+            raise ValueError(f"unknown fusion method {self.fusion!r}; expected one of {fusion.METHODS}")
+
+
+@dataclasses.dataclass(eq=False)
+class ObjectEstimate:
+    """What the method says about one object."""
+
+    object_label: int
+    primitive: ObjectPrimitive
+    surface_scores: np.ndarray
+    likelihoods: dict
+    fit: Fit | None
+    points: int
+    segments: list
+    grasps: list
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        """The JSON layout of ``repro approximate``."""
+        center = self.fit.center if self.fit is not None else np.full(3, np.nan)
+        return {"object_label": int(self.object_label), "primitive": ObjectPrimitive(self.primitive).label,
+                "likelihoods": {k: round(float(v), 6) for k, v in self.likelihoods.items()},
+                "surface_scores": {s.label: round(float(x), 6) for s, x in zip(SurfacePrimitive, self.surface_scores)},
+                "center": [float(x) for x in center], "fit": self.fit.to_dict() if self.fit is not None else None,
+                "points": int(self.points), "segments": self.segments,
+                "grasps": [g.to_dict() for g in self.grasps], "note": self.note}
+
+
+@dataclasses.dataclass(eq=False)
+class Approximation:
+    """Result of :func:`approximate` for one scan."""
+
+    objects: list
+    segmentation: object
+    timings: dict
+
+    def to_dict(self) -> dict:
+        """``{"objects": [...]}`` plus the support plane, timings and warnings."""
+        plane = self.segmentation.plane
+        return {"objects": [o.to_dict() for o in self.objects],
+                "support_plane": None if plane is None else [float(x) for x in plane],
+                "warnings": list(self.segmentation.warnings),
+                "timings_ms": {k: round(1e3 * v, 2) for k, v in self.timings.items()}}
+
+
+def default_model():
+    """The network of chapter 3 (trained and cached by ``repro train`` or notebook 03)."""
+    from .training import train_or_load
+
+    net, _, _ = train_or_load(progress=True)
+    return net
+
+
+def approximate(scan: Scan, net=None, cfg: PipelineConfig = PipelineConfig()) -> Approximation:
+    """Object primitives, fitted shapes and ranked grasps of every object in ``scan``.
+
+    Parameters
+    ----------
+    scan : Scan
+        Organized or unorganized, simulated or real (any support height and tilt).
+    net : ShapeNets3D, optional
+        The surface classifier (default: :func:`default_model`).
+    cfg : PipelineConfig
+
+    Raises
+    ------
+    repro.segmentation.SegmentationError
+        No valid point or no support plane.
+    """
+    net = net if net is not None else default_model()
+    timings: dict = {}
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, cfg.segmentation, timings=timings)
+    t = time.perf_counter()
+    timings["segmentation"] = t - t0
+    pts = scan.points.reshape(-1, 3).astype(np.float64)
+    nrm = seg.normals.reshape(-1, 3)
+    lab = seg.segment_label.ravel()
+    obj = seg.object_label.ravel()
+    ids, proba = network.segment_likelihoods(net, pts, lab, cfg.voxel, cfg.min_segment_points)
+    timings["network"] = time.perf_counter() - t
+    seg_obj = {}
+    counts = np.bincount(lab[lab >= 0]) if (lab >= 0).any() else np.zeros(0, int)
+    for i in ids:
+        seg_obj[int(i)] = int(obj[np.flatnonzero(lab == i)[0]])
+    objects, t_fit, t_grasp = [], 0.0, 0.0
+    for o in range(seg.n_objects):
+        rows = [k for k, i in enumerate(ids) if seg_obj[int(i)] == o]
+        m = obj == o
+        if not rows:
+            continue                       # no segment large enough to classify
+        L, w = proba[rows], counts[ids[rows]]
+        prim, _, scores = fusion.object_primitive(L, w, cfg.fusion)
+        t1 = time.perf_counter()
+        note, fit, gr = "", None, []
+        try:
+            fit = fit_primitive(prim, pts[m], seg.plane, nrm[m])
+        except FitError as e:
+            note = f"fit failed: {e}"
+        t2 = time.perf_counter()
+        if fit is not None:
+            gr = grasp.grasps(fit, seg.plane, pts[m], cfg.grasp)
+        t3 = time.perf_counter()
+        t_fit, t_grasp = t_fit + t2 - t1, t_grasp + t3 - t2
+        segments = [{"segment": int(ids[k]), "points": int(counts[ids[k]]),
+                     "likelihoods": {s.label: round(float(p), 6) for s, p in zip(SurfacePrimitive, proba[k])}}
+                    for k in rows]
+        objects.append(ObjectEstimate(o, prim, scores, fusion.object_likelihoods(L, w), fit, int(m.sum()),
+                                      segments, gr, note))
+    timings["fitting"], timings["grasps"] = t_fit, t_grasp
+    timings["total"] = time.perf_counter() - t0
+    return Approximation(objects, seg, timings)
+
+
+def write_json(result: Approximation, path) -> Path:
+    """Write :meth:`Approximation.to_dict` atomically as JSON."""
+    path = Path(path)
+
+    def write(tmp):
+        Path(tmp).write_text(json.dumps(result.to_dict(), indent=1))
+
+    _atomic_write(path, write)
+    return path
+
+
+def approximate_file(path, net=None, cfg: PipelineConfig = PipelineConfig()) -> Approximation:
+    """:func:`approximate` on a scan file (``.npz``, ``.pcd`` or ``.ply``)."""
+    return approximate(load_scan(path), net, cfg)

@@ -1,0 +1,149 @@
+"""Primitive fitting on exact and noisy scans, and the grasp rules on canonical poses."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from repro.camera import KinectV2Noise
+from repro.fitting import FitError, fit_primitive, support_frame
+from repro.fusion import integrate, object_primitive
+from repro.grasp import GraspConfig, grasps
+from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
+from repro.scene import ObjectSpec, Renderer, SceneConfig, render_scan, single_object
+from repro.segmentation import grid_normals
+
+LYING = Rotation.from_euler("y", 90, degrees=True).as_matrix()
+YAW = Rotation.from_euler("z", 30, degrees=True).as_matrix()
+CASES = [
+    ("flat box", OP.HEXAHEDRON, (0.22, 0.16, 0.06), YAW),
+    ("tall box", OP.HEXAHEDRON, (0.12, 0.10, 0.17), YAW),
+    ("standing cylinder", OP.CYLINDER, (0.12, 0.12, 0.15), None),
+    ("lying cylinder", OP.CYLINDER, (0.12, 0.12, 0.22), YAW @ LYING),
+    ("sphere", OP.SPHERE, (0.14, 0.14, 0.14), None),
+]
+
+
+def observe(prim, extents, R, noisy, seed=0):
+    spec = single_object(prim, extents, R, eye=(0.5, -0.4, 0.8))
+    cfg = SceneConfig(noise=KinectV2Noise(enabled=noisy))
+    with Renderer() as r:
+        scan = render_scan(spec, cfg, np.random.default_rng(seed), r)
+    m = scan.labels["object_id"] == 0
+    # keep what the segmentation keeps: the object above the 8 mm support band
+    plane = np.asarray(scan.meta["desk_plane"])
+    h = scan.points.astype(float) @ plane[:3] + plane[3]
+    m &= h > 0.008
+    normals = grid_normals(scan.points.astype(float), m)
+    return scan.points[m].astype(float), normals[m], plane, spec.objects[0]
+
+
+def size_error(fit, spec):
+    if spec.primitive == OP.HEXAHEDRON:
+        # the boxes here only turn about the vertical: compare footprint edges (either order) and height
+        got = sorted(fit.extents[:2]) + [fit.extents[2]]
+        want = sorted(spec.extents[:2]) + [spec.extents[2]]
+        return np.abs(np.subtract(got, want)).max()
+    return np.abs(fit.extents - spec.extents).max()
+
+
+@pytest.mark.parametrize("noisy, tol", [(False, 0.005), (True, 0.015)])
+@pytest.mark.parametrize("name, prim, extents, R", CASES, ids=[c[0] for c in CASES])
+def test_fitted_size_and_position(name, prim, extents, R, noisy, tol):
+    pts, nrm, plane, spec = observe(prim, extents, R, noisy)
+    fit = fit_primitive(prim, pts, plane, nrm)
+    assert fit.primitive == prim
+    assert size_error(fit, spec) < tol, (fit.extents, spec.extents)
+
+
+def test_fitted_centres_match_truth():
+    for name, prim, extents, R in CASES:
+        spec = single_object(prim, extents, R, eye=(0.5, -0.4, 0.8))
+        pts, nrm, plane, obj = observe(prim, extents, R, noisy=True)
+        fit = fit_primitive(prim, pts, plane, nrm)
+        T_cw = np.linalg.inv(spec.T_world_camera)
+        true_c = T_cw[:3, :3] @ obj.T_world_object[:3, 3] + T_cw[:3, 3]
+        assert np.linalg.norm(fit.center - true_c) < 0.015, name
+
+
+def test_cylinder_pose_is_recognised():
+    for R, pose in ((None, "standing"), (YAW @ LYING, "lying")):
+        pts, nrm, plane, _ = observe(OP.CYLINDER, (0.12, 0.12, 0.2), R, noisy=True)
+        fit = fit_primitive(OP.CYLINDER, pts, plane, nrm)
+        assert fit.detail["pose"] == pose
+        up = support_frame(plane)[2]
+        cos = abs(fit.rotation[:, 2] @ up)
+        assert (cos > 0.99) if pose == "standing" else (cos < 0.1)
+
+
+def _best(prim, extents, R, max_opening=0.16):
+    pts, nrm, plane, _ = observe(prim, extents, R, noisy=False)
+    fit = fit_primitive(prim, pts, plane, nrm)
+    return grasps(fit, plane, pts, GraspConfig(max_opening=max_opening)), support_frame(plane)[2], fit
+
+
+def test_grasp_standing_cylinder_from_the_top():
+    gs, up, fit = _best(OP.CYLINDER, (0.10, 0.10, 0.15), None)
+    top = gs[0]
+    assert top.surface == "top disk" and top.approach @ up < -0.99       # straight down
+    assert abs(top.closing @ up) < 1e-6 and top.width == pytest.approx(0.10, abs=0.005)
+    side = next(g for g in gs if g.surface == "side")
+    assert abs(side.closing @ fit.rotation[:, 2]) < 1e-6                  # perpendicular to the axis
+    assert "perpendicular to the axis" in side.rule
+
+
+def test_grasp_lying_cylinder_closes_across_the_axis():
+    gs, up, fit = _best(OP.CYLINDER, (0.10, 0.10, 0.22), YAW @ LYING)
+    side = next(g for g in gs if g.surface == "side")
+    assert abs(side.closing @ fit.rotation[:, 2]) < 1e-6
+    assert side.width == pytest.approx(0.10, abs=0.006)
+    ends = [g for g in gs if "end disk" in g.surface]
+    assert ends and all("parallel to the desk" in g.rule and abs(g.closing @ up) < 1e-6 for g in ends)
+    assert gs[0].surface == "side"                                         # from above ranks first
+
+
+def test_grasp_flat_box_top_closes_along_the_short_edge():
+    gs, up, fit = _best(OP.HEXAHEDRON, (0.22, 0.12, 0.06), YAW)
+    best = gs[0]
+    assert best.approach @ up < -0.99 and "minimum opening" in best.rule
+    assert best.width == pytest.approx(0.12, abs=0.005)
+    sides = [g for g in gs if abs(g.approach @ up) < 0.1]
+    assert len(sides) == 4 and all("parallel to the desk" in g.rule for g in sides)
+    assert all(abs(g.closing @ up) < 1e-6 for g in sides)
+
+
+def test_grasp_tall_box_side_faces_close_parallel_to_desk():
+    gs, up, fit = _best(OP.HEXAHEDRON, (0.12, 0.09, 0.17), YAW)
+    assert gs[0].approach @ up < -0.99 and gs[0].width == pytest.approx(0.09, abs=0.005)
+    for g in gs[1:]:
+        assert abs(g.closing @ up) < 1e-6
+
+
+def test_grasp_sphere():
+    gs, up, fit = _best(OP.SPHERE, (0.14,) * 3, None)
+    assert len(gs) == 1 and gs[0].surface == "cap"
+    assert gs[0].width == pytest.approx(0.14, abs=0.005)
+    assert np.linalg.norm(gs[0].position - fit.center) == pytest.approx(0.07, abs=0.005)
+
+
+def test_too_wide_is_flagged():
+    gs, _, _ = _best(OP.HEXAHEDRON, (0.24, 0.20, 0.06), YAW, max_opening=0.08)
+    assert not any(g.feasible for g in gs)
+    gs, _, _ = _best(OP.HEXAHEDRON, (0.24, 0.07, 0.06), YAW, max_opening=0.08)
+    assert gs[0].feasible and gs[0].width <= 0.08
+
+
+def test_fit_bad_input():
+    with pytest.raises(FitError, match="at least 10"):
+        fit_primitive(OP.SPHERE, np.full((50, 3), np.nan), np.array([0, 0, -1.0, 1.0]))
+    with pytest.raises(ValueError, match="max_opening"):
+        GraspConfig(max_opening=0)
+
+
+def test_fusion_rules():
+    L = np.array([[0.6, 0.4, 0, 0], [0.0, 0.1, 0.9, 0.0], [0.0, 0.2, 0.8, 0.0]])
+    prim, surf, scores = object_primitive(L, np.array([100, 500, 400]))
+    assert prim == OP.CYLINDER and surf == SP.CYLINDRICAL_SURFACE
+    assert object_primitive(L, np.array([10000, 1, 1]))[0] == OP.HEXAHEDRON
+    assert integrate(L, method="max").tolist() == [0.6, 0.4, 0.9, 0.0]
+    with pytest.raises(ValueError, match="unknown integration"):
+        integrate(L, method="vote")

@@ -1,0 +1,105 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+n_train_scenes = 300     # simulated training scenes (seeds 0..n-1)
+n_val_scenes = 60        # validation scenes (seeds 50000..)
+epochs = 10
+
+# %% [markdown]
+# # 3. The 3D-DNN: classifying surface segments
+#
+# The paper's central claim (Sec. 2.2, 3.3) is that a surface is easier to recognise than
+# a whole object. Each surface segment from chapter 2 becomes a 30 × 30 × 30 occupancy
+# grid, and a 3D ShapeNets-style network (Wu et al. 2015) gives its likelihood of being a
+# rectangle, a disk, a cylindrical surface or a spherical cap.
+#
+# **Voxelization** (`repro.voxel`). A segment is turned into its own frame before it is
+# voxelized, because its type does not depend on how it lies in front of the camera:
+#
+# * *centre* — the midpoint of the segment's extent goes to the grid centre;
+# * *orientation* — principal axes of the points become the grid axes (largest spread
+#   first); the third axis, the segment's thin direction and roughly its mean normal, is
+#   turned towards the camera so convex surfaces always bulge the same way; the first two
+#   axes get the sign that makes the third central moment positive;
+# * *scale* — one factor for all axes maps the largest extent onto 24 voxels, so shape
+#   and aspect ratio are kept and absolute size is not (as in 3D ShapeNets: a 24³ core
+#   padded by 3 voxels on each side).
+#
+# **Network** (`repro.network.ShapeNets3D`). The three convolutions and two fully connected
+# layers of 3D ShapeNets. Wu et al. trained theirs generatively, as a convolutional deep
+# belief network, and fine-tuned it; we train the same layers discriminatively from
+# scratch (cross-entropy, ReLU, dropout 0.5, Adam with a one-cycle schedule, classes
+# weighted by inverse frequency, mirror-image augmentation), which is today's standard
+# and needs no pre-training data. On CPUs with native bfloat16 the arithmetic runs in
+# bfloat16 (PyTorch autocast), which doubles the speed here; accuracy is unchanged.
+
+# %%
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from IPython.display import display
+
+from repro import evaluation, network, paths, plots
+from repro.training import DataConfig, train_or_load
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+display(network.architecture_table(network.ShapeNets3D()))
+
+# %% [markdown]
+# ## Training data
+#
+# Training segments come from the step-2 segmentation of simulated training scenes
+# (chapter 1's scanner, noise on), each labelled with the majority ground-truth surface
+# primitive of its points; validation segments from other scenes. No scene seed is shared
+# with the test scenes of the experiments (seeds from 1 000 000 on).
+
+# %%
+data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
+train_cfg = network.TrainConfig(epochs=epochs)
+net, history, (val_grids, val_labels, val_table) = train_or_load(data, train_cfg)
+meta = getattr(net, "meta", {})
+print(f"training segments: {meta.get('n_train_segments', '?')}, validation segments: {len(val_grids)}")
+print("validation segments per class:", dict(zip(network.CLASS_NAMES, np.bincount(val_labels, minlength=4))))
+
+# %% [markdown]
+# One validation segment of each kind, as the network sees it:
+
+# %%
+examples = [int(np.flatnonzero(val_labels == c)[np.argmax(val_table.points.to_numpy()[val_labels == c])])
+            for c in range(4) if (val_labels == c).any()]
+fig = plots.voxel_grids([val_grids[i] for i in examples], [network.CLASS_NAMES[val_labels[i]] for i in examples])
+fig.savefig(out / "voxel_examples.png", dpi=100)
+
+# %% [markdown]
+# ## Training curves
+
+# %%
+display(history.round(4))
+fig = plots.training_curves(history)
+fig.savefig(out / "network_training.png", dpi=110)
+
+# %% [markdown]
+# ## Validation
+
+# %%
+proba = network.predict_proba(net, val_grids)
+pred = proba.argmax(1)
+cm = evaluation.confusion_matrix(val_labels, pred, 4)
+accuracy = float((pred == val_labels).mean())
+lo, hi = evaluation.wilson_interval(int((pred == val_labels).sum()), len(val_labels))
+fig = plots.confusion(cm, network.CLASS_NAMES, f"validation: {100 * accuracy:.1f} % right")
+fig.savefig(out / "network_confusion.png", dpi=110)
+row = {"n": len(val_labels), "accuracy": accuracy, "ci_low": lo, "ci_high": hi,
+       **evaluation.per_class_rates(cm, network.CLASS_NAMES)}
+table = pd.DataFrame([row])
+display(table.round(4))
+table.to_csv(out / "network_validation.csv", index=False)
+
+# %% [markdown]
+# The validation accuracy is measured on *segments*, whatever their quality: a segment
+# that mixes two true surfaces counts under its majority label. The paper's 85.6 %
+# (Figure 7) is measured on the test scenes with the whole pipeline; chapter 6 does the
+# same with ours.
