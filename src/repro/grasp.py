@@ -169,7 +169,7 @@ def grasps(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None, cfg: G
     >>> box = Fit(ObjectPrimitive.HEXAHEDRON, np.array([0, 0, 1.0]), np.diag([1.0, -1.0, -1.0]),
     ...           np.array([0.2, 0.1, 0.05]), 0.0)
     >>> best = grasps(box, np.array([0, 0, -1.0, 1.025]))[0]     # desk at z = 1.025, camera above
-    >>> best.surface, round(best.width, 3), best.approach.round(3).tolist()
+    >>> best.surface, round(best.width, 3), (best.approach.round(3) + 0.0).tolist()
     ('+z face', 0.1, [0.0, 0.0, 1.0])
     """
     cands = [grasp_for(s, fit, plane, cfg) for s in surfaces(fit, plane, points)]
