@@ -4,5 +4,7 @@ chapters:
   - file: notebooks/01_scans
   - file: notebooks/02_segmentation
   - file: notebooks/03_network
+  - file: notebooks/04_approximation
+  - file: notebooks/05_grasp_rules
   - file: notebooks/90_performance
   - file: references

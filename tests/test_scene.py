@@ -248,3 +248,19 @@ def test_box_ray_faces():
     assert t[0] == pytest.approx(0.9) and face[0] == 5      # -z face faces the camera
     assert np.allclose(n[0], [0, 0, -1])
     assert math.isinf(t[1]) and face[1] == -1
+
+
+def test_resting_height_of_turned_shapes():
+    from repro.scene import resting_height
+
+    R = Rotation.from_euler("zy", [30, 90], degrees=True).as_matrix()    # turned about its own axis, laid down
+    assert resting_height(OP.CYLINDER, (0.1, 0.1, 0.22), R) == pytest.approx(0.05)
+    assert resting_height(OP.CYLINDER, (0.1, 0.1, 0.22), np.eye(3)) == pytest.approx(0.11)
+    assert resting_height(OP.SPHERE, (0.14,) * 3, R) == pytest.approx(0.07)
+    spec = single_object(OP.CYLINDER, (0.1, 0.1, 0.22), R)
+    rays = pixel_rays(KINECT_V2).reshape(-1, 3)
+    T_cw = np.linalg.inv(spec.T_world_camera)
+    t, _, _ = exact_intersection(spec.objects[0], T_cw, rays)
+    hit = rays[np.isfinite(t)] * t[np.isfinite(t), None]
+    world = hit @ spec.T_world_camera[:3, :3].T + spec.T_world_camera[:3, 3]
+    assert world[:, 2].min() == pytest.approx(0.0, abs=2e-3)       # the visible underside reaches the desk

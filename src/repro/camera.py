@@ -130,6 +130,30 @@ def project_points(points: np.ndarray, intr: Intrinsics) -> np.ndarray:
     return np.stack([intr.fx * p[..., 0] / z + intr.cx, intr.fy * p[..., 1] / z + intr.cy], axis=-1)
 
 
+def estimate_intrinsics(points: np.ndarray) -> Intrinsics:
+    """Pinhole intrinsics of an organized cloud (H x W x 3, camera frame) from its own points.
+
+    For foreign scans that come without intrinsics: ``u = fx x / z + cx`` and
+    ``v = fy y / z + cy`` are fitted by least squares over the valid pixels.
+
+    Raises
+    ------
+    ValueError
+        Not organized, or fewer than 10 valid points.
+    """
+    p = np.asarray(points, np.float64)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise ValueError(f"intrinsics can only be estimated from an organized (H, W, 3) cloud, got {p.shape}")
+    v, u = np.mgrid[0:p.shape[0], 0:p.shape[1]]
+    ok = np.all(np.isfinite(p), axis=-1) & (p[..., 2] > 0)
+    if ok.sum() < 10:
+        raise ValueError("too few valid points to estimate intrinsics")
+    x, y = p[ok, 0] / p[ok, 2], p[ok, 1] / p[ok, 2]
+    fx, cx = np.linalg.lstsq(np.c_[x, np.ones_like(x)], u[ok].astype(float), rcond=None)[0]
+    fy, cy = np.linalg.lstsq(np.c_[y, np.ones_like(y)], v[ok].astype(float), rcond=None)[0]
+    return Intrinsics(p.shape[1], p.shape[0], float(fx), float(fy), float(cx), float(cy))
+
+
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """Camera-to-world transform ``T_world_camera`` of a camera at ``eye`` looking at ``target``.
 

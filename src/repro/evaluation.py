@@ -198,3 +198,48 @@ def per_class_rates(cm: np.ndarray, names) -> dict:
     cm = np.asarray(cm)
     rec = np.diag(cm) / np.maximum(cm.sum(1), 1)
     return {f"rate_{n.replace(' ', '_')}": float(r) for n, r in zip(names, rec)}
+
+
+def match_objects(scan, result) -> pd.DataFrame:
+    """One row per true object of a simulated scan, against the estimate that covers it most.
+
+    Columns: ``true`` and ``predicted`` primitive, ``correct``, ``size_error`` (largest
+    absolute difference of the extents, metres; a box's footprint edges compared in either
+    order), ``center_error`` (metres), ``axis_error_deg`` (cylinders), ``found`` (an
+    estimate exists).
+    """
+    from .primitives import ObjectPrimitive
+    from .scene import ObjectSpec
+
+    gt = scan.labels["object_id"].ravel()
+    est = result.segmentation.object_label.ravel()
+    by_label = {o.object_label: o for o in result.objects}
+    T_cw = np.linalg.inv(scan.T_world_camera)
+    rows = []
+    for i, d in enumerate(scan.meta["objects"]):
+        spec = ObjectSpec.from_dict(d)
+        m = (gt == i) & (est >= 0)
+        row = {"object": i, "true": spec.primitive.label, "predicted": "", "correct": False, "found": False,
+               "size_error": math.nan, "center_error": math.nan, "axis_error_deg": math.nan}
+        if m.any():
+            lab, cnt = np.unique(est[m], return_counts=True)
+            o = by_label.get(int(lab[np.argmax(cnt)]))
+            if o is not None:
+                row.update(found=True, predicted=o.primitive.label, correct=o.primitive == spec.primitive)
+                if o.fit is not None and o.primitive == spec.primitive:
+                    f, e = o.fit.extents, np.asarray(spec.extents)
+                    if spec.primitive == ObjectPrimitive.HEXAHEDRON:
+                        R = spec.T_world_object[:3, :3]
+                        up_axis = int(np.argmax(np.abs(R[2])))
+                        foot = np.sort(np.delete(e, up_axis))
+                        row["size_error"] = float(np.abs(np.r_[np.sort(f[:2]) - foot, f[2] - e[up_axis]]).max())
+                    else:
+                        row["size_error"] = float(np.abs(f - e).max())
+                    c_true = T_cw[:3, :3] @ spec.T_world_object[:3, 3] + T_cw[:3, 3]
+                    row["center_error"] = float(np.linalg.norm(o.fit.center - c_true))
+                    if spec.primitive == ObjectPrimitive.CYLINDER:
+                        a_true = T_cw[:3, :3] @ spec.T_world_object[:3, 2]
+                        cos = abs(float(a_true @ o.fit.rotation[:, 2]))
+                        row["axis_error_deg"] = math.degrees(math.acos(min(1.0, cos)))
+        rows.append(row)
+    return pd.DataFrame(rows)

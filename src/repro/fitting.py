@@ -284,3 +284,37 @@ def fit_primitive(primitive, points: np.ndarray, plane: np.ndarray, normals: np.
     if prim == ObjectPrimitive.SPHERE:
         return fit_sphere(P, plane)
     return fit_cylinder(P, plane, normals)
+
+
+def sample_surface(fit: Fit, spacing: float = 0.006) -> np.ndarray:
+    """Points on the fitted primitive's surface about ``spacing`` apart (camera frame): for drawing."""
+    e, R, c = fit.extents, fit.rotation, fit.center
+    pts = []
+    if fit.primitive == ObjectPrimitive.HEXAHEDRON:
+        for i in range(3):
+            j, k = [a for a in range(3) if a != i]
+            uj = np.arange(-e[j] / 2, e[j] / 2 + 1e-9, spacing)
+            uk = np.arange(-e[k] / 2, e[k] / 2 + 1e-9, spacing)
+            gj, gk = np.meshgrid(uj, uk)
+            for sign in (-1, 1):
+                local = np.zeros((gj.size, 3))
+                local[:, i], local[:, j], local[:, k] = sign * e[i] / 2, gj.ravel(), gk.ravel()
+                pts.append(local)
+    elif fit.primitive == ObjectPrimitive.CYLINDER:
+        r, half = e[0] / 2, e[2] / 2
+        a = np.arange(0, 2 * np.pi, spacing / r)
+        z = np.arange(-half, half + 1e-9, spacing)
+        ga, gz = np.meshgrid(a, z)
+        pts.append(np.c_[r * np.cos(ga.ravel()), r * np.sin(ga.ravel()), gz.ravel()])
+        for rr in np.arange(spacing, r, spacing):
+            aa = np.arange(0, 2 * np.pi, spacing / rr)
+            for zz in (-half, half):
+                pts.append(np.c_[rr * np.cos(aa), rr * np.sin(aa), np.full(len(aa), zz)])
+    else:
+        r = e[0] / 2
+        n = max(int(4 * np.pi * r * r / spacing ** 2), 50)
+        i = np.arange(n) + 0.5
+        phi = np.arccos(1 - 2 * i / n)
+        theta = np.pi * (1 + 5 ** 0.5) * i
+        pts.append(r * np.c_[np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)])
+    return np.concatenate(pts) @ R.T + c

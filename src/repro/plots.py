@@ -227,3 +227,145 @@ def confusion(cm, names, title="", figsize=(5.2, 4.4)):
     ax.set_ylabel("true")
     ax.set_title(title)
     return fig
+
+
+def _intrinsics_of(scan):
+    from .camera import estimate_intrinsics
+
+    return scan.intrinsics if scan.intrinsics is not None else estimate_intrinsics(scan.points)
+
+
+def _project(points, intr):
+    p = np.asarray(points, float)
+    return np.c_[intr.fx * p[:, 0] / p[:, 2] + intr.cx, intr.fy * p[:, 1] / p[:, 2] + intr.cy]
+
+
+def _background(scan):
+    """A pale grey picture of the scene: the colour image where there is one, else the depth."""
+    if scan.rgb is not None and scan.organized:
+        g = scan.rgb.astype(float).mean(-1) / 255
+        img = np.repeat((0.45 + 0.5 * g)[..., None], 3, axis=-1)
+        img[~scan.valid] = 1.0
+        return img
+    z = scan.points[..., 2].astype(float)
+    ok = np.isfinite(z)
+    img = np.ones(z.shape + (3,))
+    if ok.any():
+        lo, hi = np.percentile(z[ok], [2, 98])
+        g = 0.35 + 0.5 * np.clip((z - lo) / max(hi - lo, 1e-6), 0, 1)
+        img[ok] = g[ok][:, None]
+    return img
+
+
+def draw_primitives(ax, scan, result, spacing=0.008, alpha=0.35):
+    """Project every fitted primitive's surface points onto the image, coloured as in Figure 9."""
+    intr = _intrinsics_of(scan)
+    from .fitting import sample_surface
+
+    for o in result.objects:
+        if o.fit is None:
+            continue
+        uv = _project(sample_surface(o.fit, spacing), intr)
+        ax.scatter(uv[:, 0], uv[:, 1], s=0.6, c=OBJECT_COLORS[o.primitive], alpha=alpha, linewidths=0)
+
+
+def draw_grasps(ax, scan, result, length=0.08, best_only=True):
+    """Approach arrows (yellow, ending at the approach position) and closing bars (cyan) on the image."""
+    intr = _intrinsics_of(scan)
+    for o in result.objects:
+        for k, g in enumerate(o.grasps[:1] if best_only else o.grasps):
+            p0, p1 = g.position - length * g.approach, g.position
+            (u0, v0), (u1, v1) = _project(np.stack([p0, p1]), intr)
+            ax.annotate("", (u1, v1), (u0, v0), arrowprops=dict(arrowstyle="-|>", color="gold" if g.feasible else "grey",
+                                                                lw=1.6))
+            q = _project(np.stack([g.position - g.closing * g.width / 2, g.position + g.closing * g.width / 2]), intr)
+            ax.plot(q[:, 0], q[:, 1], "-", color="cyan" if g.feasible else "grey", lw=2)
+
+
+def figure9(scans, results, figsize=None):
+    """The paper's Figure 9: (a) input, (b) fitted primitives superimposed, (c) grasp parameters; one row per scene."""
+    n = len(scans)
+    fig, axes = plt.subplots(n, 3, figsize=figsize or (15, 3.9 * n), constrained_layout=True, squeeze=False)
+    for i, (scan, res) in enumerate(zip(scans, results)):
+        bg = _background(scan)
+        axes[i, 0].imshow(scan.rgb if scan.rgb is not None else bg)
+        axes[i, 1].imshow(bg)
+        draw_primitives(axes[i, 1], scan, res)
+        axes[i, 2].imshow(bg)
+        draw_grasps(axes[i, 2], scan, res)
+        for j, t in enumerate(("(a) input", "(b) object primitives", "(c) grasp parameters")):
+            axes[i, j].set_title(f"scene {i + 1}: {t}", fontsize=10)
+            axes[i, j].set_xticks([])
+            axes[i, j].set_yticks([])
+            h, w = bg.shape[:2]
+            axes[i, j].set_xlim(0, w)
+            axes[i, j].set_ylim(h, 0)
+    _legend(axes[0, 1], OBJECT_COLORS, loc="lower right", fontsize=8)
+    return fig
+
+
+def interactive_view(scan, result, stride: int = 3, spacing: float = 0.01):
+    """A plotly 3-D view a reader can turn: the scan's points and the fitted primitives (world frame if known)."""
+    import plotly.graph_objects as go
+
+    from .fitting import sample_surface
+
+    T = scan.T_world_camera if scan.T_world_camera is not None else np.eye(4)
+
+    def world(p):
+        return np.asarray(p, float) @ T[:3, :3].T + T[:3, 3]
+
+    pts = scan.points[::stride, ::stride].reshape(-1, 3) if scan.organized else scan.points[::stride]
+    pts = world(pts[np.all(np.isfinite(pts), axis=1)])
+    keep = result.segmentation.object_label[::stride, ::stride].ravel() if scan.organized else \
+        result.segmentation.object_label[::stride]
+    keep = keep[np.all(np.isfinite(scan.points[::stride, ::stride].reshape(-1, 3) if scan.organized
+                                   else scan.points[::stride]), axis=1)]
+    data = [go.Scatter3d(x=pts[keep >= 0, 0], y=pts[keep >= 0, 1], z=pts[keep >= 0, 2], mode="markers",
+                         marker=dict(size=1.2, color="#555555"), name="object points")]
+    for o in result.objects:
+        if o.fit is None:
+            continue
+        s = world(sample_surface(o.fit, spacing))
+        data.append(go.Scatter3d(x=s[:, 0], y=s[:, 1], z=s[:, 2], mode="markers",
+                                 marker=dict(size=1.5, color=OBJECT_COLORS[o.primitive], opacity=0.5),
+                                 name=f"{o.object_label}: {o.primitive.label}"))
+        if o.grasps:
+            g = o.grasps[0]
+            a = world(np.stack([g.position - 0.08 * g.approach, g.position]))
+            data.append(go.Scatter3d(x=a[:, 0], y=a[:, 1], z=a[:, 2], mode="lines", line=dict(color="orange", width=6),
+                                     showlegend=False))
+    fig = go.Figure(data=data)
+    fig.update_layout(scene=dict(aspectmode="data"), height=560, margin=dict(l=0, r=0, t=30, b=0),
+                      title="turn me: object points (grey), fitted primitives, best approach (orange)")
+    return fig
+
+
+def grasp_rules(cases, figsize=(16, 3.8)):
+    """Figure 3 on canonical objects: every grasp candidate as an approach arrow and a closing bar (3-D)."""
+    from .fitting import sample_surface
+
+    fig = plt.figure(figsize=figsize, constrained_layout=True)
+    for k, (title, fit, grasps, T) in enumerate(cases):
+        ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
+
+        def w(p):
+            return np.asarray(p, float) @ T[:3, :3].T + T[:3, 3]
+
+        s = w(sample_surface(fit, 0.012))
+        ax.scatter(*s.T, s=1, c=OBJECT_COLORS[fit.primitive], alpha=0.25)
+        for i, g in enumerate(grasps):
+            p0, p1 = w(g.position - 0.09 * g.approach), w(g.position)
+            ax.plot(*np.stack([p0, p1]).T, color="gold" if i else "darkorange", lw=2.5 if i == 0 else 1.4)
+            c = w(np.stack([g.position - g.closing * g.width / 2, g.position + g.closing * g.width / 2]))
+            ax.plot(*c.T, color="teal", lw=2.5 if i == 0 else 1.0)
+        lo, hi = s.min(0) - 0.09, s.max(0) + 0.09
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(0, hi[2])
+        ax.set_box_aspect(hi - np.r_[lo[:2], 0])
+        ax.set_title(title, fontsize=10)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_zticks([])
+    return fig

@@ -161,6 +161,18 @@ class SceneSpec:
     objects: tuple
 
 
+def resting_height(primitive, extents, R) -> float:
+    """Height of the centre of a shape turned by ``R`` when its lowest point touches the desk."""
+    e = np.asarray(extents, float)
+    prim = ObjectPrimitive(primitive)
+    if prim == ObjectPrimitive.SPHERE:
+        return float(e[0] / 2)
+    if prim == ObjectPrimitive.CYLINDER:
+        az = abs(float(R[2, 2]))                  # vertical part of the axis
+        return float(e[0] / 2 * math.sqrt(max(0.0, 1 - az * az)) + e[2] / 2 * az)
+    return float(0.5 * np.abs(R[2]) @ e)
+
+
 def single_object(primitive, extents, rotation=None, eye=(0.45, -0.35, 0.75), target=(0.0, 0.0, 0.05)) -> SceneSpec:
     """A scene of one object resting at the desk centre, seen from ``eye`` (world frame, metres).
 
@@ -176,7 +188,7 @@ def single_object(primitive, extents, rotation=None, eye=(0.45, -0.35, 0.75), ta
     """
     extents = np.asarray(extents, float)
     R = np.eye(3) if rotation is None else np.asarray(rotation, float)
-    T = _pose(R, [0.0, 0.0, 0.5 * np.abs(R[2]) @ extents])
+    T = _pose(R, [0.0, 0.0, resting_height(primitive, extents, R)])
     return SceneSpec(look_at(eye, target), (ObjectSpec(ObjectPrimitive(primitive), extents, T),))
 
 
@@ -297,7 +309,7 @@ def sample_scene(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) -> 
                 extents, R = sample_shape(rng, prim, cfg)
                 if np.any(np.abs(xy) > cfg.desk_half_size - extents.max()):
                     continue
-                half_h = 0.5 * (np.abs(R[2]) @ extents)     # rests on the desk
+                half_h = resting_height(prim, extents, R)    # rests on the desk
                 spec = ObjectSpec(ObjectPrimitive(prim), extents, _pose(R, [xy[0], xy[1], half_h]))
                 sil = _silhouette(spec, T_cw, intr)
                 if sil is None or sil[:, 0].min() < m or sil[:, 1].min() < m \

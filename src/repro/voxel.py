@@ -83,8 +83,8 @@ def voxelize(points: np.ndarray, cfg: VoxelConfig = VoxelConfig(), view_dir=None
     >>> rng = np.random.default_rng(0)
     >>> square = np.c_[rng.uniform(-0.05, 0.05, (500, 2)), np.full(500, 1.0)]
     >>> g = voxelize(square)
-    >>> g.shape, int(g[:, :, 15].sum() > 0)
-    ((30, 30, 30), 1)
+    >>> g.shape, int(g[:, :, 14].sum()) == int(g.sum())        # a flat patch fills one layer
+    ((30, 30, 30), True)
     """
     p = np.asarray(points, np.float64)
     p = p[np.all(np.isfinite(p), axis=1)]

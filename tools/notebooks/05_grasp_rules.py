@@ -1,0 +1,119 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+figure_scenes = 3        # test scenes drawn as Figure 9 (c)
+max_opening = 0.16       # gripper's widest opening in metres (chapter 7 measures the JACO2's)
+n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
+n_val_scenes = 60
+epochs = 10
+
+# %% [markdown]
+# # 5. Grasp parameters by the paper's rules (Figure 3, Figure 9 c)
+#
+# The paper (Sec. 2.3) derives the grasp from the fitted primitive by three rules, with no
+# learning and no object model:
+#
+# * **approach position**: the centroid of a surface (Figure 3 a);
+# * **approach direction**: the surface normal there, into the object (Figure 3 b);
+# * **roll**, the direction along which the fingers close (Figure 3 c):
+#   1. on a *cylindrical surface*, perpendicular to the cylinder's axis (c-1);
+#   2. on a surface that *touches the desk*, parallel to the desk, so no finger has to
+#      pass under the object (c-2);
+#   3. otherwise, along the direction of *minimum opening width* (c-3).
+#
+# `repro.grasp` applies them to every approachable surface of the fitted primitive (the
+# bottom is on the desk), for curved surfaces at the centroid of the part the sensor sees.
+# Each grasp carries the opening width it needs; wider than the gripper's maximum means
+# infeasible. Candidates are ranked: feasible first, then the more the approach comes from
+# above (the paper's Figure 12 shows side approaches to low objects hitting the desk),
+# then the narrower.
+
+# %%
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from IPython.display import display
+from scipy.spatial.transform import Rotation
+
+from repro import network, paths, plots
+from repro.camera import KinectV2Noise
+from repro.dataset import load_or_simulate, test_seeds
+from repro.fitting import fit_primitive
+from repro.grasp import GraspConfig, grasps
+from repro.pipeline import PipelineConfig, approximate
+from repro.primitives import ObjectPrimitive as OP
+from repro.scene import Renderer, SceneConfig, render_scan, single_object
+from repro.segmentation import segment
+from repro.training import DataConfig, train_or_load
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+gcfg = GraspConfig(max_opening=max_opening)
+
+# %% [markdown]
+# ## The rules on canonical poses
+#
+# Five objects, each scanned alone (noise on), segmented and fitted with its true
+# primitive; every candidate grasp is drawn (thick: the best ranked): the arrow is the
+# approach, the teal bar the closing direction and width.
+
+# %%
+lying = Rotation.from_euler("yz", [90, 30], degrees=True).as_matrix()   # laid down, then turned
+yaw = Rotation.from_euler("z", 30, degrees=True).as_matrix()
+canon = [("standing cylinder", OP.CYLINDER, (0.10, 0.10, 0.15), None),
+         ("lying cylinder", OP.CYLINDER, (0.10, 0.10, 0.22), lying),
+         ("flat box", OP.HEXAHEDRON, (0.22, 0.12, 0.06), yaw),
+         ("tall box", OP.HEXAHEDRON, (0.12, 0.09, 0.17), yaw),
+         ("sphere", OP.SPHERE, (0.14, 0.14, 0.14), None)]
+cases, rows = [], []
+with Renderer() as r:
+    for title, prim, ext, R in canon:
+        spec = single_object(prim, ext, R, eye=(0.5, -0.4, 0.8))
+        scan = render_scan(spec, SceneConfig(), np.random.default_rng(1), r)
+        seg = segment(scan)
+        m = seg.object_label == 0
+        fit = fit_primitive(prim, scan.points[m], seg.plane, seg.normals[m])
+        gs = grasps(fit, seg.plane, scan.points[m], gcfg)
+        cases.append((title, fit, gs, scan.T_world_camera))
+        for rank, g in enumerate(gs):
+            rows.append({"object": title, "rank": rank + 1, "surface": g.surface, "rule": g.rule,
+                         "width (cm)": round(100 * g.width, 1), "from above": round(g.from_above, 2),
+                         "feasible": g.feasible})
+fig = plots.grasp_rules(cases)
+fig.savefig(out / "grasp_rules.png", dpi=110)
+table = pd.DataFrame(rows)
+display(table)
+table.to_csv(out / "grasp_rules.csv", index=False)
+
+# %% [markdown]
+# What to look for: the standing cylinder's top disk is approached from straight above
+# and closed across its diameter (c-3); its side closes perpendicular to the axis (c-1).
+# The lying cylinder's side is approached from above and closed across the axis; its end
+# disks touch the desk and close parallel to it (c-2). The flat box is taken from the top
+# across its short edge; its four sides touch the desk and close parallel to it. The
+# sphere has one candidate: its visible cap, closed across a diameter.
+#
+# ## Figure 9 (c): grasp parameters on the test scenes
+#
+# The best-ranked grasp of every object (arrow: approach, ending at the approach
+# position; bar: closing direction and width; grey: wider than the gripper).
+
+# %%
+net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
+                          network.TrainConfig(epochs=epochs))
+scans = list(load_or_simulate(test_seeds(figure_scenes)))
+results = [approximate(s, net, PipelineConfig(grasp=gcfg)) for s in scans]
+fig = plots.figure9(scans, results)
+fig.savefig(out / "fig9_grasps.png", dpi=100)
+best = pd.DataFrame([{"scene": i, "object": o.object_label, "primitive": o.primitive.label,
+                      "surface": o.grasps[0].surface, "rule": o.grasps[0].rule,
+                      "width (cm)": round(100 * o.grasps[0].width, 1), "feasible": o.grasps[0].feasible}
+                     for i, r in enumerate(results) for o in r.objects if o.grasps])
+display(best)
+print("rules used by the best grasps:", best.rule.value_counts().to_dict())
+
+# %% [markdown]
+# The grasping experiment (chapter 7) executes these grasps with a simulated Kinova JACO2
+# and counts how many lift the object.
