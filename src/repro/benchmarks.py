@@ -110,5 +110,33 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
     return pd.DataFrame(rows)
 
 
-BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network": bench_network}
+def bench_approximate(n: int = 30, seed0: int = 700_000, net=None) -> pd.DataFrame:
+    """``repro.pipeline.approximate`` on 512x424 frames with 10 objects, per stage, model loaded.
+
+    Target (issue "Object primitive by likelihood fusion"): <= 150 ms median on 2 cores.
+    Uses the cached default network of chapter 3 unless ``net`` is given.
+    """
+    from .pipeline import approximate, default_model
+    from .scene import Renderer, SceneConfig, simulate
+
+    net = net if net is not None else default_model()
+    with Renderer() as r:
+        scans = [simulate(seed0 + i, SceneConfig(), renderer=r) for i in range(n)]
+    approximate(scans[0], net)                     # warm-up (numba, torch)
+    stages = {}
+    totals = []
+    for s in scans:
+        t = approximate(s, net).timings
+        totals.append(t["total"])
+        for k in ("segmentation", "network", "fitting", "grasps"):
+            stages[k] = stages.get(k, 0.0) + t[k]
+    rows = [{"benchmark": "approximate", "measure": f"{k} (ms, mean)", "value": round(1e3 * v / n, 1), "target": ""}
+            for k, v in stages.items()]
+    rows.append({"benchmark": "approximate", "measure": "per frame (ms, median)",
+                 "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 150"})
+    return pd.DataFrame(rows)
+
+
+BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network": bench_network,
+              "approximate": bench_approximate}
 """Name -> benchmark function (``repro bench NAME``)."""

@@ -118,15 +118,18 @@ def approximate(scan: Scan, net=None, cfg: PipelineConfig = PipelineConfig()) ->
     obj = seg.object_label.ravel()
     ids, proba = network.segment_likelihoods(net, pts, lab, cfg.voxel, cfg.min_segment_points)
     timings["network"] = time.perf_counter() - t
-    seg_obj = {}
     counts = np.bincount(lab[lab >= 0]) if (lab >= 0).any() else np.zeros(0, int)
-    for i in ids:
-        seg_obj[int(i)] = int(obj[np.flatnonzero(lab == i)[0]])
+    # object of each segment: segments never cross objects, so any one pixel tells
+    owner = np.full(len(counts), -1, np.int64)
+    owner[lab[lab >= 0]] = obj[lab >= 0]
+    seg_owner = owner[ids] if len(ids) else np.zeros(0, np.int64)
+    order = np.argsort(obj, kind="stable")            # pixels grouped by object, once
+    starts = np.searchsorted(obj[order], np.arange(seg.n_objects + 1))
     objects, t_fit, t_grasp = [], 0.0, 0.0
     for o in range(seg.n_objects):
-        rows = [k for k, i in enumerate(ids) if seg_obj[int(i)] == o]
-        m = obj == o
-        if not rows:
+        rows = np.flatnonzero(seg_owner == o)
+        m = order[starts[o]:starts[o + 1]]
+        if not len(rows):
             continue                       # no segment large enough to classify
         L, w = proba[rows], counts[ids[rows]]
         prim, _, scores = fusion.object_primitive(L, w, cfg.fusion)
@@ -144,7 +147,7 @@ def approximate(scan: Scan, net=None, cfg: PipelineConfig = PipelineConfig()) ->
         segments = [{"segment": int(ids[k]), "points": int(counts[ids[k]]),
                      "likelihoods": {s.label: round(float(p), 6) for s, p in zip(SurfacePrimitive, proba[k])}}
                     for k in rows]
-        objects.append(ObjectEstimate(o, prim, scores, fusion.object_likelihoods(L, w), fit, int(m.sum()),
+        objects.append(ObjectEstimate(o, prim, scores, fusion.object_likelihoods(L, w), fit, int(len(m)),
                                       segments, gr, note))
     timings["fitting"], timings["grasps"] = t_fit, t_grasp
     timings["total"] = time.perf_counter() - t0

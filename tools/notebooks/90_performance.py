@@ -3,6 +3,9 @@
 profile = "full"
 output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
+n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
+n_val_scenes = 60
+epochs = 10
 
 # %% [markdown]
 # # Performance
@@ -16,11 +19,14 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import display
 
-from repro import benchmarks, paths
+from repro import benchmarks, network, paths
+from repro.training import DataConfig, train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
 print("machine:", benchmarks.machine())
+net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
+                          network.TrainConfig(epochs=epochs))
 
 # %% [markdown]
 # ## Scan generation (chapter 1)
@@ -56,6 +62,17 @@ display(segmentation)
 net_bench = benchmarks.bench_network()
 display(net_bench)
 
+# %% [markdown]
+# ## The whole method on one frame (chapters 4 and 5)
+#
+# `repro.pipeline.approximate` on a 512 × 424 frame with 10 objects, the trained network
+# loaded: segmentation, voxelization and network, fitting, grasps. Target: at most 150 ms
+# median on 2 cores.
+
 # %%
-table = pd.concat([scans, segmentation, net_bench], ignore_index=True)
+approx = benchmarks.bench_approximate(n=n_bench, net=net)
+display(approx)
+
+# %%
+table = pd.concat([scans, segmentation, net_bench, approx], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

@@ -1,0 +1,96 @@
+"""The public entry points: repro.pipeline.approximate and repro approximate."""
+
+import json
+
+import numpy as np
+import open3d as o3d
+import pytest
+
+from repro import io, network, paths
+from repro.cli import main
+from repro.pipeline import PipelineConfig, approximate
+from repro.scene import SceneConfig, simulate
+from repro.training import DataConfig, build_split, train_seed_list
+
+
+@pytest.fixture(scope="module")
+def small_net(tmp_path_factory):
+    """A quickly trained network (a few scenes, a few epochs): enough to exercise the pipeline."""
+    import os
+
+    build = tmp_path_factory.mktemp("build")
+    old = os.environ.get("REPRO_BUILD")
+    os.environ["REPRO_BUILD"] = str(build)
+    try:
+        cfg = DataConfig(n_train_scenes=12, n_val_scenes=0)
+        g, y, _ = build_split(train_seed_list(cfg), cfg, progress=False)
+        net, _ = network.train(g, y, network.TrainConfig(epochs=4), progress=False)
+    finally:
+        if old is None:
+            os.environ.pop("REPRO_BUILD")
+        else:
+            os.environ["REPRO_BUILD"] = old
+    f = network.save(net, build / "small.pt")
+    return net, f
+
+
+def test_approximate_simulated_scan(small_net):
+    net, _ = small_net
+    scan = simulate(1_000_003, SceneConfig(n_objects=4))
+    res = approximate(scan, net)
+    assert len(res.objects) == 4
+    d = res.to_dict()
+    json.dumps(d)                                        # serializable
+    for o in d["objects"]:
+        assert o["primitive"] in ("hexahedron", "cylinder", "sphere")
+        assert set(o["likelihoods"]) == {"hexahedron", "cylinder", "sphere"}
+        assert abs(sum(o["likelihoods"].values()) - 1) < 1e-3
+        assert len(o["center"]) == 3 and o["points"] > 0 and o["fit"]["type"] == o["primitive"]
+        assert o["grasps"], "every object gets grasp candidates"
+        for g in o["grasps"]:
+            assert abs(np.linalg.norm(g["approach"]) - 1) < 1e-6 and abs(np.linalg.norm(g["closing"]) - 1) < 1e-6
+            assert abs(np.dot(g["approach"], g["closing"])) < 1e-6
+            assert g["width"] > 0 and g["rule"]
+    assert res.timings["total"] > 0
+
+
+def test_cli_approximate_npz_pcd_ply(small_net, tmp_path, capsys):
+    _, model = small_net
+    scan_file = tmp_path / "s.npz"
+    assert main(["simulate", "--seed", "9", "--objects", "3", "--out", str(scan_file)]) == 0
+    out = tmp_path / "r.json"
+    assert main(["approximate", str(scan_file), "--model", str(model), "--out", str(out)]) == 0
+    assert len(json.loads(out.read_text())["objects"]) == 3
+    # the same scan as an unorganized PLY written by another tool (Open3D)
+    scan = io.load_scan(scan_file)
+    pts = scan.points.reshape(-1, 3)
+    pts = pts[np.all(np.isfinite(pts), axis=1)][::2].astype(np.float64)
+    ply = tmp_path / "s.ply"
+    o3d.io.write_point_cloud(str(ply), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts)))
+    out2 = tmp_path / "r2.json"
+    assert main(["approximate", str(ply), "--model", str(model), "--out", str(out2)]) == 0
+    assert len(json.loads(out2.read_text())["objects"]) == 3
+    # a real organized PCD (floor support, tilted camera)
+    out3 = tmp_path / "r3.json"
+    real = paths.data_dir() / "real" / "table_scene_mug_stereo_textured.pcd"
+    assert main(["approximate", str(real), "--model", str(model), "--out", str(out3)]) == 0
+    objs = json.loads(out3.read_text())["objects"]
+    assert max(o["points"] for o in objs) > 10000          # the mug
+
+
+def test_cli_approximate_bad_input(small_net, tmp_path, capsys):
+    _, model = small_net
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"junk")
+    out = tmp_path / "r.json"
+    out.write_text('{"objects": "good results"}')
+    assert main(["approximate", str(bad), "--model", str(model), "--out", str(out)]) == 2
+    assert "not a readable .npz" in capsys.readouterr().err
+    assert out.read_text() == '{"objects": "good results"}'  # a failed run leaves the old file alone
+    assert main(["approximate", str(bad), "--model", str(tmp_path / "none.pt"), "--out", str(out)]) == 2
+    assert "no such model file" in capsys.readouterr().err
+
+
+def test_pipeline_config_checked():
+    with pytest.raises(ValueError, match="unknown fusion"):
+        PipelineConfig(fusion="vote")
