@@ -17,9 +17,11 @@ Only ``points`` is required; a file without ground truth is a plain scan.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -89,6 +91,42 @@ class Scan:
     def has_ground_truth(self) -> bool:
         """True when every label array is present."""
         return all(k in self.labels for k in LABEL_KEYS)
+
+
+@contextlib.contextmanager
+def quiet_c_output():
+    """Silence what C code writes to the process's stdout/stderr (file descriptors 1, 2)."""
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except (AttributeError, ValueError):
+            pass
+    saved = []
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        for fd in (1, 2):
+            saved.append((fd, os.dup(fd)))
+            os.dup2(null, fd)
+        os.close(null)
+    except OSError:                                 # no real descriptors (embedded use): skip
+        pass
+    try:
+        yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
+
+
+def open3d():
+    """Import Open3D without its start-up chatter (in Jupyter it announces its web visualizer)."""
+    import io as _io
+
+    if "open3d" in sys.modules:
+        return sys.modules["open3d"]
+    with contextlib.redirect_stdout(_io.StringIO()), quiet_c_output():
+        import open3d as o3d
+    return o3d
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -161,8 +199,7 @@ def _pcd_header_size(path: Path) -> tuple[int, int] | None:
 
 
 def _load_open3d(path: Path) -> Scan:
-    import open3d as o3d
-
+    o3d = open3d()
     pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
     pts = np.asarray(pcd.points, dtype=np.float64)
     if pts.size == 0:

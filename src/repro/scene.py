@@ -18,19 +18,17 @@ noise.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import functools
 import json
 import math
-import os
-import sys
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import raycast
 from .camera import KINECT_V2, Intrinsics, KinectV2Noise, apply_kinect_noise, look_at, pixel_rays
+from .io import quiet_c_output
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
 
 SURFACES_PER_OBJECT = 8
@@ -357,31 +355,6 @@ def view_matrix(T_world_camera: np.ndarray) -> list:
     """OpenGL view matrix (column-major) of an OpenCV-convention camera pose."""
     gl = np.asarray(T_world_camera, float) @ np.diag([1.0, -1.0, -1.0, 1.0])
     return np.linalg.inv(gl).T.ravel().tolist()
-
-
-@contextlib.contextmanager
-def quiet_c_output():
-    """Silence what C code writes to the process's stdout/stderr (file descriptors 1, 2)."""
-    for f in (sys.stdout, sys.stderr):
-        try:
-            f.flush()
-        except (AttributeError, ValueError):
-            pass
-    saved = []
-    try:
-        null = os.open(os.devnull, os.O_WRONLY)
-        for fd in (1, 2):
-            saved.append((fd, os.dup(fd)))
-            os.dup2(null, fd)
-        os.close(null)
-    except OSError:                                 # no real descriptors (embedded use): skip
-        pass
-    try:
-        yield
-    finally:
-        for fd, copy in saved:
-            os.dup2(copy, fd)
-            os.close(copy)
 
 
 class Renderer:

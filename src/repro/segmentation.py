@@ -41,7 +41,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .io import Scan
+from .io import Scan, open3d
 
 
 class SegmentationError(ValueError):
@@ -137,7 +137,7 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
     SegmentationError
         Too few points, or no plane holding ``min_support_fraction`` of them.
     """
-    import open3d as o3d
+    o3d = open3d()
 
     pts = np.asarray(points, np.float64)
     if len(pts) < 3:
@@ -243,7 +243,7 @@ def grid_normals(points: np.ndarray, mask: np.ndarray, radius: int = 1) -> np.nd
 
 def knn_normals(points: np.ndarray, k: int = 12) -> np.ndarray:
     """Normals of an unorganized cloud (Open3D k-d-tree estimator), turned towards the camera."""
-    import open3d as o3d
+    o3d = open3d()
 
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, np.float64)))
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(k))
