@@ -518,9 +518,9 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
         if (~big).any():
             notes.append(f"dropped {int((~big).sum())} cluster(s) under {cfg.min_object_points} points "
                          f"({int(sizes[~big].sum())} points)")
-        # Number objects by their mean image position / index for a stable order.
-        first = np.full(len(sizes), np.iinfo(np.int64).max)
-        np.minimum.at(first, comp, nodes)
+        # Number objects by their first pixel (nodes are sorted, so the first occurrence is the smallest).
+        _, first_idx = np.unique(comp, return_index=True)
+        first = nodes[first_idx]
         keep_ids = np.flatnonzero(big)
         keep_ids = keep_ids[np.argsort(first[keep_ids])]
         remap = np.full(len(sizes), -1, np.int64)

@@ -61,7 +61,8 @@ def canonical_frame(points: np.ndarray, view_dir=None):
         R[2] *= -1
     proj = q @ R.T
     for i in (0, 1):
-        if np.mean(proj[:, i] ** 3) < 0:
+        x = proj[:, i]
+        if np.dot(x * x, x) < 0:                  # third central moment (x**3 is much slower)
             R[i] *= -1
     if np.linalg.det(R) < 0:                      # keep a proper rotation: flip the free axis
         R[1] *= -1
