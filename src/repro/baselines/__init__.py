@@ -1,0 +1,1 @@
+"""Baselines the paper compares with (Figures 7 and 8), behind the same seams as the method."""

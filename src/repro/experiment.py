@@ -1,0 +1,66 @@
+"""The approximation experiment (paper Sec. 4.1-4.2, Figures 7 and 8): methods scored on the test scenes.
+
+A surface-level method is a callable ``(points, normals) -> SurfacePrimitive`` for one
+segment, or, for the proposed method, the network applied to all segments of a scan. The
+success of a segment: its predicted surface primitive equals the majority ground truth
+of its points (segments of at least ``min_points`` points, from the step-2
+segmentation, as the pipeline classifies them).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+
+from . import evaluation, network
+from .baselines import ransac
+from .primitives import SurfacePrimitive
+from .segmentation import SegmentationConfig, SegmentationWarning, segment
+from .training import label_segments
+
+PAPER_FIG7 = {"proposed": 0.856, "RANSAC": 0.577}
+"""Figure 7 of the paper: surface-primitive success rates."""
+
+
+def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
+                        ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True) -> pd.DataFrame:
+    """One row per segment of every scan: truth, the proposed method's and RANSAC's surface primitive."""
+    from tqdm import tqdm
+
+    rows = []
+    for k, scan in enumerate(tqdm(scans, desc="surface methods", disable=not progress, mininterval=5.0)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            seg = segment(scan, seg_cfg)
+        lab = seg.segment_label.ravel()
+        pts = scan.points.reshape(-1, 3).astype(np.float64)
+        nrm = seg.normals.reshape(-1, 3)
+        ids, proba = network.segment_likelihoods(net, pts, lab, min_points=min_points)
+        truth, purity = label_segments(lab, scan.labels["surface_primitive"], ids)
+        rng = np.random.default_rng(ransac_cfg.seed + k)
+        for i, t, pur, pr in zip(ids, truth, purity, proba):
+            if t < 0:
+                continue
+            m = lab == i
+            rows.append({"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
+                         "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
+                         "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
+                         "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label})
+    return pd.DataFrame(rows)
+
+
+def success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
+    """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method."""
+    names = [s.label for s in SurfacePrimitive]
+    rows = []
+    for m in methods:
+        ok = pred[m] == pred.truth
+        lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
+        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth], [names.index(p) for p in pred[m]], 4)
+        label = f"{m} (3D ShapeNets surfaces)" if m == "proposed" else m
+        rows.append({"method": label, "n": len(pred), "successes": int(ok.sum()), "rate": float(ok.mean()),
+                     "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(m, np.nan),
+                     **evaluation.per_class_rates(cm, names)})
+    return pd.DataFrame(rows)

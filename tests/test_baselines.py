@@ -1,0 +1,54 @@
+"""The RANSAC surface baseline and the Figure 7 protocol."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from repro.baselines.ransac import classify_segment, outline_is_rectangle
+from repro.experiment import success_table
+from repro.primitives import SurfacePrimitive as SP
+
+
+def patch(kind, rng, n=900, noise=0.001):
+    if kind == "rectangle":
+        p = np.c_[rng.uniform(-0.08, 0.08, n), rng.uniform(-0.05, 0.05, n), np.zeros(n)]
+        nrm = np.tile([0, 0, -1.0], (n, 1))
+    elif kind == "disk":
+        r, a = 0.06 * np.sqrt(rng.random(n)), rng.uniform(0, 2 * np.pi, n)
+        p = np.c_[r * np.cos(a), r * np.sin(a), np.zeros(n)]
+        nrm = np.tile([0, 0, -1.0], (n, 1))
+    elif kind == "cylinder":
+        a = rng.uniform(-1.2, 1.2, n)
+        p = np.c_[0.06 * np.sin(a), rng.uniform(-0.1, 0.1, n), -0.06 * np.cos(a)]
+        nrm = np.c_[np.sin(a), np.zeros(n), -np.cos(a)]
+    else:
+        u = rng.normal(size=(n, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        u[:, 2] = -np.abs(u[:, 2])
+        p, nrm = 0.07 * u, u
+    return p + [0.1, 0.0, 1.0] + rng.normal(0, noise, (n, 3)), nrm
+
+
+@pytest.mark.parametrize("kind, expect", [("rectangle", SP.RECTANGLE), ("disk", SP.DISK),
+                                          ("cylinder", SP.CYLINDRICAL_SURFACE), ("sphere", SP.SPHERICAL_CAP)])
+def test_ransac_names_clean_patches(kind, expect):
+    rng = np.random.default_rng(3)
+    p, n = patch(kind, rng)
+    assert classify_segment(p, n, rng=np.random.default_rng(0)) == expect
+
+
+def test_outline_rule():
+    rng = np.random.default_rng(0)
+    r, a = 0.05 * np.sqrt(rng.random(800)), rng.uniform(0, 2 * np.pi, 800)
+    assert not outline_is_rectangle(np.c_[r * np.cos(a), r * np.sin(a)])
+    assert outline_is_rectangle(rng.uniform(-0.05, 0.05, (800, 2)))
+
+
+def test_success_table_columns():
+    pred = pd.DataFrame({"truth": ["disk", "rectangle", "disk", "spherical cap"],
+                         "proposed": ["disk", "rectangle", "rectangle", "spherical cap"],
+                         "RANSAC": ["rectangle", "rectangle", "rectangle", "spherical cap"]})
+    t = success_table(pred, ["proposed", "RANSAC"], {"proposed": 0.856, "RANSAC": 0.577})
+    assert list(t.columns[:7]) == ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
+    assert t.successes.tolist() == [3, 2] and "proposed" in t.method[0]
+    assert (t.ci_low <= t.rate).all() and (t.rate <= t.ci_high).all()

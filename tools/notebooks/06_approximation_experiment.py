@@ -1,0 +1,85 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+n_test_scenes = 30       # the paper's test set: 30 scenes of 10 objects
+n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
+n_val_scenes = 60
+epochs = 10
+
+# %% [markdown]
+# # 6. The approximation experiment: Figure 7
+#
+# The paper's headline comparison (Sec. 4.2). **Figure 7**: how often a surface segment
+# gets the right surface primitive, the proposed 3D-DNN against a RANSAC model-fitting
+# baseline (paper: 85.6 % against 57.7 %).
+#
+# *Status of this chapter:* Figure 7 is reproduced here. The paper's Figure 8 (object
+# primitives against the curvature method and end-to-end 3D ShapeNets), the ablations and
+# the figure-regression check in CI are not built yet; chapter 4 already reports the
+# proposed method's object-primitive rate on the same test scenes.
+#
+# **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
+# and validation scene), Kinect V2 noise on; segments of at least 30 points from the
+# step-2 segmentation of chapter 2. A segment counts as a success when the method's
+# surface primitive equals the majority ground truth of its points. Both methods see the
+# same segments and the same normals.
+#
+# **The RANSAC baseline** (`repro.baselines.ransac`). The paper only names it. Ours fits a
+# plane, a cylinder and a sphere to each segment (200 minimal samples each; a point
+# supports a model within 4 mm and 30° of it), keeps the best-supported model, prefers the
+# simpler one when it explains at least 97 % as many points, and tells a rectangle from a
+# disk by the outline: does the convex hull fill its minimum-area rectangle better than
+# its circumscribed circle?
+
+# %%
+from pathlib import Path
+
+import pandas as pd
+from IPython.display import display
+
+from repro import evaluation, network, paths, plots
+from repro.dataset import load_or_simulate, test_seeds
+from repro.experiment import PAPER_FIG7, success_table, surface_predictions
+from repro.training import DataConfig, train_or_load
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
+                          network.TrainConfig(epochs=epochs))
+scans = list(load_or_simulate(test_seeds(n_test_scenes)))
+pred = surface_predictions(scans, net)
+print(f"{len(pred)} segments from {len(scans)} test scenes")
+
+# %%
+fig7 = success_table(pred, ["proposed", "RANSAC"], PAPER_FIG7)
+display(fig7.round(4))
+fig7[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig7.csv", index=False)
+fig = plots.bars_vs_paper(fig7, "Figure 7: surface primitive success")
+fig.savefig(out / "fig7.png", dpi=120)
+
+# %%
+names = list(pred.truth.unique())
+from repro.primitives import SurfacePrimitive
+labels = [s.label for s in SurfacePrimitive]
+for m in ("proposed", "RANSAC"):
+    cm = evaluation.confusion_matrix([labels.index(t) for t in pred.truth], [labels.index(p) for p in pred[m]], 4)
+    fig = plots.confusion(cm, labels, f"{m}: surface primitives of the test segments")
+
+# %% [markdown]
+# **How this compares with the paper.** Both our numbers are far above the paper's, and
+# the gap between the methods is much smaller (a few points, where the paper has 27.9).
+# Our data are simulated: the shapes are exact primitives, the noise follows a published
+# Kinect V2 model but has none of a real sensor's systematic errors (multipath at concave
+# corners, reflective or dark materials, flying pixels beyond what we drop), and the
+# segments come from a segmentation that finds 94 % of the surfaces whole (chapter 2).
+# On such clean data a careful RANSAC is a strong baseline: its millimetre-level inlier
+# test is exactly what exact primitives with 1–3 mm noise reward. The paper's real
+# recordings make that test fragile, which fits its much larger gap; we also do not know
+# how the paper's RANSAC chose between models or told a rectangle from a disk, and ours
+# was set up with care (its outline threshold was chosen on training scenes). The
+# proposed method is still ahead on our data (the two 95 % intervals barely touch); the
+# size of the gap is where we differ from the paper, and the target of a gap at
+# least as large as the paper's is not met. The remaining RANSAC mistakes (confusion matrix above) are mostly small
+# disks and rectangles whose ragged outlines the corner test misreads, and a few curved
+# patches that a sphere explains about as well as a cylinder.
