@@ -52,3 +52,41 @@ def test_success_table_columns():
     assert list(t.columns[:7]) == ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
     assert t.successes.tolist() == [3, 2] and "proposed" in t.method[0]
     assert (t.ci_low <= t.rate).all() and (t.rate <= t.ci_high).all()
+
+
+def test_curvature_proxies_on_exact_shapes():
+    from repro.baselines.curvature import point_curvatures
+    from repro.segmentation import grid_normals
+
+    v, u = np.mgrid[0:80, 0:80]
+    a = (u - 40) * 0.01                                  # cylinder of radius 0.1 m, axis along v
+    cyl = np.stack([0.1 * np.sin(a), (v - 40) * 0.003, 1.0 - 0.1 * np.cos(a)], -1)
+    mask = np.ones(u.shape, bool)
+    kmax, kmin = point_curvatures(cyl, grid_normals(cyl, mask), mask)
+    inner = np.s_[10:-10, 10:-10]
+    assert np.nanmedian(kmax[inner]) == pytest.approx(10.0, rel=0.1)
+    assert np.nanmedian(kmin[inner]) < 0.5
+    flat = np.stack([(u - 40) * 0.003, (v - 40) * 0.003, np.ones(u.shape)], -1)
+    kmax, kmin = point_curvatures(flat, grid_normals(flat, mask), mask)
+    assert np.nanmax(kmax[inner]) < 1e-6
+
+
+def test_end_to_end_object_grids_and_classify():
+    import warnings
+
+    from repro import network
+    from repro.baselines import end_to_end
+    from repro.scene import SceneConfig, simulate
+    from repro.segmentation import SegmentationWarning, segment
+    from repro.voxel import VoxelConfig
+
+    scan = simulate(5, SceneConfig(n_objects=3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan)
+    labels, grids = end_to_end.object_grids(scan, seg, VoxelConfig())
+    assert len(labels) == 3 and grids.shape == (3, 30, 30, 30)
+    truth = end_to_end.object_truth(scan, seg, labels)
+    assert sorted(truth.tolist()) == [0, 1, 2]
+    out = end_to_end.classify(network.ShapeNets3D(n_classes=3), scan, seg, VoxelConfig())
+    assert set(out) == set(labels.tolist()) and set(out.values()) <= {0, 1, 2}

@@ -64,3 +64,59 @@ def success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
                      "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(m, np.nan),
                      **evaluation.per_class_rates(cm, names)})
     return pd.DataFrame(rows)
+
+
+PAPER_FIG8 = {"proposed": 0.947, "end-to-end 3D ShapeNets": 0.880}
+"""Figure 8 of the paper: object-primitive success rates (the curvature method's bar is not given in its text)."""
+
+
+def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool = True) -> pd.DataFrame:
+    """One row per true object: its primitive and the proposed, curvature and end-to-end predictions.
+
+    All three methods use the same segmentation (support removal and object split); an
+    object a method gives no answer for counts as a failure.
+    """
+    from tqdm import tqdm
+
+    from .baselines import curvature, end_to_end
+    from .pipeline import approximate
+    from .primitives import ObjectPrimitive
+    from .voxel import VoxelConfig
+
+    rows = []
+    for scan in tqdm(scans, desc="object methods", disable=not progress, mininterval=5.0):
+        res = approximate(scan, net)
+        seg = res.segmentation
+        proposed = {o.object_label: o.primitive.label for o in res.objects}
+        curv = {k: v.label for k, v in curvature.classify(scan, seg, curvature_clf).items()}
+        e2e = {k: ObjectPrimitive(v).label for k, v in end_to_end.classify(end_to_end_net, scan, seg, VoxelConfig()).items()}
+        gt, est = scan.labels["object_id"].ravel(), seg.object_label.ravel()
+        for i, d in enumerate(scan.meta["objects"]):
+            m = (gt == i) & (est >= 0)
+            found = -1
+            if m.any():
+                lab, cnt = np.unique(est[m], return_counts=True)
+                found = int(lab[np.argmax(cnt)])
+            rows.append({"scene": scan.meta.get("seed", -1), "object": i, "truth": d["primitive"],
+                         "proposed": proposed.get(found, ""), "curvature": curv.get(found, ""),
+                         "end-to-end 3D ShapeNets": e2e.get(found, "")})
+    return pd.DataFrame(rows)
+
+
+def object_success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
+    """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method."""
+    from .primitives import ObjectPrimitive
+
+    names = [o.label for o in ObjectPrimitive]
+    rows = []
+    for m in methods:
+        ok = pred[m] == pred.truth
+        lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
+        answered = pred[m] != ""
+        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth[answered]],
+                                         [names.index(p) for p in pred[m][answered]], 3)
+        label = f"{m} (surfaces + fusion)" if m == "proposed" else m
+        rows.append({"method": label, "n": len(pred), "successes": int(ok.sum()), "rate": float(ok.mean()),
+                     "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(m, np.nan),
+                     **evaluation.per_class_rates(cm, names)})
+    return pd.DataFrame(rows)

@@ -112,13 +112,13 @@ def _batches(n: int, size: int, rng: np.random.Generator | None):
 
 
 def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(), val=None,
-          progress: bool = True):
+          progress: bool = True, n_classes: int = 4):
     """Train a :class:`ShapeNets3D` on voxel grids.
 
     Parameters
     ----------
     grids : (S, n, n, n) uint8 occupancy.
-    labels : (S,) int class (0..3, :class:`~repro.primitives.SurfacePrimitive`).
+    labels : (S,) int class (0..n_classes-1; by default :class:`~repro.primitives.SurfacePrimitive`).
     val : optional ``(grids, labels)`` scored after every epoch.
 
     Returns
@@ -135,12 +135,13 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
-    net = ShapeNets3D(n=grids.shape[1], dropout=cfg.dropout)
+    net = ShapeNets3D(n_classes=n_classes, n=grids.shape[1], dropout=cfg.dropout)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps = cfg.epochs * math.ceil(len(grids) / cfg.batch_size)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=steps)
-    counts = np.bincount(labels, minlength=4).astype(float)
-    weight = torch.tensor(np.where(counts > 0, counts.sum() / (4 * np.maximum(counts, 1)), 0.0), dtype=torch.float32) \
+    counts = np.bincount(labels, minlength=n_classes).astype(float)
+    weight = torch.tensor(np.where(counts > 0, counts.sum() / (n_classes * np.maximum(counts, 1)), 0.0),
+                          dtype=torch.float32) \
         if cfg.balance_classes else None
     bf16 = use_bf16(cfg.bf16)
     history = []

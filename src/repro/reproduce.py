@@ -26,7 +26,8 @@ SMOKE = {
     "03_network": {"n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "04_approximation": {"n_test_scenes": 2, "figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "05_grasp_rules": {"figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "06_approximation_experiment": {"n_test_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
+    "06_approximation_experiment": {"n_test_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1,
+                                    "n_curvature_scenes": 4},
     "90_performance": {"n_bench": 3, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
 }
 """Per-notebook parameter overrides of the ``smoke`` profile (a minute or two in all)."""

@@ -6,18 +6,21 @@ n_test_scenes = 30       # the paper's test set: 30 scenes of 10 objects
 n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
+n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
 
 # %% [markdown]
-# # 6. The approximation experiment: Figure 7
+# # 6. The approximation experiment: Figures 7 and 8
 #
 # The paper's headline comparison (Sec. 4.2). **Figure 7**: how often a surface segment
 # gets the right surface primitive, the proposed 3D-DNN against a RANSAC model-fitting
 # baseline (paper: 85.6 % against 57.7 %).
 #
-# *Status of this chapter:* Figure 7 is reproduced here. The paper's Figure 8 (object
-# primitives against the curvature method and end-to-end 3D ShapeNets), the ablations and
-# the figure-regression check in CI are not built yet; chapter 4 already reports the
-# proposed method's object-primitive rate on the same test scenes.
+# **Figure 8**: how often an object gets the right object primitive, the proposed method
+# against a curvature method (the paper's [6]) and end-to-end 3D ShapeNets (paper: 94.7 %
+# against a best baseline of 88.0 %).
+#
+# *Status of this chapter:* Figures 7 and 8 are reproduced; the ablations, the CGAL
+# Efficient RANSAC peer and the figure-regression check in CI are not built yet.
 #
 # **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
 # and validation scene), Kinect V2 noise on; segments of at least 30 points from the
@@ -83,3 +86,58 @@ for m in ("proposed", "RANSAC"):
 # least as large as the paper's is not met. The remaining RANSAC mistakes (confusion matrix above) are mostly small
 # disks and rectangles whose ragged outlines the corner test misreads, and a few curved
 # patches that a sphere explains about as well as a cylinder.
+
+# %% [markdown]
+# ## Figure 8: object primitives against the curvature method and end-to-end 3D ShapeNets
+#
+# **Curvature method** (`repro.baselines.curvature`, after the paper's [6]). Boxes are flat,
+# cylinders curved one way, spheres both ways. Per object point, the change of the normal
+# per metre along the image row and column (5 pixels to either side) gives two curvature
+# proxies; an object is described by the medians of their larger and smaller values, and
+# named by the nearest class centre in log-curvature space, learnt on the training scenes.
+#
+# **End-to-end 3D ShapeNets** (`repro.baselines.end_to_end`). The same voxelization and
+# layers as the proposed network, but fed whole objects and trained to name the object
+# primitive directly (three classes), on the objects of the same training scenes with the
+# same settings.
+#
+# All three methods share the segmentation's desk removal and object split.
+
+# %%
+from repro.baselines import curvature, end_to_end
+from repro.dataset import train_seeds
+from repro.experiment import PAPER_FIG8, object_predictions, object_success_table
+
+X, y = curvature.training_features(load_or_simulate(train_seeds(n_curvature_scenes)))
+curv = curvature.fit(X, y)
+e2e, e2e_history, e2e_val = end_to_end.train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
+                                                     network.TrainConfig(epochs=epochs))
+if len(e2e_history):
+    display(e2e_history.round(4).tail(3))
+objects = object_predictions(scans, net, e2e, curv)
+fig8 = object_success_table(objects, ["curvature", "end-to-end 3D ShapeNets", "proposed"], PAPER_FIG8)
+display(fig8.round(4))
+fig8[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig8.csv", index=False)
+fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
+fig.savefig(out / "fig8.png", dpi=120)
+
+# %%
+onames = [o.label for o in __import__("repro.primitives", fromlist=["ObjectPrimitive"]).ObjectPrimitive]
+for m in ("curvature", "end-to-end 3D ShapeNets"):
+    ok = objects[m] != ""
+    cm = evaluation.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
+                                     [onames.index(p) for p in objects[m][ok]], 3)
+    fig = plots.confusion(cm, onames, f"{m}: object primitives of the test objects")
+
+# %% [markdown]
+# **How this compares with the paper.** The order is the paper's: the proposed method
+# first, end-to-end 3D ShapeNets next, the curvature method last (the paper's text gives
+# no number for it). On our clean simulated data both networks are far above the paper's
+# rates, and the proposed method's lead over end-to-end 3D ShapeNets is a single object
+# out of 300: the two 95 % intervals overlap almost entirely, so our data neither confirm
+# nor refute the paper's 6.7-point advantage. The paper's reason for the advantage (a
+# surface is a simpler shape to learn than a whole object) would matter most where the
+# data are hardest, which ours are not. The curvature method names spheres reliably and
+# does worst on cylinders (see its per-class rates and confusion matrix): its curvature
+# proxies come from normals whose noise, at the Kinect's millimetre level, is of the same
+# order as a large cylinder's curvature, and box creases inflate a box's curvature.

@@ -1,0 +1,105 @@
+"""The end-to-end baseline of the paper's Figure 8: 3D ShapeNets on whole objects.
+
+Same voxelization (:mod:`repro.voxel`) and the same layers (:class:`repro.network.ShapeNets3D`)
+as the proposed method, but the network sees each *object* (all its points, as found by
+the segmentation's object split) and names its object primitive directly: three classes,
+no surfaces, no fusion. Trained on the objects of the same training scenes as the
+proposed network, with the same settings.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+
+from .. import network, paths
+from ..dataset import load_or_simulate
+from ..segmentation import SegmentationWarning, segment
+from ..training import DataConfig, train_seed_list, val_seed_list
+from ..voxel import voxelize
+
+
+def object_grids(scan, seg, vox_cfg, min_points: int = 30):
+    """``(labels, grids)`` of the found objects of one segmented scan."""
+    pts = scan.points.reshape(-1, 3)
+    lab = seg.object_label.ravel()
+    labels, grids = [], []
+    for o in range(seg.n_objects):
+        m = lab == o
+        if m.sum() >= min_points:
+            labels.append(o)
+            grids.append(voxelize(pts[m], vox_cfg))
+    g = np.stack(grids) if grids else np.zeros((0,) + (vox_cfg.n,) * 3, np.uint8)
+    return np.array(labels, int), g
+
+
+def object_truth(scan, seg, labels) -> np.ndarray:
+    """Majority ground-truth object primitive of each found object (-1 when none)."""
+    op = scan.labels["object_primitive"].ravel()
+    lab = seg.object_label.ravel()
+    out = []
+    for o in labels:
+        v = op[lab == o]
+        v = v[v >= 0]
+        out.append(int(np.bincount(v, minlength=3).argmax()) if len(v) else -1)
+    return np.array(out, int)
+
+
+def build(seeds, cfg: DataConfig, progress: bool = True):
+    """Object grids and labels of the scenes ``seeds`` (cached under build/datasets)."""
+    from tqdm import tqdm
+
+    key = paths.config_hash({"seeds": [int(s) for s in seeds], "kind": "objects", **cfg.to_dict()},
+                            ("repro.scene", "repro.camera", "repro.segmentation", "repro.voxel",
+                             "repro.baselines.end_to_end"))
+    f = paths.build_dir() / "datasets" / f"objects-{key}.npz"
+    if f.is_file():
+        with np.load(f) as z:
+            return z["grids"], z["labels"]
+    G, Y = [], []
+    for scan in tqdm(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="objects",
+                     disable=not progress, mininterval=5.0):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            seg = segment(scan, cfg.segmentation)
+        labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
+        y = object_truth(scan, seg, labels)
+        G.append(g[y >= 0])
+        Y.append(y[y >= 0])
+    G, Y = np.concatenate(G), np.concatenate(Y)
+    from ..io import _atomic_write
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, grids=G, labels=Y)
+
+    _atomic_write(f, write)
+    return G, Y
+
+
+def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig(),
+                  progress: bool = True):
+    """The end-to-end network (3 classes) for ``data``: cached, or trained now. Returns ``(net, history, val)``."""
+    import pandas as pd
+
+    key = paths.config_hash({"data": data.to_dict(), "train": dataclasses.asdict(train_cfg), "kind": "end-to-end"},
+                            ("repro.network", "repro.voxel", "repro.segmentation", "repro.scene",
+                             "repro.baselines.end_to_end"))
+    f = paths.build_dir() / "models" / f"end2end-{key}.pt"
+    val = build(val_seed_list(data), data, progress)
+    if f.is_file():
+        net = network.load(f)
+        return net, pd.DataFrame(net.meta.get("history", [])), val
+    G, Y = build(train_seed_list(data), data, progress)
+    net, history = network.train(G, Y, train_cfg, val=val if len(val[0]) else None, progress=progress, n_classes=3)
+    network.save(net, f, meta={"history": history, "n_train_objects": int(len(G))})
+    return net, pd.DataFrame(history), val
+
+
+def classify(net, scan, seg, vox_cfg) -> dict:
+    """``{object label: object primitive index}`` of a segmented scan."""
+    labels, g = object_grids(scan, seg, vox_cfg)
+    p = network.predict_proba(net, g).argmax(1) if len(g) else np.zeros(0, int)
+    return {int(o): int(c) for o, c in zip(labels, p)}
