@@ -51,18 +51,25 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     return pd.DataFrame(rows)
 
 
-def success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
-    """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method."""
-    names = [s.label for s in SurfacePrimitive]
+def success_table(pred: pd.DataFrame, methods, paper: dict, classes=None,
+                  proposed_label: str = "proposed (3D ShapeNets surfaces)") -> pd.DataFrame:
+    """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method.
+
+    ``pred`` has a ``truth`` column and one column of predicted class names per method
+    (an empty string: no answer, a failure); ``classes`` are the class names (default:
+    the surface primitives). The proposed method's row is labelled ``proposed_label``.
+    """
+    names = classes or [s.label for s in SurfacePrimitive]
     rows = []
     for m in methods:
         ok = pred[m] == pred.truth
         lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
-        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth], [names.index(p) for p in pred[m]], 4)
-        label = f"{m} (3D ShapeNets surfaces)" if m == "proposed" else m
-        rows.append({"method": label, "n": len(pred), "successes": int(ok.sum()), "rate": float(ok.mean()),
-                     "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(m, np.nan),
-                     **evaluation.per_class_rates(cm, names)})
+        answered = pred[m] != ""
+        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth[answered]],
+                                         [names.index(p) for p in pred[m][answered]], len(names))
+        rows.append({"method": proposed_label if m == "proposed" else m, "n": len(pred),
+                     "successes": int(ok.sum()), "rate": float(ok.mean()), "ci_low": lo, "ci_high": hi,
+                     "paper_rate": paper.get(m, np.nan), **evaluation.per_class_rates(cm, names)})
     return pd.DataFrame(rows)
 
 
@@ -104,19 +111,7 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
 
 
 def object_success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
-    """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method."""
+    """:func:`success_table` over object primitives (Figure 8)."""
     from .primitives import ObjectPrimitive
 
-    names = [o.label for o in ObjectPrimitive]
-    rows = []
-    for m in methods:
-        ok = pred[m] == pred.truth
-        lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
-        answered = pred[m] != ""
-        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth[answered]],
-                                         [names.index(p) for p in pred[m][answered]], 3)
-        label = f"{m} (surfaces + fusion)" if m == "proposed" else m
-        rows.append({"method": label, "n": len(pred), "successes": int(ok.sum()), "rate": float(ok.mean()),
-                     "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(m, np.nan),
-                     **evaluation.per_class_rates(cm, names)})
-    return pd.DataFrame(rows)
+    return success_table(pred, methods, paper, [o.label for o in ObjectPrimitive], "proposed (surfaces + fusion)")
