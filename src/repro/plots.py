@@ -379,14 +379,14 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
     err = np.vstack([ours - 100 * table.ci_low.to_numpy(), 100 * table.ci_high.to_numpy() - ours])
     ax.bar(x - 0.2, ours, 0.4, yerr=err, capsize=4, color="#c44e52", label="this reproduction")
     ax.bar(x + 0.2, 100 * table.paper_rate.to_numpy(), 0.4, color="#8c8c8c", label="paper")
-    for i, (a, b) in enumerate(zip(ours, 100 * table.paper_rate.to_numpy())):
-        ax.text(i - 0.2, a + 1, f"{a:.1f}", ha="center", fontsize=8)
+    for i, (a, top, b) in enumerate(zip(ours, 100 * table.ci_high.to_numpy(), 100 * table.paper_rate.to_numpy())):
+        ax.text(i - 0.2, top + 1, f"{a:.1f}", ha="center", fontsize=8)
         if np.isfinite(b):
             ax.text(i + 0.2, b + 1, f"{b:.1f}", ha="center", fontsize=8)
     ax.set_xticks(x, [m.split(" (")[0] for m in table.method])
-    ax.set_ylim(0, 105)
+    ax.set_ylim(0, 108)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig
