@@ -9,7 +9,7 @@ from repro.fitting import FitError, fit_primitive, support_frame
 from repro.fusion import integrate, object_primitive
 from repro.grasp import GraspConfig, grasps
 from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
-from repro.scene import ObjectSpec, Renderer, SceneConfig, render_scan, single_object
+from repro.scene import Renderer, SceneConfig, render_scan, single_object
 from repro.segmentation import grid_normals
 
 LYING = Rotation.from_euler("y", 90, degrees=True).as_matrix()

@@ -1,6 +1,5 @@
 """Every notebook runs through papermill in the smoke profile; the book builds offline."""
 
-import json
 
 import nbformat
 import pytest

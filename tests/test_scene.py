@@ -8,10 +8,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from repro import raycast
-from repro.camera import KINECT_V2, KinectV2Noise, depth_to_points, look_at, pixel_rays, project_points
+from repro.camera import KINECT_V2, KinectV2Noise, depth_to_points, pixel_rays, project_points
 from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
-from repro.scene import (SURFACES_PER_OBJECT, ObjectSpec, Renderer, SceneConfig, SceneError, SceneSpec,
-                         exact_intersection, render_scan, sample_scene, simulate, single_object)
+from repro.scene import (SURFACES_PER_OBJECT, ObjectSpec, Renderer, SceneConfig, SceneError, exact_intersection, render_scan, sample_scene, simulate, single_object)
 
 EXACT = SceneConfig(noise=KinectV2Noise(enabled=False))
 

@@ -41,7 +41,6 @@ example_seed = 7       # the scene shown below (a training seed, never a test se
 # 4. *Noise* (switchable): the Kinect V2 model of Fankhauser et al. (2015), below.
 
 # %%
-import numpy as np
 import pandas as pd
 from pathlib import Path
 from IPython.display import display

@@ -48,7 +48,6 @@ sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 # and checked on seeds 110–129; the sweeps below show how the scores move around them.
 
 # %%
-import dataclasses
 import warnings
 from pathlib import Path
 

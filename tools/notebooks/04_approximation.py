@@ -36,7 +36,6 @@ epochs = 10
 # %%
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from IPython.display import HTML, display
 

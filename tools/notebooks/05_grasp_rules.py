@@ -38,7 +38,6 @@ from IPython.display import display
 from scipy.spatial.transform import Rotation
 
 from repro import network, paths, plots
-from repro.camera import KinectV2Noise
 from repro.dataset import load_or_simulate, test_seeds
 from repro.fitting import fit_primitive
 from repro.grasp import GraspConfig, grasps

@@ -38,12 +38,12 @@ n_curvature_scenes = 300 # training scenes the curvature baseline learns its cla
 # %%
 from pathlib import Path
 
-import pandas as pd
 from IPython.display import display
 
 from repro import evaluation, network, paths, plots
 from repro.dataset import load_or_simulate, test_seeds
 from repro.experiment import PAPER_FIG7, success_table, surface_predictions
+from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.training import DataConfig, train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
@@ -62,8 +62,6 @@ fig = plots.bars_vs_paper(fig7, "Figure 7: surface primitive success")
 fig.savefig(out / "fig7.png", dpi=120)
 
 # %%
-names = list(pred.truth.unique())
-from repro.primitives import SurfacePrimitive
 labels = [s.label for s in SurfacePrimitive]
 for m in ("proposed", "RANSAC"):
     cm = evaluation.confusion_matrix([labels.index(t) for t in pred.truth], [labels.index(p) for p in pred[m]], 4)
@@ -122,7 +120,7 @@ fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
 fig.savefig(out / "fig8.png", dpi=120)
 
 # %%
-onames = [o.label for o in __import__("repro.primitives", fromlist=["ObjectPrimitive"]).ObjectPrimitive]
+onames = [o.label for o in ObjectPrimitive]
 for m in ("curvature", "end-to-end 3D ShapeNets"):
     ok = objects[m] != ""
     cm = evaluation.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
