@@ -196,8 +196,49 @@ def _circle(xy):
     return np.array([x[0], x[1], np.sqrt(max(x[2] + x[0] ** 2 + x[1] ** 2, 0))]), rms
 
 
+NORMAL_WEIGHT = 0.05
+"""Metres of score per unit of mean normal disagreement when the two cylinder poses are compared."""
+
+
+def _normal_disagreement(observed: np.ndarray, predicted: np.ndarray) -> float:
+    """Mean of ``1 - |cos|`` between observed and predicted normals (0: all agree, 1: all perpendicular)."""
+    return float(np.mean(1.0 - np.abs(np.einsum("ij,ij->i", observed, predicted))))
+
+
+def _lying_hypothesis(q, nq, axis2):
+    """Score and shape of a cylinder lying with its axis along ``axis2`` (support-frame x, y), or ``None``."""
+    across = np.array([-axis2[1], axis2[0]])
+    t = q[:, :2] @ axis2
+    s = q[:, :2] @ across
+    cap = np.zeros(len(q), bool) if nq is None else np.abs(nq[:, :2] @ axis2) > 0.8
+    if (~cap).sum() < 20:
+        return None
+    (s0, r_l), _ = _circle_resting(s[~cap], q[~cap, 2])
+    if not r_l > 0:
+        return None
+    t_lo, t_hi = np.percentile(t, 1), np.percentile(t, 99)
+    rad = np.hypot(s - s0, q[:, 2] - r_l)
+    d = np.where(cap, np.minimum(np.abs(t - t_lo), np.abs(t - t_hi)), np.abs(rad - r_l))
+    n_err = 0.0
+    if nq is not None:                  # radial about the lying axis, along the axis on the end disks
+        radial = np.outer(s - s0, [*across, 0.0]) + np.outer(q[:, 2] - r_l, [0.0, 0.0, 1.0])
+        pred = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-9)[:, None]
+        pred[cap] = [axis2[0], axis2[1], 0.0]
+        n_err = _normal_disagreement(nq, pred)
+    centre2 = axis2 * (t_lo + t_hi) / 2 + across * s0
+    return (float(np.sqrt(np.mean(d ** 2))) + NORMAL_WEIGHT * n_err, "lying",
+            (np.array([centre2[0], centre2[1], r_l]), np.array([axis2[0], axis2[1], 0.0]), r_l, t_hi - t_lo))
+
+
 def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | None = None) -> Fit:
-    """Cylinder standing or lying on ``plane`` (the better-fitting of the two)."""
+    """Cylinder standing or lying on ``plane`` (the better-fitting of the two).
+
+    Each pose is scored by the RMS distance of the points from its surface plus, where
+    normals are given, :data:`NORMAL_WEIGHT` times how much the observed normals disagree
+    with the ones the pose predicts. Distances alone can confuse a standing cylinder with
+    a fatter lying one whose curved side runs through the top disk; the normals of that
+    disk point straight up, which only the standing pose predicts.
+    """
     P = np.asarray(points, float)
     F, q = _to_support(P, plane)
     nq = None if normals is None else np.asarray(normals, float) @ F.T
@@ -213,34 +254,41 @@ def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | No
         r = float(np.percentile(np.hypot(q[:, 0] - x0, q[:, 1] - y0), 99))
     rho = np.hypot(q[:, 0] - x0, q[:, 1] - y0)
     d = np.where(top, np.abs(q[:, 2] - top_h), np.abs(rho - r))
-    if r > 0:
-        candidates.append((float(np.sqrt(np.mean(d ** 2))), "standing",
-                           (np.array([x0, y0, top_h / 2]), np.array([0, 0, 1.0]), r, top_h)))
-    # Lying: axis in the plane, perpendicular to the side normals' horizontal part.
-    if nq is not None:
-        hn = nq[:, :2][np.abs(nq[:, 2]) < 0.95]
-        if len(hn) >= 10:
-            w, v = np.linalg.eigh(hn.T @ hn)
-            axis2 = v[:, 0]
-        else:
-            axis2 = np.array([1.0, 0.0])
+    if nq is not None:                  # normals the hypothesis predicts: radial on the side, up on top
+        pred = np.c_[(q[:, :2] - [x0, y0]) / np.maximum(rho, 1e-9)[:, None], np.zeros(len(q))]
+        pred[top] = [0.0, 0.0, 1.0]
+        n_err = _normal_disagreement(nq, pred)
     else:
-        w, v = np.linalg.eigh(np.cov(q[:, :2].T))
-        axis2 = v[:, 1]
-    across = np.array([-axis2[1], axis2[0]])
-    t = q[:, :2] @ axis2
-    s = q[:, :2] @ across
-    cap = np.zeros(len(q), bool) if nq is None else np.abs(nq[:, :2] @ axis2) > 0.8
-    if (~cap).sum() >= 20:
-        (s0, r_l), _ = _circle_resting(s[~cap], q[~cap, 2])
-        t_lo, t_hi = np.percentile(t, 1), np.percentile(t, 99)
-        rad = np.hypot(s - s0, q[:, 2] - r_l)
-        d = np.where(cap, np.minimum(np.abs(t - t_lo), np.abs(t - t_hi)), np.abs(rad - r_l))
-        if r_l > 0:
-            centre2 = axis2 * (t_lo + t_hi) / 2 + across * s0
-            candidates.append((float(np.sqrt(np.mean(d ** 2))), "lying",
-                               (np.array([centre2[0], centre2[1], r_l]), np.array([axis2[0], axis2[1], 0.0]),
-                                r_l, t_hi - t_lo)))
+        n_err = 0.0
+    if r > 0:
+        candidates.append((float(np.sqrt(np.mean(d ** 2))) + NORMAL_WEIGHT * n_err, "standing",
+                           (np.array([x0, y0, top_h / 2]), np.array([0, 0, 1.0]), r, top_h)))
+    # Lying: axis in the plane, perpendicular to the side normals' horizontal part. An end
+    # disk's normals lie along the axis and can swing that estimate by 90 degrees, so both
+    # in-plane eigenvectors start a hypothesis; each drops its end-disk points and re-estimates.
+    if nq is not None:
+        hn_all = nq[:, :2]
+        flat = np.abs(nq[:, 2]) < 0.95
+        if flat.sum() >= 10:
+            _, v = np.linalg.eigh(hn_all[flat].T @ hn_all[flat])
+            starts = [v[:, 0], v[:, 1]]
+        else:
+            starts = [np.array([1.0, 0.0])]
+    else:
+        _, v = np.linalg.eigh(np.cov(q[:, :2].T))
+        starts = [v[:, 1]]
+    lying = []
+    for axis2 in starts:
+        if nq is not None:
+            keep = flat & (np.abs(hn_all @ axis2) <= 0.8)
+            if keep.sum() >= 10:
+                _, v2 = np.linalg.eigh(hn_all[keep].T @ hn_all[keep])
+                axis2 = v2[:, 0]
+        cand = _lying_hypothesis(q, nq, axis2)
+        if cand is not None:
+            lying.append(cand)
+    if lying:
+        candidates.append(min(lying, key=lambda x: x[0]))
     if not candidates:
         raise FitError("no cylinder hypothesis could be fitted")
     rms, pose, (c_q, a_q, r, length) = min(candidates, key=lambda x: x[0])

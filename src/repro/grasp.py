@@ -12,7 +12,8 @@ For every approachable surface of a fitted primitive:
      (Figure 3 c-1);
   2. the surface touches the desk: close parallel to the desk, so no finger has to go
      under it (c-2);
-  3. otherwise: close along the direction of minimum opening width (c-3).
+  3. otherwise: close along the direction of minimum opening width (c-3); where several
+     directions tie (a sphere, a square face), the one most parallel to the desk.
 
 The bottom face (on the desk) is not approachable. Each grasp carries the opening width
 the hand needs; one wider than the gripper's maximum opening is flagged as infeasible.
@@ -151,7 +152,11 @@ def grasp_for(surface: Surface, fit: Fit, plane: np.ndarray, cfg: GraspConfig = 
         axes = fit.rotation.T - (fit.rotation.T @ approach)[:, None] * approach
         axes = axes[np.linalg.norm(axes, axis=1) > 0.5]
         dirs = np.vstack([axes, dirs]) if len(axes) else dirs
-        closing = _unit(dirs[int(np.argmin(width_along(fit, dirs)))])
+        w = width_along(fit, dirs)
+        # ties (a sphere: every direction; a square face: two) go to the direction most
+        # parallel to the desk, so that neither finger has to reach down towards it
+        ties = np.flatnonzero(w <= w.min() + 1e-3)
+        closing = _unit(dirs[ties[int(np.argmin(np.abs(dirs[ties] @ up)))]])
         rule = "free surface: close along the minimum opening width"
     width = width_along(fit, closing)
     return Grasp(surface.centroid, approach, closing, width, rule, surface.name,

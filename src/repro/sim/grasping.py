@@ -1,0 +1,469 @@
+"""The grasping experiment (paper Sec. 4.3, Figures 10 to 12) in pybullet.
+
+One trial: one object of a given primitive is put on the desk in front of a JACO2 arm
+(size from the paper's range, random yaw and position); an SR300-like sensor scans the
+desk; the perception pipeline (:func:`repro.pipeline.approximate`) turns the scan into
+ranked grasps; the best-ranked *feasible* grasp is executed:
+
+1. **feasible** means, in rank order: the opening width the rules ask for fits the
+   hand (``width <= opening - clearance``); inverse kinematics reaches the pre-grasp pose
+   (``pregrasp`` metres back along the approach line) and every waypoint of the straight
+   approach; the arm at the grasp pose, fingers open, keeps clear of the desk; and OMPL's
+   RRTConnect finds a collision-free joint path from the parked arm to the pre-grasp pose.
+   Both rolls of the two-finger hand (closing along ``+c`` or ``-c``) are tried.
+2. The arm follows the planned path (kinematically: the path is collision-free, so no
+   contact can happen on it), then, under physics, approaches along a straight line,
+   closes the fingers with bounded torque, lifts the object 15 cm and holds it 2 s.
+3. **Success**: the object's lowest point is at least 10 cm above the desk and the
+   fingers still touch it.
+
+A failed trial is put into the first category that applies (:data:`FAILURES`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .. import grasp as grasp_rules
+from ..camera import SR300, KinectV2Noise, look_at
+from ..fitting import Fit
+from ..primitives import ObjectPrimitive
+from ..scene import ObjectSpec, SceneConfig, SceneError, SceneSpec, render_scan, resting_height, sample_shape
+from . import planning
+from .robot import HOME, IK_SEEDS, ArmConfig, Jaco2, new_client
+
+DEBUG = False
+FAILURES = ("no object found", "wrong primitive", "wider than the opening", "no reachable grasp",
+            "desk collision on approach", "no finger contact", "slip during the lift")
+"""Failure categories, in the order they are checked."""
+
+SR300_NOISE = KinectV2Noise(min_range=0.2, max_range=1.5)
+"""The SR300's working range (0.2-1.5 m) with the Kinect V2 noise model (our choice, see chapter 7)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TrialConfig:
+    """One grasp trial's set-up (defaults: chapter 7).
+
+    Attributes
+    ----------
+    size_min, size_max : tuple
+        The paper's size range (width x height x depth, metres), as in :class:`repro.scene.SceneConfig`.
+    graspable_only : bool
+        Keep only draws whose narrowest rule grasp fits the hand with twice the clearance
+        to spare (``opening - 2 clearance``), so a fit a few millimetres too large still passes.
+        The paper's failure analysis implies its objects fitted the hand; most of the
+        paper's size range does not fit the JACO2's two fingers (chapter 7 counts how much).
+    opening : float
+        The hand's widest opening (metres; :func:`repro.sim.robot.measure_opening` gives 0.120).
+    clearance : float
+        Margin between the needed width and the opening.
+    position_jitter : float
+        Object centre drawn uniformly within this distance of the desk point in front of the arm.
+    eye, target : tuple
+        Sensor position and the point it looks at (world, metres; the desk top is z = 0).
+    mass : float
+        Object mass (kg).
+    friction : float
+        Object's lateral friction coefficient.
+    pregrasp : float
+        Distance of the pre-grasp pose from the grasp pose along the approach line.
+    grip_depth : float
+        How far past the grasped surface the finger pads go (at most half the object's
+        extent along the approach).
+    lift : float
+        Lift height (paper: not given; the issue's 15 cm).
+    hold_s : float
+        Time the lifted object must stay in the hand.
+    perception : str
+        ``"network"`` (the paper's method) or ``"ground_truth"`` (the rules on the true
+        shape: isolates the robot's own failures).
+    """
+
+    size_min: tuple = (0.10, 0.05, 0.10)
+    size_max: tuple = (0.25, 0.17, 0.31)
+    graspable_only: bool = True
+    opening: float = 0.120
+    clearance: float = 0.005
+    position_jitter: float = 0.05
+    eye: tuple = (-0.30, -0.40, 0.60)
+    target: tuple = (0.0, 0.0, 0.04)
+    mass: float = 0.2
+    friction: float = 1.0
+    pregrasp: float = 0.10
+    grip_depth: float = 0.035
+    lift: float = 0.15
+    hold_s: float = 2.0
+    success_height: float = 0.10
+    perception: str = "network"
+    arm: ArmConfig = ArmConfig()
+    planner: planning.PlannerConfig = planning.PlannerConfig()
+    dt: float = 1.0 / 240.0
+
+    def __post_init__(self) -> None:
+        if self.perception not in ("network", "ground_truth"):
+            raise ValueError(f"perception must be 'network' or 'ground_truth', got {self.perception!r}")
+        if not 0 < self.clearance < self.opening:
+            raise ValueError(f"need 0 < clearance < opening, got {self.clearance} and {self.opening}")
+        for name in ("pregrasp", "grip_depth", "lift", "hold_s", "mass", "dt"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+
+    def scene_config(self) -> SceneConfig:
+        """The sensor and size settings as a :class:`~repro.scene.SceneConfig` (SR300, one object)."""
+        return SceneConfig(n_objects=1, size_min=self.size_min, size_max=self.size_max, intrinsics=SR300,
+                           noise=SR300_NOISE, desk_half_size=0.6)
+
+
+@dataclasses.dataclass
+class TrialResult:
+    """What happened in one trial (``frames``: optional RGB snapshots for the book)."""
+
+    seed: int
+    primitive: str
+    success: bool
+    failure: str
+    predicted: str
+    extents: list
+    grasp: dict | None
+    lifted: float
+    sim_time: float
+    wall_time: float
+    candidates_tried: int
+    frames: list = dataclasses.field(default_factory=list)
+
+    def row(self) -> dict:
+        """A flat row for a results table."""
+        g = self.grasp or {}
+        return {"seed": self.seed, "primitive": self.primitive, "success": self.success, "failure": self.failure,
+                "predicted": self.predicted, "extents": " ".join(f"{x:.3f}" for x in self.extents),
+                "rule": g.get("rule", ""), "surface": g.get("surface", ""), "width": g.get("width", math.nan),
+                "lifted": self.lifted, "candidates_tried": self.candidates_tried,
+                "sim_time": self.sim_time, "wall_time": self.wall_time}
+
+
+def narrowest_width(primitive: ObjectPrimitive, extents) -> float:
+    """The smallest opening the grasp rules can ask for on a resting object of this shape.
+
+    A box's top or side grasps close across one of its horizontal edges; every grasp of a
+    cylinder or sphere closes across its diameter.
+    """
+    e = np.asarray(extents, float)
+    if ObjectPrimitive(primitive) == ObjectPrimitive.HEXAHEDRON:
+        return float(min(e[0], e[1]))
+    return float(e[0])
+
+
+def sample_object(rng: np.random.Generator, primitive: ObjectPrimitive, cfg: TrialConfig = TrialConfig(),
+                  tries: int = 2000) -> ObjectSpec:
+    """Draw one object of ``primitive`` resting near the world origin (size, yaw, position)."""
+    scfg = cfg.scene_config()
+    limit = cfg.opening - 2 * cfg.clearance
+    for _ in range(tries):
+        extents, R = sample_shape(rng, primitive, scfg)
+        if not cfg.graspable_only or narrowest_width(primitive, extents) <= limit:
+            break
+    else:
+        raise SceneError(f"no {ObjectPrimitive(primitive).label} of the size range fits an opening of {limit} m "
+                         f"in {tries} draws")
+    r, a = cfg.position_jitter * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = [r * math.cos(a), r * math.sin(a), resting_height(primitive, extents, R)]
+    return ObjectSpec(ObjectPrimitive(primitive), np.asarray(extents, float), T)
+
+
+class World:
+    """Desk, arm and one object in their own pybullet client."""
+
+    def __init__(self, cfg: TrialConfig = TrialConfig()) -> None:
+        self.cfg = cfg
+        self.client = new_client()
+        c = self.client
+        import pybullet as p
+
+        self._p = p
+        c.setGravity(0, 0, -9.81)
+        c.setTimeStep(cfg.dt)
+        desk_half = [0.75, 0.6, 0.02]
+        col = c.createCollisionShape(p.GEOM_BOX, halfExtents=desk_half)
+        vis = c.createVisualShape(p.GEOM_BOX, halfExtents=desk_half, rgbaColor=[0.72, 0.58, 0.42, 1])
+        self.desk = c.createMultiBody(0, col, vis, basePosition=[-0.2, 0, -0.02])
+        c.changeDynamics(self.desk, -1, lateralFriction=0.6)
+        self.arm = Jaco2(c, cfg.arm)
+        self.object = None
+        self.spec = None
+
+    def close(self) -> None:
+        """Disconnect the client."""
+        if self.client is not None:
+            self.client.disconnect()
+            self.client = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def place(self, spec: ObjectSpec) -> int:
+        """Put ``spec`` on the desk (replacing the previous object); the arm goes home."""
+        c, p = self.client, self._p
+        if self.object is not None:
+            c.removeBody(self.object)
+        e = np.asarray(spec.extents)
+        rgba = [0.85, 0.2, 0.2, 1] if spec.primitive == ObjectPrimitive.HEXAHEDRON else (
+            [0.2, 0.75, 0.3, 1] if spec.primitive == ObjectPrimitive.CYLINDER else [0.2, 0.4, 0.9, 1])
+        if spec.primitive == ObjectPrimitive.HEXAHEDRON:
+            col = c.createCollisionShape(p.GEOM_BOX, halfExtents=(e / 2).tolist())
+            vis = c.createVisualShape(p.GEOM_BOX, halfExtents=(e / 2).tolist(), rgbaColor=rgba)
+        elif spec.primitive == ObjectPrimitive.CYLINDER:
+            col = c.createCollisionShape(p.GEOM_CYLINDER, radius=e[0] / 2, height=e[2])
+            vis = c.createVisualShape(p.GEOM_CYLINDER, radius=e[0] / 2, length=e[2], rgbaColor=rgba)
+        else:
+            col = c.createCollisionShape(p.GEOM_SPHERE, radius=e[0] / 2)
+            vis = c.createVisualShape(p.GEOM_SPHERE, radius=e[0] / 2, rgbaColor=rgba)
+        quat = Rotation.from_matrix(spec.T_world_object[:3, :3]).as_quat().tolist()
+        self.object = c.createMultiBody(self.cfg.mass, col, vis, basePosition=spec.T_world_object[:3, 3].tolist(),
+                                        baseOrientation=quat)
+        c.changeDynamics(self.object, -1, lateralFriction=self.cfg.friction, spinningFriction=0.002,
+                         rollingFriction=0.0005 if spec.primitive == ObjectPrimitive.SPHERE else 0.0)
+        self.spec = spec
+        self.arm.reset(HOME)
+        return self.object
+
+    def step(self, n: int) -> None:
+        """Advance the physics ``n`` steps."""
+        for _ in range(n):
+            self.client.stepSimulation()
+
+    def object_bottom(self) -> float:
+        """Height of the object's lowest point above the desk (from its bounding box)."""
+        return float(self.client.getAABB(self.object)[0][2])
+
+    def snapshot(self, width: int = 320, height: int = 240, eye=(0.25, -0.45, 0.35), target=(-0.05, 0.0, 0.1)):
+        """An RGB picture of the scene (TinyRenderer)."""
+        c, p = self.client, self._p
+        view = c.computeViewMatrix(list(eye), list(target), [0, 0, 1])
+        proj = c.computeProjectionMatrixFOV(55, width / height, 0.05, 5.0)
+        _, _, rgba, _, _ = c.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER)
+        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[..., :3].copy()
+
+
+def tool_rotation(approach, closing) -> np.ndarray:
+    """Tool frame rotation with x = ``approach`` and y = ``closing`` (made orthogonal)."""
+    x = np.asarray(approach, float) / np.linalg.norm(approach)
+    y = np.asarray(closing, float) - (np.asarray(closing, float) @ x) * x
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def world_grasps(estimate, T_world_camera: np.ndarray) -> list:
+    """The ranked grasps of one object estimate, moved from the camera frame into the world."""
+    R, t = T_world_camera[:3, :3], T_world_camera[:3, 3]
+    return [dataclasses.replace(g, position=R @ g.position + t, approach=R @ g.approach, closing=R @ g.closing)
+            for g in estimate.grasps]
+
+
+def true_fit(spec: ObjectSpec) -> Fit:
+    """The true shape of ``spec`` as a :class:`~repro.fitting.Fit` in the world frame."""
+    return Fit(spec.primitive, spec.T_world_object[:3, 3].copy(), spec.T_world_object[:3, :3].copy(),
+               np.asarray(spec.extents, float), 0.0)
+
+
+def _depth_along(fit: Fit, approach: np.ndarray) -> float:
+    return float(grasp_rules.width_along(fit, approach))
+
+
+@dataclasses.dataclass
+class Plan:
+    """An executable grasp: the chosen candidate and its joint-space motions."""
+
+    grasp: object
+    path: np.ndarray            # home -> pre-grasp (joint space)
+    approach: np.ndarray        # pre-grasp -> grasp (joint waypoints)
+    rotation: np.ndarray
+    target: np.ndarray
+
+
+def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
+    """The first candidate (in rank order) that is feasible as the module docstring defines it.
+
+    Returns ``(plan or None, reason, tried)``; ``reason`` is the failure category when no
+    candidate is feasible.
+    """
+    arm, limit = world.arm, cfg.opening - cfg.clearance
+    fitting = [g for g in candidates if g.width <= limit]
+    if not fitting:
+        return None, "wider than the opening", 0
+    tried = 0
+    obstacles = [world.desk, world.object]
+    for g in fitting:
+        tried += 1
+        a = g.approach / np.linalg.norm(g.approach)
+        depth = min(arm.insertion(g.width), 0.5 * fit_extent_along(a))
+        target = g.position + a * depth
+        for sign in (1.0, -1.0):
+            R = tool_rotation(a, sign * g.closing)
+            pre = target - a * cfg.pregrasp
+            q_pre = arm.ik(pre, R, seed=HOME, seeds=IK_SEEDS)
+            if q_pre is None:
+                continue
+            # straight approach: IK chained along the line, no joint jumps
+            qs, q_prev = [], q_pre
+            for s in np.linspace(0, 1, 11)[1:]:
+                q = arm.ik(pre + s * (target - pre), R, seed=q_prev)
+                if q is None or np.abs(q - q_prev).max() > 0.35:
+                    qs = None
+                    break
+                qs.append(q)
+                q_prev = q
+            if qs is None:
+                continue
+            arm.set_kinematic(qs[-1])
+            hits_desk = arm.touching(world.desk, margin=0.003)
+            arm.set_kinematic(HOME)
+            if hits_desk:
+                continue
+            try:
+                path = planning.plan(arm, HOME, q_pre, obstacles, cfg.planner)
+            except planning.PlanningError:
+                continue
+            return Plan(g, path, np.array([q_pre] + qs), R, target), "", tried
+    return None, "no reachable grasp", tried
+
+
+def execute(world: World, plan: Plan, cfg: TrialConfig, frames: list | None = None) -> tuple[str, float, float]:
+    """Run a planned grasp under physics. Returns ``(failure or "", lift achieved, simulated seconds)``."""
+    arm, c = world.arm, world.client
+    steps = 0
+    for q in plan.path:                                  # collision-free by construction
+        arm.set_kinematic(q)
+    arm.reset(plan.approach[0], fingers=0.0)
+    if frames is not None:
+        frames.append(("pre-grasp", world.snapshot()))
+    desk_links = range(2, c.getNumJoints(arm.body))
+    collided = False
+    for q in plan.approach[1:]:
+        arm.hold(q)
+        world.step(12)
+        steps += 12
+        if any(c.getContactPoints(arm.body, world.desk, linkIndexA=link) for link in desk_links):
+            collided = True
+    world.step(24)
+    steps += 24
+    if frames is not None:
+        frames.append(("approach", world.snapshot()))
+    if collided:
+        return "desk collision on approach", 0.0, steps * cfg.dt
+    arm.set_fingers(arm.cfg.finger_close)
+    world.step(240)
+    steps += 240
+    if frames is not None:
+        frames.append(("fingers closed", world.snapshot()))
+    if arm.finger_contacts(world.object) == 0:
+        return "no finger contact", 0.0, steps * cfg.dt
+    if DEBUG:
+        for link in (8, 9, 10, 11):
+            cps = c.getContactPoints(arm.body, world.object, linkIndexA=link)
+            print("link", link, len(cps), [round(cp[9], 2) for cp in cps], arm.finger_angles())
+    p0, R = arm.tool_pose()
+    q_prev = arm.q()
+    for s in np.linspace(0, 1, 31)[1:]:
+        q = arm.ik(p0 + np.array([0, 0, cfg.lift * s]), R, seed=q_prev, tol=4e-3)
+        if q is None:
+            break
+        arm.hold(q)
+        world.step(8)
+        steps += 8
+        q_prev = q
+    if frames is not None:
+        frames.append(("lifted", world.snapshot()))
+    world.step(int(round(cfg.hold_s / cfg.dt)))
+    steps += int(round(cfg.hold_s / cfg.dt))
+    if frames is not None:
+        frames.append((f"after {cfg.hold_s:g} s", world.snapshot()))
+    held = arm.finger_contacts(world.object) > 0 and world.object_bottom() >= cfg.success_height
+    return ("" if held else "slip during the lift"), float(world.object_bottom()), steps * cfg.dt
+
+
+def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), world: World | None = None,
+              frames: bool = False) -> TrialResult:
+    """One seeded grasp trial (see the module docstring). The same seed gives the same outcome.
+
+    Parameters
+    ----------
+    seed : int
+        Scene seed: object size, pose and sensor noise are drawn from it.
+    primitive : ObjectPrimitive or str
+        What is put on the desk.
+    net : ShapeNets3D, optional
+        The surface classifier (``perception="network"``; default: the cached chapter-3 model).
+    world : World, optional
+        Reuse a pybullet world across trials.
+    frames : bool
+        Keep RGB snapshots of the trial's stages in ``TrialResult.frames``.
+    """
+    from ..pipeline import PipelineConfig, approximate, default_model
+
+    t0 = time.perf_counter()
+    prim = ObjectPrimitive[primitive.upper()] if isinstance(primitive, str) else ObjectPrimitive(primitive)
+    rng = np.random.default_rng([int(seed), int(prim)])
+    spec = sample_object(rng, prim, cfg)
+    own = world is None
+    world = world or World(cfg)
+    shots: list | None = [] if frames else None
+    try:
+        world.place(spec)
+        world.step(60)                                   # let the object settle
+        T_wc = look_at(cfg.eye, cfg.target)
+        predicted, candidates = "", []
+        if cfg.perception == "ground_truth":
+            fit = true_fit(spec)
+            predicted = prim.label
+            candidates = grasp_rules.grasps(fit, np.array([0, 0, 1.0, 0.0]), np.array([cfg.eye], float),
+                                            grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
+
+            def extent_along(a):
+                return _depth_along(fit, a)
+        else:
+            scan = render_scan(SceneSpec(T_wc, (spec,)), cfg.scene_config(), rng)
+            net = net if net is not None else default_model()
+            pcfg = PipelineConfig(grasp=grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
+            try:
+                est = approximate(scan, net, pcfg)
+                objects = [o for o in est.objects if o.fit is not None]
+            except ValueError:
+                objects = []
+            if objects:
+                best = max(objects, key=lambda o: o.points)
+                predicted = best.primitive.label
+                candidates = world_grasps(best, T_wc)
+                R, t = T_wc[:3, :3], T_wc[:3, 3]
+                fit_w = dataclasses.replace(best.fit, center=R @ best.fit.center + t, rotation=R @ best.fit.rotation)
+
+                def extent_along(a):
+                    return _depth_along(fit_w, a)
+        if shots is not None:
+            shots.append(("on the desk", world.snapshot()))
+        if not predicted:
+            failure, plan, tried = "no object found", None, 0
+        else:
+            plan, failure, tried = plan_grasp(world, candidates, extent_along, cfg)
+        lifted, sim_t = 0.0, 60 * cfg.dt
+        if plan is not None:
+            failure, lifted, t_exec = execute(world, plan, cfg, shots)
+            sim_t += t_exec
+        if failure and predicted and predicted != prim.label:
+            failure = "wrong primitive"
+        g = plan.grasp.to_dict() if plan is not None else None
+        return TrialResult(int(seed), prim.label, not failure, failure, predicted, [float(x) for x in spec.extents],
+                           g, float(lifted), float(sim_t), time.perf_counter() - t0, tried, shots or [])
+    finally:
+        if own:
+            world.close()
