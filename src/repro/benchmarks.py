@@ -137,6 +137,28 @@ def bench_approximate(n: int = 30, seed0: int = 700_000, net=None) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
+def bench_grasping(n_per_primitive: int = 30, net=None) -> pd.DataFrame:
+    """The grasping experiment of chapter 7: ``3 n_per_primitive`` seeded trials, wall time.
+
+    Target (issue "Grasping experiment in pybullet"): 90 trials within 10 minutes on 2 cores.
+    Each trial: SR300 scan, the whole pipeline, IK, RRTConnect, physics of approach, grasp,
+    lift and hold.
+    """
+    from .sim.grasping import run_experiment
+
+    t0 = time.perf_counter()
+    trials, _ = run_experiment(n_per_primitive, net, progress=False)
+    total = time.perf_counter() - t0
+    n = len(trials)
+    return pd.DataFrame([
+        {"benchmark": "grasping", "measure": f"{n} trials (s)", "value": round(total, 1),
+         "target": "<= 600" if n == 90 else ""},
+        {"benchmark": "grasping", "measure": "per trial (s, mean)", "value": round(total / max(n, 1), 2), "target": ""},
+        {"benchmark": "grasping", "measure": "simulated per trial (s, mean)",
+         "value": round(float(trials.sim_time.mean()), 2), "target": ""},
+    ])
+
+
 BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network": bench_network,
-              "approximate": bench_approximate}
+              "approximate": bench_approximate, "grasping": bench_grasping}
 """Name -> benchmark function (``repro bench NAME``)."""

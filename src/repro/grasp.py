@@ -34,9 +34,13 @@ from .primitives import ObjectPrimitive, SurfacePrimitive
 
 @dataclasses.dataclass(frozen=True)
 class GraspConfig:
-    """``max_opening``: the gripper's widest opening in metres (chapter 7 measures the JACO2's)."""
+    """``max_opening``: the widest opening a grasp may need, metres.
 
-    max_opening: float = 0.16
+    Default: the JACO2 two-finger hand's 12.0 cm gap between its open finger pads
+    (measured in chapter 7), less 5 mm clearance.
+    """
+
+    max_opening: float = 0.115
 
     def __post_init__(self) -> None:
         if not self.max_opening > 0:

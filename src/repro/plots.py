@@ -390,3 +390,23 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig
+
+
+def trial_frames(frames, title: str = "", figsize_per=(3.2, 2.5)):
+    """One grasp trial as an image sequence: ``frames`` is a list of ``(caption, rgb)``."""
+    n = max(len(frames), 1)
+    fig, axes = plt.subplots(1, n, figsize=(figsize_per[0] * n, figsize_per[1]), constrained_layout=True)
+    axes = np.atleast_1d(axes)
+    for ax, (caption, img) in zip(axes, frames):
+        ax.imshow(img)
+        ax.set_title(caption, fontsize=9)
+    for ax in axes:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def figure11(table, title="Figure 11: grasp success per object primitive"):
+    """Figure 11: our grasp success (95 % Wilson intervals) beside the paper's bars."""
+    return bars_vs_paper(table.rename(columns={"primitive": "method"}), title)

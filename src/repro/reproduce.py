@@ -28,7 +28,8 @@ SMOKE = {
     "05_grasp_rules": {"figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "06_approximation_experiment": {"n_test_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1,
                                     "n_curvature_scenes": 4},
-    "90_performance": {"n_bench": 3, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
+    "07_grasping_experiment": {"n_per_primitive": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
+    "90_performance": {"n_bench": 3, "n_grasp_trials": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
 }
 """Per-notebook parameter overrides of the ``smoke`` profile (a minute or two in all)."""
 

@@ -3,6 +3,7 @@
 profile = "full"
 output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
+n_grasp_trials = 30      # grasp trials per object primitive (chapter 7)
 n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
@@ -73,6 +74,17 @@ display(net_bench)
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
 display(approx)
 
+# %% [markdown]
+# ## The grasping experiment (chapter 7)
+#
+# 30 trials per object primitive, each an SR300 scan, the whole method, inverse
+# kinematics, an RRTConnect plan and the physics of approach, grasp, lift and 2 s hold.
+# Target: the 90 trials within 10 minutes on 2 cores.
+
 # %%
-table = pd.concat([scans, segmentation, net_bench, approx], ignore_index=True)
+grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net)
+display(grasp_bench)
+
+# %%
+table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

@@ -37,7 +37,6 @@ from ..scene import ObjectSpec, SceneConfig, SceneError, SceneSpec, render_scan,
 from . import planning
 from .robot import HOME, IK_SEEDS, ArmConfig, Jaco2, new_client
 
-DEBUG = False
 FAILURES = ("no object found", "wrong primitive", "wider than the opening", "no reachable grasp",
             "desk collision on approach", "no finger contact", "slip during the lift")
 """Failure categories, in the order they are checked."""
@@ -83,6 +82,10 @@ class TrialConfig:
     perception : str
         ``"network"`` (the paper's method) or ``"ground_truth"`` (the rules on the true
         shape: isolates the robot's own failures).
+    desk_check : bool
+        Reject a candidate whose grasp pose brings the hand within 3 mm of the desk
+        (our addition; ``False`` executes the best-ranked reachable grasp as the paper
+        did, desk collisions included: its Figure 12 A/B).
     """
 
     size_min: tuple = (0.10, 0.05, 0.10)
@@ -101,6 +104,7 @@ class TrialConfig:
     hold_s: float = 2.0
     success_height: float = 0.10
     perception: str = "network"
+    desk_check: bool = True
     arm: ArmConfig = ArmConfig()
     planner: planning.PlannerConfig = planning.PlannerConfig()
     dt: float = 1.0 / 240.0
@@ -326,7 +330,7 @@ def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
             if qs is None:
                 continue
             arm.set_kinematic(qs[-1])
-            hits_desk = arm.touching(world.desk, margin=0.003)
+            hits_desk = cfg.desk_check and arm.touching(world.desk, margin=0.003)
             arm.set_kinematic(HOME)
             if hits_desk:
                 continue
@@ -368,10 +372,6 @@ def execute(world: World, plan: Plan, cfg: TrialConfig, frames: list | None = No
         frames.append(("fingers closed", world.snapshot()))
     if arm.finger_contacts(world.object) == 0:
         return "no finger contact", 0.0, steps * cfg.dt
-    if DEBUG:
-        for link in (8, 9, 10, 11):
-            cps = c.getContactPoints(arm.body, world.object, linkIndexA=link)
-            print("link", link, len(cps), [round(cp[9], 2) for cp in cps], arm.finger_angles())
     p0, R = arm.tool_pose()
     q_prev = arm.q()
     for s in np.linspace(0, 1, 31)[1:]:
@@ -393,7 +393,7 @@ def execute(world: World, plan: Plan, cfg: TrialConfig, frames: list | None = No
 
 
 def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), world: World | None = None,
-              frames: bool = False) -> TrialResult:
+              frames: bool = False, spec: ObjectSpec | None = None) -> TrialResult:
     """One seeded grasp trial (see the module docstring). The same seed gives the same outcome.
 
     Parameters
@@ -408,13 +408,18 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
         Reuse a pybullet world across trials.
     frames : bool
         Keep RGB snapshots of the trial's stages in ``TrialResult.frames``.
+    spec : ObjectSpec, optional
+        Put this object on the desk instead of drawing one (the seed still draws the noise).
     """
     from ..pipeline import PipelineConfig, approximate, default_model
 
     t0 = time.perf_counter()
     prim = ObjectPrimitive[primitive.upper()] if isinstance(primitive, str) else ObjectPrimitive(primitive)
     rng = np.random.default_rng([int(seed), int(prim)])
-    spec = sample_object(rng, prim, cfg)
+    if spec is None:
+        spec = sample_object(rng, prim, cfg)
+    elif spec.primitive != prim:
+        raise ValueError(f"spec is a {spec.primitive.label}, the trial asks for a {prim.label}")
     own = world is None
     world = world or World(cfg)
     shots: list | None = [] if frames else None
@@ -467,3 +472,78 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
     finally:
         if own:
             world.close()
+
+
+PAPER_FIG11 = {"hexahedron": 0.933, "cylinder": 0.833, "sphere": 0.800}
+"""Figure 11 of the paper: grasp success per object primitive (30 scenes each)."""
+
+PRIMITIVES = ("hexahedron", "cylinder", "sphere")
+
+
+def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = 0,
+                   progress: bool = True, keep_frames=()) -> tuple:
+    """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
+
+    ``frames`` maps ``(primitive, seed)`` to the snapshots of the trials named in
+    ``keep_frames`` and of the first trial of every failure category.
+    """
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    from ..pipeline import default_model
+
+    if cfg.perception == "network" and net is None:
+        net = default_model()
+    rows, frames, seen_failures = [], {}, set()
+    jobs = [(p, seed0 + i) for p in PRIMITIVES for i in range(n_per_primitive)]
+    with World(cfg) as world:
+        for prim, seed in tqdm(jobs, desc="grasp trials", disable=not progress, mininterval=5):
+            keep = (prim, seed) in keep_frames
+            r = run_trial(seed, prim, net, cfg, world, frames=True)
+            if keep or (r.failure and r.failure not in seen_failures):
+                frames[(prim, seed)] = r.frames
+                seen_failures.add(r.failure)
+            rows.append(r.row())
+    return pd.DataFrame(rows), frames
+
+
+def fig11_table(trials, paper: dict = PAPER_FIG11):
+    """``primitive, trials, successes, rate, ci_low, ci_high, paper_rate`` per primitive (Figure 11)."""
+    import pandas as pd
+
+    from ..evaluation import wilson_interval
+
+    rows = []
+    for prim in PRIMITIVES:
+        t = trials[trials.primitive == prim]
+        k, n = int(t.success.sum()), len(t)
+        lo, hi = wilson_interval(k, n) if n else (np.nan, np.nan)
+        rows.append({"primitive": prim, "trials": n, "successes": k, "rate": k / n if n else np.nan,
+                     "ci_low": lo, "ci_high": hi, "paper_rate": paper.get(prim, np.nan)})
+    return pd.DataFrame(rows)
+
+
+def failure_table(trials):
+    """Failed trials counted per category (rows, :data:`FAILURES` order) and primitive (columns)."""
+    import pandas as pd
+
+    failed = trials[~trials.success.astype(bool)]
+    counts = {prim: [int(((failed.primitive == prim) & (failed.failure == f)).sum()) for f in FAILURES]
+              for prim in PRIMITIVES}
+    return pd.DataFrame(counts, index=pd.Index(FAILURES, name="failure"))
+
+
+def share_that_fits(n: int = 20000, cfg: TrialConfig = TrialConfig(), seed: int = 0) -> dict:
+    """Per primitive, the share of the paper's size range whose narrowest rule grasp fits the hand.
+
+    Drawn exactly as :func:`repro.scene.sample_shape` draws the approximation experiment's
+    objects; ``fits`` means ``width <= opening - 2 clearance`` as in :func:`sample_object`.
+    """
+    rng = np.random.default_rng(seed)
+    scfg, limit = cfg.scene_config(), cfg.opening - 2 * cfg.clearance
+    out = {}
+    for prim in PRIMITIVES:
+        p = ObjectPrimitive[prim.upper()]
+        w = [narrowest_width(p, sample_shape(rng, p, scfg)[0]) for _ in range(n)]
+        out[prim] = float(np.mean(np.asarray(w) <= limit))
+    return out

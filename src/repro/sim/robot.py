@@ -55,13 +55,10 @@ class RobotModelError(RuntimeError):
 
 def model_root() -> Path:
     """The ``share/example-robot-data`` folder of the installed ``example-robot-data`` package."""
-    candidates = [Path(p) / "cmeel.prefix" / "share" / "example-robot-data" for p in site.getsitepackages()]
-    try:
-        import cmeel  # noqa: F401  (the package installs under cmeel's prefix)
-        from cmeel import prefix
-        candidates.insert(0, Path(prefix.__file__).resolve().parent / "share" / "example-robot-data")
-    except Exception:                                  # pragma: no cover - cmeel layout changed
-        pass
+    import sysconfig
+
+    dirs = [sysconfig.get_paths()["purelib"], *site.getsitepackages()]
+    candidates = [Path(d) / "cmeel.prefix" / "share" / "example-robot-data" for d in dirs]
     for c in candidates:
         if (c / "robots" / "kinova_description" / "robots" / "kinova.urdf").is_file():
             return c

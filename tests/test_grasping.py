@@ -1,0 +1,128 @@
+import numpy as np
+import pytest
+
+from repro.primitives import ObjectPrimitive
+from repro.scene import ObjectSpec
+from repro.sim import grasping as G
+from repro.sim import planning
+from repro.sim.robot import FINGER_JOINTS, HOME, TIP_JOINTS, Jaco2, measure_opening, new_client
+
+
+@pytest.fixture(scope="module")
+def world():
+    with G.World(G.TrialConfig(perception="ground_truth")) as w:
+        yield w
+
+
+def box_on_desk(extents, yaw=0.3, xy=(0.0, 0.0)):
+    c, s = np.cos(yaw), np.sin(yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    T[:3, 3] = [xy[0], xy[1], extents[2] / 2]
+    return ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.asarray(extents, float), T)
+
+
+def test_fingers_are_actuated_with_the_urdf_limits():
+    c = new_client()
+    try:
+        arm = Jaco2(c)
+        for j, hi in zip(FINGER_JOINTS + TIP_JOINTS, (1.51, 1.51, 2.0, 2.0)):
+            info = c.getJointInfo(arm.body, j)
+            assert info[2] == c.JOINT_REVOLUTE and info[8] == 0.0 and info[9] == pytest.approx(hi)
+    finally:
+        c.disconnect()
+
+
+def test_measured_opening_is_the_jaco2_two_finger_gap():
+    assert 0.10 < measure_opening() < 0.14
+
+
+def test_ik_reaches_a_top_down_pose_within_limits(world):
+    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
+    q = world.arm.ik([0.0, 0.05, 0.15], R, seed=HOME, seeds=())
+    assert q is not None
+    assert np.all(q >= world.arm.lower) and np.all(q <= world.arm.upper)
+    world.arm.set_kinematic(q)
+    p, Rn = world.arm.tool_pose()
+    world.arm.set_kinematic(HOME)
+    assert np.linalg.norm(p - [0.0, 0.05, 0.15]) < 3e-3 and np.allclose(Rn, R, atol=0.03)
+
+
+def test_planner_path_is_collision_free_and_ends_at_the_goal(world):
+    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
+    world.place(box_on_desk((0.08, 0.10, 0.10)))
+    goal = world.arm.ik([0.0, 0.0, 0.30], R, seed=HOME)
+    path = planning.plan(world.arm, HOME, goal, [world.desk, world.object])
+    assert np.allclose(path[0], HOME) and np.allclose(path[-1], goal)
+    assert all(planning.state_valid(world.arm, q, [world.desk, world.object], 0.0) for q in path)
+    world.arm.set_kinematic(HOME)
+
+
+def test_planner_refuses_a_goal_inside_the_desk(world):
+    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
+    q = world.arm.ik([0.0, 0.0, 0.0], R, seed=HOME)      # tool origin on the desk top: fingertips in it
+    assert q is not None
+    with pytest.raises(planning.PlanningError, match="goal configuration is in collision"):
+        planning.plan(world.arm, HOME, q, [world.desk])
+
+
+def test_mid_sized_box_is_grasped_and_lifted(world):
+    cfg = G.TrialConfig(perception="ground_truth")
+    r = G.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.08, 0.10, 0.10)))
+    assert r.success, r.failure
+    assert r.lifted >= 0.10
+    assert r.grasp["surface"] == "+z face"
+
+
+def test_box_wider_than_the_opening_is_reported_not_attempted(world):
+    cfg = G.TrialConfig(perception="ground_truth")
+    r = G.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.20, 0.22, 0.10)))
+    assert not r.success and r.failure == "wider than the opening"
+    assert r.grasp is None and r.candidates_tried == 0
+
+
+def test_same_seed_same_outcome(world):
+    cfg = G.TrialConfig(perception="ground_truth")
+    a = G.run_trial(5, "cylinder", cfg=cfg, world=world).row()
+    b = G.run_trial(5, "cylinder", cfg=cfg).row()                  # a fresh world
+    for k in ("success", "failure", "extents", "surface", "width"):
+        assert a[k] == b[k]
+    assert a["lifted"] == pytest.approx(b["lifted"], abs=1e-6)
+
+
+def test_sampled_objects_fit_the_hand_and_the_paper_range():
+    cfg = G.TrialConfig()
+    rng = np.random.default_rng(0)
+    for prim in ObjectPrimitive:
+        for _ in range(5):
+            spec = G.sample_object(rng, prim, cfg)
+            assert G.narrowest_width(prim, spec.extents) <= cfg.opening - 2 * cfg.clearance
+            assert spec.extents.min() >= 0.05 - 1e-9
+    share = G.share_that_fits(2000)
+    assert all(0 < v < 0.5 for v in share.values())
+
+
+def test_tables_have_the_contract_columns():
+    import pandas as pd
+
+    trials = pd.DataFrame({"primitive": ["hexahedron", "hexahedron", "sphere"], "success": [True, False, True],
+                           "failure": ["", "slip during the lift", ""]})
+    t = G.fig11_table(trials)
+    assert list(t.columns) == ["primitive", "trials", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
+    assert t.primitive.tolist() == ["hexahedron", "cylinder", "sphere"]
+    assert t.successes.tolist() == [1, 0, 1] and t.trials.tolist() == [2, 0, 1]
+    f = G.failure_table(trials)
+    assert f.loc["slip during the lift", "hexahedron"] == 1 and f.to_numpy().sum() == 1
+
+
+@pytest.mark.parametrize("kw, match", [({"perception": "camera"}, "perception"),
+                                       ({"clearance": 0.2}, "clearance"), ({"lift": 0.0}, "lift")])
+def test_impossible_trial_settings_are_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        G.TrialConfig(**kw)
+
+
+def test_spec_of_the_wrong_primitive_is_refused(world):
+    with pytest.raises(ValueError, match="asks for a sphere"):
+        G.run_trial(0, "sphere", cfg=G.TrialConfig(perception="ground_truth"), world=world,
+                    spec=box_on_desk((0.08, 0.1, 0.1)))

@@ -1,0 +1,210 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+n_per_primitive = 30     # the paper's 30 scenes per object primitive
+n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
+n_val_scenes = 60
+epochs = 10
+
+# %% [markdown]
+# # 7. The grasping experiment (Figures 10, 11 and 12)
+#
+# The paper closes with a simulated grasping experiment (Sec. 4.3): a Kinova JACO2 arm on
+# a desk, an Intel SR300 depth sensor, MoveIt for the motions, Gazebo for the physics,
+# one object on the desk per scene and 30 scenes per object primitive. It reports grasp
+# success of 93.3 % (hexahedron), 83.3 % (cylinder) and 80.0 % (sphere), and names two
+# causes of failure: approach directions that make the arm hit the desk on low objects
+# (its Figure 12 A/B) and size over-estimates that exceed the hand's opening.
+#
+# We rebuild it in pybullet (`repro.sim`):
+#
+# * **Robot** (`repro.sim.robot`): the JACO2 j2s6s200 (six joints, two fingers) from the
+#   PyPI package `example-robot-data`. Its URDF fixes the finger joints; we load a copy
+#   with them made revolute (proximal 0–1.51 rad, tip 0–2 rad, the limits the file gives)
+#   and drive them by position control with bounded torque. The arm stands on the desk
+#   50 cm behind the object (Figure 10's layout).
+# * **Sensor**: an SR300-like camera, 640 × 480 pixels, 68° × 54°, returns between 0.2
+#   and 1.5 m, looking over the arm's shoulder at the desk. Its noise is the Kinect V2
+#   model of chapter 1 with the SR300's range limits (we know of no published SR300 model
+#   of the same kind; at the 0.8 m used here both sensors are specified at a few mm).
+#   The scan shows the desk and the object; the arm waits outside the field of view.
+# * **Perception**: `repro.pipeline.approximate` — the whole method of chapters 2 to 5
+#   with the network of chapter 3, trained on Kinect V2 scenes only.
+# * **Motion** (`repro.sim.planning`, `repro.sim.grasping`): inverse kinematics (damped
+#   least squares on pybullet's Jacobian, inside the JACO2's joint limits) to a pre-grasp
+#   pose 10 cm back along the approach line; a collision-free joint path to it by OMPL's
+#   RRTConnect (the planner MoveIt uses by default) with pybullet distance queries as the
+#   validity check; then, under physics, a straight approach, the fingers closed, a 15 cm
+#   lift and 2 s of holding.
+# * **Success**: after the hold the object's lowest point is at least 10 cm above the
+#   desk and the fingers still touch it.
+#
+# **Which grasp is executed.** The pipeline ranks each object's grasps (chapter 5). We take
+# the best-ranked *feasible* one, where feasible means: the opening width the rules ask
+# for fits the hand (with 5 mm to spare), IK reaches the pre-grasp pose and every
+# waypoint of the straight approach, the hand at the grasp pose stays clear of the desk,
+# and RRTConnect finds a path. Both rolls of the two-finger hand are tried.
+
+# %%
+from pathlib import Path
+
+import numpy as np
+from IPython.display import display
+
+from repro import network, paths, plots
+from repro.sim import grasping
+from repro.sim.robot import measure_opening
+from repro.training import DataConfig, train_or_load
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
+                          network.TrainConfig(epochs=epochs))
+opening = measure_opening()
+print(f"JACO2 two-finger hand, fingers open: {100 * opening:.1f} cm between the finger pads")
+
+# %% [markdown]
+# ## The hand, and what it can hold
+#
+# The gap between the open finger pads, measured in simulation, is **12.0 cm**. The open
+# hand is a V: the gap narrows from the fingertips towards the palm, so an object slides
+# only as deep into the hand as its width allows (`Jaco2.insertion`), and the grasp is
+# always made with the distal half of the fingers.
+#
+# That settles a question the paper leaves open. Its size range (10 × 5 × 10 to
+# 25 × 17 × 31 cm) is mostly wider than 12 cm: every rule grasp of a box closes across
+# one of its horizontal edges (10–25 and 10–31 cm), every grasp of a cylinder or a sphere
+# across its diameter (10–25 cm). The share of the range the hand can hold at all:
+
+# %%
+share = grasping.share_that_fits()
+for prim, v in share.items():
+    print(f"{prim:10s} {100 * v:5.1f} % of the paper's size range fits the JACO2 hand")
+
+# %% [markdown]
+# With objects from the whole range, almost nine trials in ten would fail before the arm
+# moves. The paper's own failure analysis implies its objects fitted the hand (a failure
+# it reports is an over-estimated size exceeding the opening), so we draw each object
+# from the paper's range and keep the draws whose narrowest rule grasp fits the hand with
+# 1 cm to spare (`TrialConfig.graspable_only`). The last section runs the whole range too.
+#
+# Other choices the paper does not state, ours: objects of 200 g with friction
+# coefficient 1.0 (fingers 1.2), placed up to 5 cm from the desk point 50 cm in front of
+# the arm, any yaw; cylinders stand or lie with equal probability, as in chapter 1.
+#
+# ## The set-up (Figure 10) and one trial
+
+# %%
+cfg = grasping.TrialConfig(opening=opening)
+first = grasping.run_trial(0, "hexahedron", net, cfg, frames=True)
+print(first.row())
+fig = plots.trial_frames(first.frames, "one trial: a hexahedron (seed 0)")
+
+# %% [markdown]
+# ## Figure 11: grasp success per object primitive
+
+# %%
+trials, frames = grasping.run_experiment(n_per_primitive, net, cfg)
+fig11 = grasping.fig11_table(trials)
+display(fig11.round(4))
+fig11.to_csv(out / "fig11.csv", index=False)
+trials.to_csv(out / "grasp_trials.csv", index=False)
+fig = plots.figure11(fig11)
+fig.savefig(out / "fig11.png", dpi=120)
+print(f"{len(trials)} trials in {trials.wall_time.sum():.0f} s "
+      f"({trials.sim_time.sum():.0f} s simulated); overall success {100 * trials.success.mean():.1f} %")
+
+# %% [markdown]
+# ## Why trials fail (Figure 12)
+#
+# Each failed trial is put in the first category that applies: no object found; the
+# wrong primitive (the root cause when a misclassified object is then dropped); every
+# candidate wider than the opening; no candidate reachable (IK, desk clearance or
+# planning); the arm touching the desk during the approach (Figure 12 A/B); no finger
+# touching the object after closing; the object slipping out during the lift or hold.
+
+# %%
+failures = grasping.failure_table(trials)
+display(failures)
+failures.to_csv(out / "fig11_failures.csv")
+for (prim, seed), shots in frames.items():
+    row = trials[(trials.primitive == prim) & (trials.seed == seed)].iloc[0]
+    if not row.success:
+        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure} (grasp: {row.surface or 'none'})")
+
+# %% [markdown]
+# **Figure 12 A/B: the desk.** Our ranking already prefers approaches from above, and the
+# feasibility check drops grasps whose hand would touch the desk. Switching that check
+# off executes the best-ranked reachable grasp as the paper did; the table shows how
+# often the desk is then hit.
+
+# %%
+no_check = grasping.TrialConfig(opening=opening, desk_check=False)
+trials_nc, frames_nc = grasping.run_experiment(n_per_primitive, net, no_check)
+table_nc = grasping.fig11_table(trials_nc)
+table_nc.insert(1, "setting", "no desk check")
+display(table_nc.round(4))
+display(grasping.failure_table(trials_nc))
+for (prim, seed), shots in frames_nc.items():
+    row = trials_nc[(trials_nc.primitive == prim) & (trials_nc.seed == seed)].iloc[0]
+    if row.failure == "desk collision on approach":
+        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure}")
+
+# %% [markdown]
+# ## Perception against the robot
+#
+# The same trials with the grasp rules applied to the *true* shape (no scan, no network):
+# what is left are the robot's own failures. The difference to Figure 11 is what
+# perception costs.
+
+# %%
+gt = grasping.TrialConfig(opening=opening, perception="ground_truth")
+trials_gt, _ = grasping.run_experiment(n_per_primitive, None, gt, keep_frames=())
+table_gt = grasping.fig11_table(trials_gt)
+table_gt.insert(1, "setting", "true shape")
+display(table_gt.round(4))
+display(grasping.failure_table(trials_gt))
+
+# %% [markdown]
+# ## The paper's whole size range
+#
+# The same trials with objects from the paper's whole range, most of them wider than the
+# hand. The pipeline reports such objects as too wide instead of attempting them.
+
+# %%
+full = grasping.TrialConfig(opening=opening, graspable_only=False)
+trials_full, _ = grasping.run_experiment(n_per_primitive, net, full)
+table_full = grasping.fig11_table(trials_full)
+table_full.insert(1, "setting", "whole size range")
+display(table_full.round(4))
+display(grasping.failure_table(trials_full))
+import pandas as pd  # noqa: E402
+
+settings = pd.concat([fig11.assign(setting="Figure 11 (objects that fit the hand)"), table_nc, table_gt, table_full],
+                     ignore_index=True)
+settings.to_csv(out / "grasp_settings.csv", index=False)
+
+# %% [markdown]
+# ## How this compares with the paper
+#
+# The numbers are in `results/fig11.csv`; the book's text below was written from the
+# last full run (see the README for its date and machine).
+#
+# * Our success rates are above the paper's for every primitive. We think the main
+#   reasons are that (1) our perception is better on simulated data than the paper's was
+#   (chapter 6: 99.7 % of the object primitives right; here the SR300 sees each object
+#   from under a metre, and the network, trained on Kinect V2 scenes only, carries over);
+#   (2) our feasibility check tries the ranked grasps in turn and drops those whose hand
+#   would touch the desk, the paper's Figure 12 A/B failure — the "no desk check" run
+#   shows what that check buys; (3) the objects are exact primitives of 200 g with high
+#   friction, held by a rigid-body simulation.
+# * Failures that remain are mostly physical: a lying cylinder grasped from an oblique
+#   approach rolls out as the fingers close, or slips during the lift.
+# * Our objects are smaller than the paper's range suggests: only objects whose
+#   narrowest grasp fits the JACO2's 12 cm opening are drawn (10–11 cm wide in that
+#   direction). The paper does not say what it did; its 85.6 % overall would be
+#   impossible with the whole range and this hand.
+# * We cannot compare with Gazebo's contact model or MoveIt's exact settings; the motion
+#   follows the planned joint path kinematically (it is collision-free by construction)
+#   and only the approach, grasp, lift and hold run under physics.
