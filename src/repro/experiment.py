@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from . import evaluation, network
-from .baselines import ransac
+from .baselines import efficient_ransac, ransac
 from .primitives import SurfacePrimitive
 from .segmentation import SegmentationConfig, SegmentationWarning, segment
 from .training import label_segments
@@ -24,9 +24,22 @@ PAPER_FIG7 = {"proposed": 0.856, "RANSAC": 0.577}
 """Figure 7 of the paper: surface-primitive success rates."""
 
 
+CGAL_METHOD = "Efficient RANSAC (CGAL)"
+"""Column and method name of the CGAL peer in Figures 7 and 8."""
+
+
+def _label(x) -> str:
+    return "" if x is None else x.label
+
+
 def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
                         ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True) -> pd.DataFrame:
-    """One row per segment of every scan: truth, the proposed method's and RANSAC's surface primitive."""
+    """One row per segment of every scan: truth and the surface primitive of each method.
+
+    Methods: ``proposed`` (the network), ``RANSAC`` (our baseline) and
+    ``Efficient RANSAC (CGAL)`` (:mod:`repro.baselines.efficient_ransac`; an empty string
+    where it detects nothing).
+    """
     from tqdm import tqdm
 
     rows = []
@@ -47,7 +60,8 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
             rows.append({"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
                          "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
                          "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
-                         "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label})
+                         "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label,
+                         CGAL_METHOD: _label(efficient_ransac.classify_segment(pts[m], nrm[m]))})
     return pd.DataFrame(rows)
 
 
@@ -97,6 +111,10 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
         proposed = {o.object_label: o.primitive.label for o in res.objects}
         curv = {k: v.label for k, v in curvature.classify(scan, seg, curvature_clf).items()}
         e2e = {k: ObjectPrimitive(v).label for k, v in end_to_end.classify(end_to_end_net, scan, seg, VoxelConfig()).items()}
+        pts = scan.points.reshape(-1, 3).astype(np.float64)
+        nrm, olab = seg.normals.reshape(-1, 3), seg.object_label.ravel()
+        peer = {o: _label(efficient_ransac.classify_object(pts[olab == o], nrm[olab == o]))
+                for o in range(seg.n_objects)}
         gt, est = scan.labels["object_id"].ravel(), seg.object_label.ravel()
         for i, d in enumerate(scan.meta["objects"]):
             m = (gt == i) & (est >= 0)
@@ -106,7 +124,7 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
                 found = int(lab[np.argmax(cnt)])
             rows.append({"scene": scan.meta.get("seed", -1), "object": i, "truth": d["primitive"],
                          "proposed": proposed.get(found, ""), "curvature": curv.get(found, ""),
-                         "end-to-end 3D ShapeNets": e2e.get(found, "")})
+                         "end-to-end 3D ShapeNets": e2e.get(found, ""), CGAL_METHOD: peer.get(found, "")})
     return pd.DataFrame(rows)
 
 

@@ -49,7 +49,7 @@ epochs = 10
 # %%
 from pathlib import Path
 
-import numpy as np
+import pandas as pd
 from IPython.display import display
 
 from repro import network, paths, plots
@@ -93,13 +93,21 @@ for prim, v in share.items():
 # coefficient 1.0 (fingers 1.2), placed up to 5 cm from the desk point 50 cm in front of
 # the arm, any yaw; cylinders stand or lie with equal probability, as in chapter 1.
 #
+# **Seeds.** The reported trials use seeds 1000–1029 per primitive
+# (`grasping.TRIAL_SEED_BASE`). While the simulation was built we looked at seeds 0–29
+# only, and chose there: how deep the hand goes (the V insertion above), that ties of the
+# minimum-width rule (a sphere) close parallel to the desk, the fingertip coupling
+# (tips follow the proximal joints 1:1) and the lift speed (15 cm/s); the sensitivity
+# section at the end shows the last two on those development seeds.
+#
 # ## The set-up (Figure 10) and one trial
 
 # %%
 cfg = grasping.TrialConfig(opening=opening)
-first = grasping.run_trial(0, "hexahedron", net, cfg, frames=True)
+seed = grasping.TRIAL_SEED_BASE
+first = grasping.run_trial(seed, "hexahedron", net, cfg, frames=True)
 print(first.row())
-fig = plots.trial_frames(first.frames, "one trial: a hexahedron (seed 0)")
+fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 
 # %% [markdown]
 # ## Figure 11: grasp success per object primitive
@@ -179,11 +187,28 @@ table_full = grasping.fig11_table(trials_full)
 table_full.insert(1, "setting", "whole size range")
 display(table_full.round(4))
 display(grasping.failure_table(trials_full))
-import pandas as pd  # noqa: E402
-
 settings = pd.concat([fig11.assign(setting="Figure 11 (objects that fit the hand)"), table_nc, table_gt, table_full],
                      ignore_index=True)
 settings.to_csv(out / "grasp_settings.csv", index=False)
+
+# %% [markdown]
+# ## Sensitivity of the hand settings (development seeds 0–29)
+#
+# Two settings chosen on the development seeds, each changed alone: the fingertips
+# following the proximal joints at half the angle instead of 1:1, and a lift three times
+# slower. Both lose grasps: a slower lift holds the object longer in a grip that slowly
+# slides (the open V of the fingers also pushes the object out as they close).
+
+# %%
+dev = []
+for name, c in (("chosen settings", cfg),
+                ("tips at half the proximal angle", grasping.TrialConfig(
+                    opening=opening, arm=grasping.ArmConfig(tip_ratio=0.5))),
+                ("lift at 5 cm/s", grasping.TrialConfig(opening=opening, lift_speed=0.05))):
+    t, _ = grasping.run_experiment(n_per_primitive, net, c, seed0=0, progress=False)
+    dev.append(grasping.fig11_table(t).assign(setting=name))
+dev = pd.concat(dev, ignore_index=True)
+display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
 
 # %% [markdown]
 # ## How this compares with the paper

@@ -77,6 +77,8 @@ class TrialConfig:
         extent along the approach).
     lift : float
         Lift height (paper: not given; the issue's 15 cm).
+    lift_speed : float
+        Lift speed (m/s).
     hold_s : float
         Time the lifted object must stay in the hand.
     perception : str
@@ -101,6 +103,7 @@ class TrialConfig:
     pregrasp: float = 0.10
     grip_depth: float = 0.035
     lift: float = 0.15
+    lift_speed: float = 0.15
     hold_s: float = 2.0
     success_height: float = 0.10
     perception: str = "network"
@@ -139,6 +142,7 @@ class TrialResult:
     sim_time: float
     wall_time: float
     candidates_tried: int
+    rejections: str = ""
     frames: list = dataclasses.field(default_factory=list)
 
     def row(self) -> dict:
@@ -147,7 +151,7 @@ class TrialResult:
         return {"seed": self.seed, "primitive": self.primitive, "success": self.success, "failure": self.failure,
                 "predicted": self.predicted, "extents": " ".join(f"{x:.3f}" for x in self.extents),
                 "rule": g.get("rule", ""), "surface": g.get("surface", ""), "width": g.get("width", math.nan),
-                "lifted": self.lifted, "candidates_tried": self.candidates_tried,
+                "lifted": self.lifted, "candidates_tried": self.candidates_tried, "rejections": self.rejections,
                 "sim_time": self.sim_time, "wall_time": self.wall_time}
 
 
@@ -307,6 +311,11 @@ def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
         return None, "wider than the opening", 0
     tried = 0
     obstacles = [world.desk, world.object]
+    rejected = world.rejections = {}
+
+    def reject(why):
+        rejected[why] = rejected.get(why, 0) + 1
+
     for g in fitting:
         tried += 1
         a = g.approach / np.linalg.norm(g.approach)
@@ -317,6 +326,7 @@ def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
             pre = target - a * cfg.pregrasp
             q_pre = arm.ik(pre, R, seed=HOME, seeds=IK_SEEDS)
             if q_pre is None:
+                reject("pre-grasp out of reach")
                 continue
             # straight approach: IK chained along the line, no joint jumps
             qs, q_prev = [], q_pre
@@ -328,15 +338,18 @@ def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
                 qs.append(q)
                 q_prev = q
             if qs is None:
+                reject("approach line out of reach")
                 continue
             arm.set_kinematic(qs[-1])
             hits_desk = cfg.desk_check and arm.touching(world.desk, margin=0.003)
             arm.set_kinematic(HOME)
             if hits_desk:
+                reject("hand on the desk")
                 continue
             try:
                 path = planning.plan(arm, HOME, q_pre, obstacles, cfg.planner)
             except planning.PlanningError:
+                reject("no collision-free path")
                 continue
             return Plan(g, path, np.array([q_pre] + qs), R, target), "", tried
     return None, "no reachable grasp", tried
@@ -374,13 +387,14 @@ def execute(world: World, plan: Plan, cfg: TrialConfig, frames: list | None = No
         return "no finger contact", 0.0, steps * cfg.dt
     p0, R = arm.tool_pose()
     q_prev = arm.q()
+    per_waypoint = max(1, int(round(cfg.lift / 30 / cfg.lift_speed / cfg.dt)))
     for s in np.linspace(0, 1, 31)[1:]:
         q = arm.ik(p0 + np.array([0, 0, cfg.lift * s]), R, seed=q_prev, tol=4e-3)
         if q is None:
             break
         arm.hold(q)
-        world.step(8)
-        steps += 8
+        world.step(per_waypoint)
+        steps += per_waypoint
         q_prev = q
     if frames is not None:
         frames.append(("lifted", world.snapshot()))
@@ -456,6 +470,7 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
                     return _depth_along(fit_w, a)
         if shots is not None:
             shots.append(("on the desk", world.snapshot()))
+        world.rejections = {}
         if not predicted:
             failure, plan, tried = "no object found", None, 0
         else:
@@ -468,7 +483,8 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
             failure = "wrong primitive"
         g = plan.grasp.to_dict() if plan is not None else None
         return TrialResult(int(seed), prim.label, not failure, failure, predicted, [float(x) for x in spec.extents],
-                           g, float(lifted), float(sim_t), time.perf_counter() - t0, tried, shots or [])
+                           g, float(lifted), float(sim_t), time.perf_counter() - t0, tried,
+                           "; ".join(f"{k}: {v}" for k, v in world.rejections.items()), shots or [])
     finally:
         if own:
             world.close()
@@ -480,7 +496,12 @@ PAPER_FIG11 = {"hexahedron": 0.933, "cylinder": 0.833, "sphere": 0.800}
 PRIMITIVES = ("hexahedron", "cylinder", "sphere")
 
 
-def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = 0,
+TRIAL_SEED_BASE = 1000
+"""The reported trials use seeds 1000, 1001, ...; seeds below 1000 were used while the
+simulation and its settings were developed (chapter 7 says which settings)."""
+
+
+def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = TRIAL_SEED_BASE,
                    progress: bool = True, keep_frames=()) -> tuple:
     """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
 

@@ -107,7 +107,7 @@ class ArmConfig:
     base_yaw: float = 0.0
     finger_force: float = 1.5
     finger_close: float = 1.3
-    tip_ratio: float = 0.5
+    tip_ratio: float = 1.0
     arm_force_scale: float = 1.0
     finger_friction: float = 1.2
 
