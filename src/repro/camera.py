@@ -190,10 +190,12 @@ class KinectV2Noise:
     Dropouts: returns fail at grazing angles (probability rising linearly from 0 at
     ``grazing_start_deg`` to 1 at ``grazing_end_deg``) and next to depth edges
     (``edge_dropout`` probability for pixels with a 4-neighbour more than
-    ``edge_jump`` metres away in depth). ``enabled=False`` switches all of it off.
+    ``edge_jump`` metres away in depth). ``enabled=False`` switches all of it off;
+    ``scale`` multiplies the axial and lateral spread (chapter 6 ablates it at 2).
     """
 
     enabled: bool = True
+    scale: float = 1.0
     lateral_px: float = 0.5
     grazing_start_deg: float = 75.0
     grazing_end_deg: float = 87.0
@@ -205,6 +207,8 @@ class KinectV2Noise:
     def __post_init__(self) -> None:
         if self.lateral_px < 0 or not 0 <= self.edge_dropout <= 1:
             raise ValueError("lateral_px must be >= 0 and edge_dropout in [0, 1]")
+        if not self.scale >= 0:
+            raise ValueError(f"scale must be >= 0, got {self.scale}")
         if not 0 < self.grazing_start_deg < self.grazing_end_deg <= 90:
             raise ValueError("need 0 < grazing_start_deg < grazing_end_deg <= 90")
 
@@ -266,12 +270,13 @@ def apply_kinect_noise(depth: np.ndarray, theta: np.ndarray, intr: Intrinsics,
     idx, th = idx[keep_v], th[keep_v]
     z = depth.ravel()[idx]
     g = rng.standard_normal((3, idx.size), dtype=np.float32)   # axial, lateral u, lateral v
-    z = (z + g[0] * axial_sigma(z, th)).astype(np.float32)
+    z = (z + g[0] * (noise.scale * axial_sigma(z, th))).astype(np.float32)
     v, u = np.divmod(idx, intr.width)
     # Lateral: the point moves in the image plane by lateral_px pixels (metres at depth z).
     pts = np.full((depth.size, 3), np.nan, dtype=np.float32)
-    pts[idx, 0] = (u + g[1] * noise.lateral_px - intr.cx) * (z / intr.fx)
-    pts[idx, 1] = (v + g[2] * noise.lateral_px - intr.cy) * (z / intr.fy)
+    lateral = noise.scale * noise.lateral_px
+    pts[idx, 0] = (u + g[1] * lateral - intr.cx) * (z / intr.fx)
+    pts[idx, 1] = (v + g[2] * lateral - intr.cy) * (z / intr.fy)
     pts[idx, 2] = z
     pts = pts.reshape(depth.shape + (3,))
     keep = np.zeros(depth.shape, bool)

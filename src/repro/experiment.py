@@ -133,3 +133,44 @@ def object_success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFra
     from .primitives import ObjectPrimitive
 
     return success_table(pred, methods, paper, [o.label for o in ObjectPrimitive], "proposed (surfaces + fusion)")
+
+
+def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30) -> dict:
+    """Surface- and object-primitive success of the proposed method alone (the ablations of chapter 6).
+
+    Surfaces: every segment of at least ``min_points`` points with ground truth, as in
+    :func:`surface_predictions`. Objects: every true object, matched to the estimated
+    object holding most of its pixels, as in :func:`object_predictions`; an object the
+    method gives no answer for counts as a failure.
+    """
+    from .pipeline import PipelineConfig, approximate
+    from .primitives import ObjectPrimitive
+    from .voxel import VoxelConfig
+
+    pcfg = PipelineConfig(segmentation=seg_cfg, voxel=VoxelConfig(n=net.n), min_segment_points=min_points)
+    s_ok = s_n = o_ok = o_n = 0
+    for scan in scans:
+        res = approximate(scan, net, pcfg)
+        seg = res.segmentation
+        lab = seg.segment_label.ravel()
+        for o in res.objects:
+            for d in o.segments:
+                m = lab == d["segment"]
+                truth = scan.labels["surface_primitive"].ravel()[m]
+                truth = truth[truth >= 0]
+                if not len(truth):
+                    continue
+                s_n += 1
+                pred = int(np.argmax([d["likelihoods"][s.label] for s in SurfacePrimitive]))
+                s_ok += int(pred == np.bincount(truth).argmax())
+        found = {o.object_label: o.primitive for o in res.objects}
+        gt, est = scan.labels["object_id"].ravel(), seg.object_label.ravel()
+        for i, d in enumerate(scan.meta["objects"]):
+            m = (gt == i) & (est >= 0)
+            o_n += 1
+            if m.any():
+                lab_o, cnt = np.unique(est[m], return_counts=True)
+                p = found.get(int(lab_o[np.argmax(cnt)]))
+                o_ok += int(p is not None and p == ObjectPrimitive[d["primitive"].upper()])
+    return {"segments": s_n, "surface_rate": s_ok / s_n if s_n else np.nan,
+            "objects": o_n, "object_rate": o_ok / o_n if o_n else np.nan}

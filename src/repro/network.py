@@ -11,7 +11,6 @@ layers discriminatively from scratch with cross-entropy, ReLU activations and dr
 from __future__ import annotations
 
 import dataclasses
-import io as _io
 import math
 import time
 from pathlib import Path
@@ -36,10 +35,14 @@ class ShapeNets3D(nn.Module):
     def __init__(self, n_classes: int = 4, n: int = 30, dropout: float = 0.5) -> None:
         super().__init__()
         self.n, self.n_classes = n, n_classes
+        s2 = ((n - 6) // 2 + 1 - 5) // 2 + 1          # side after the second convolution
+        if s2 < 1:
+            raise ValueError(f"the 3D ShapeNets layers need a grid of at least 16 voxels a side, got {n}")
+        # the third layer's 4^3 kernel needs 4 voxels; smaller grids (N < 26) get a kernel that fits
         self.features = nn.Sequential(
             nn.Conv3d(1, 48, kernel_size=6, stride=2), nn.ReLU(inplace=True),
             nn.Conv3d(48, 160, kernel_size=5, stride=2), nn.ReLU(inplace=True),
-            nn.Conv3d(160, 512, kernel_size=4, stride=1), nn.ReLU(inplace=True),
+            nn.Conv3d(160, 512, kernel_size=min(4, s2), stride=1), nn.ReLU(inplace=True),
         )
         with torch.no_grad():
             flat = self.features(torch.zeros(1, 1, n, n, n)).numel()

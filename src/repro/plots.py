@@ -377,6 +377,7 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
     x = np.arange(len(table))
     ours = 100 * table.rate.to_numpy()
     err = np.vstack([ours - 100 * table.ci_low.to_numpy(), 100 * table.ci_high.to_numpy() - ours])
+    err = np.clip(np.nan_to_num(err), 0, None)          # rounding can put a rate a hair outside its interval
     ax.bar(x - 0.2, ours, 0.4, yerr=err, capsize=4, color="#c44e52", label="this reproduction")
     ax.bar(x + 0.2, 100 * table.paper_rate.to_numpy(), 0.4, color="#8c8c8c", label="paper")
     for i, (a, top, b) in enumerate(zip(ours, 100 * table.ci_high.to_numpy(), 100 * table.paper_rate.to_numpy())):

@@ -27,7 +27,8 @@ SMOKE = {
     "04_approximation": {"n_test_scenes": 2, "figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "05_grasp_rules": {"figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "06_approximation_experiment": {"n_test_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1,
-                                    "n_curvature_scenes": 4},
+                                    "n_curvature_scenes": 4, "n_ablation_train_scenes": 2, "n_ablation_val_scenes": 1,
+                                    "ablation_epochs": 1, "ablation_grid_sizes": [20], "ablation_train_sizes": [2]},
     "07_grasping_experiment": {"n_per_primitive": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "90_performance": {"n_bench": 3, "n_grasp_trials": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
 }
@@ -122,6 +123,8 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", choices=("full", "smoke"), default="full")
     ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all)")
     ap.add_argument("--no-book", action="store_true", help="skip the book build")
+    ap.add_argument("--results-dir", default=None,
+                    help="promote the full profile's results here instead of results/ (CI's figure regression)")
     args = ap.parse_args(argv)
     build = paths.build_dir()
     staging = build / "results-staging"
@@ -136,8 +139,9 @@ def main(argv=None) -> int:
         print(f"reproduce: a notebook failed, results/ left as it was:\n{e}", file=sys.stderr)
         return 1
     if args.profile == "full":
-        copied = promote(staging, paths.results_dir())
-        print(f"reproduce: updated results/: {', '.join(copied)}")
+        target = Path(args.results_dir) if args.results_dir else paths.results_dir()
+        copied = promote(staging, target)
+        print(f"reproduce: updated {target}: {', '.join(copied)}")
     else:
         print(f"reproduce: smoke profile, results left in {staging}")
     if not args.no_book:

@@ -7,6 +7,13 @@ n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
 n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
+# Ablations: networks retrained at other grid sizes and training-set sizes use a smaller
+# protocol (these scenes and epochs) so that the chapter stays within minutes.
+n_ablation_train_scenes = 60
+n_ablation_val_scenes = 20
+ablation_epochs = 5
+ablation_grid_sizes = [20, 30, 40]
+ablation_train_sizes = [15, 60]
 
 # %% [markdown]
 # # 6. The approximation experiment: Figures 7 and 8
@@ -19,8 +26,11 @@ n_curvature_scenes = 300 # training scenes the curvature baseline learns its cla
 # against a curvature method (the paper's [6]) and end-to-end 3D ShapeNets (paper: 94.7 %
 # against a best baseline of 88.0 %).
 #
-# *Status of this chapter:* Figures 7 and 8 are reproduced; the ablations, the CGAL
-# Efficient RANSAC peer and the figure-regression check in CI are not built yet.
+# Beyond the paper, both figures carry a state-of-the-art non-learned peer: **Efficient
+# RANSAC** (Schnabel, Wahl and Klein 2007) as implemented in CGAL. The chapter ends with
+# ablations: step 2 of the segmentation, the grid size N, the sensor noise and the
+# training-set size. CI regenerates every result of the book and compares it with
+# `results/` (the README says how and within which tolerance).
 #
 # **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
 # and validation scene), Kinect V2 noise on; segments of at least 30 points from the
@@ -34,17 +44,30 @@ n_curvature_scenes = 300 # training scenes the curvature baseline learns its cla
 # simpler one when it explains at least 97 % as many points, and tells a rectangle from a
 # disk by the outline: does the convex hull fill its minimum-area rectangle better than
 # its circumscribed circle?
+#
+# **Efficient RANSAC (CGAL)** (`repro.baselines.efficient_ransac`): CGAL's shape detection
+# run on each segment's points and normals, planes, cylinders and spheres, at the same
+# 4 mm and 30° as our RANSAC; the detected shape explaining most points names the
+# segment (a plane is a rectangle or a disk by the same outline test). Nothing was tuned;
+# a segment where CGAL detects no shape gets no answer and counts as a failure. CGAL's
+# random generator cannot be seeded from Python, so this row can move by a segment or
+# two between runs.
 
 # %%
 from pathlib import Path
 
+import pandas as pd
 from IPython.display import display
 
 from repro import evaluation, network, paths, plots
+from repro.camera import KinectV2Noise
 from repro.dataset import load_or_simulate, test_seeds
-from repro.experiment import PAPER_FIG7, success_table, surface_predictions
+from repro.experiment import CGAL_METHOD, PAPER_FIG7, proposed_scores, success_table, surface_predictions
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
+from repro.scene import SceneConfig
+from repro.segmentation import SegmentationConfig
 from repro.training import DataConfig, train_or_load
+from repro.voxel import VoxelConfig
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
@@ -55,7 +78,7 @@ pred = surface_predictions(scans, net)
 print(f"{len(pred)} segments from {len(scans)} test scenes")
 
 # %%
-fig7 = success_table(pred, ["proposed", "RANSAC"], PAPER_FIG7)
+fig7 = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], PAPER_FIG7)
 display(fig7.round(4))
 fig7[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig7.csv", index=False)
 fig = plots.bars_vs_paper(fig7, "Figure 7: surface primitive success")
@@ -63,9 +86,12 @@ fig.savefig(out / "fig7.png", dpi=120)
 
 # %%
 labels = [s.label for s in SurfacePrimitive]
-for m in ("proposed", "RANSAC"):
-    cm = evaluation.confusion_matrix([labels.index(t) for t in pred.truth], [labels.index(p) for p in pred[m]], 4)
+for m in ("proposed", "RANSAC", CGAL_METHOD):
+    ok = pred[m] != ""
+    cm = evaluation.confusion_matrix([labels.index(t) for t in pred.truth[ok]],
+                                     [labels.index(p) for p in pred[m][ok]], 4)
     fig = plots.confusion(cm, labels, f"{m}: surface primitives of the test segments")
+print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of {len(pred)}")
 
 # %% [markdown]
 # **How this compares with the paper.** Both our numbers are far above the paper's, and
@@ -99,7 +125,11 @@ for m in ("proposed", "RANSAC"):
 # primitive directly (three classes), on the objects of the same training scenes with the
 # same settings.
 #
-# All three methods share the segmentation's desk removal and object split.
+# **Efficient RANSAC (CGAL)** on the whole object: every shape it detects votes with its
+# points for an object primitive through Figure 1 (rectangle → hexahedron, disk or
+# cylindrical surface → cylinder, spherical cap → sphere).
+#
+# All four methods share the segmentation's desk removal and object split.
 
 # %%
 from repro.baselines import curvature, end_to_end
@@ -113,7 +143,7 @@ e2e, e2e_history, e2e_val = end_to_end.train_or_load(DataConfig(n_train_scenes=n
 if len(e2e_history):
     display(e2e_history.round(4).tail(3))
 objects = object_predictions(scans, net, e2e, curv)
-fig8 = object_success_table(objects, ["curvature", "end-to-end 3D ShapeNets", "proposed"], PAPER_FIG8)
+fig8 = object_success_table(objects, ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"], PAPER_FIG8)
 display(fig8.round(4))
 fig8[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig8.csv", index=False)
 fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
@@ -121,7 +151,7 @@ fig.savefig(out / "fig8.png", dpi=120)
 
 # %%
 onames = [o.label for o in ObjectPrimitive]
-for m in ("curvature", "end-to-end 3D ShapeNets"):
+for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
     ok = objects[m] != ""
     cm = evaluation.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
                                      [onames.index(p) for p in objects[m][ok]], 3)
@@ -139,3 +169,52 @@ for m in ("curvature", "end-to-end 3D ShapeNets"):
 # does worst on cylinders (see its per-class rates and confusion matrix): its curvature
 # proxies come from normals whose noise, at the Kinect's millimetre level, is of the same
 # order as a large cylinder's curvature, and box creases inflate a box's curvature.
+
+# %% [markdown]
+# ## Ablations
+#
+# What each ingredient is worth, measured by the proposed method's surface success
+# (Figure 7's measure) and object success (Figure 8's) on the same 30 test scenes.
+#
+# * **Step 2 of the segmentation off**: the network of chapter 3 (trained on step-2
+#   segments) classifies the step-1 segments.
+# * **Sensor noise**: the test scenes simulated again without noise and with the
+#   Kinect V2 model's axial and lateral spread doubled (`KinectV2Noise(scale=2)`); the
+#   network is the one of chapter 3, trained with the noise on.
+# * **Grid size N** and **training-set size**: networks trained again on the first
+#   training scenes with the smaller protocol set at the top of this notebook (fewer scenes
+#   and epochs than chapter 3, so that four more trainings take minutes, not an hour);
+#   the row "chapter 3 network" is the full protocol for reference. 3D ShapeNets' third
+#   layer has a 4³ kernel that needs 26 voxels a side to fit; at N = 20 it shrinks to the
+#   2³ that is left (the padding of the grid scales with N: 2, 3, 4 voxels).
+
+# %%
+rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_scores(scans, net)}]
+rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
+             **proposed_scores(scans, net, SegmentationConfig(step2=False))})
+for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", KinectV2Noise(scale=2.0))):
+    noisy = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig(noise=noise)))
+    rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net)})
+small = network.TrainConfig(epochs=ablation_epochs)
+for n in ablation_grid_sizes:
+    data = DataConfig(n_train_scenes=n_ablation_train_scenes, n_val_scenes=n_ablation_val_scenes,
+                      voxel=VoxelConfig(n=n, pad=max(1, round(3 * n / 30))))
+    net_n, _, _ = train_or_load(data, small)
+    rows.append({"ablation": "grid size N", "setting": f"N = {n} ({n_ablation_train_scenes} scenes)",
+                 **proposed_scores(scans, net_n)})
+for k in ablation_train_sizes:
+    data = DataConfig(n_train_scenes=k, n_val_scenes=n_ablation_val_scenes)
+    net_k, _, _ = train_or_load(data, small)
+    rows.append({"ablation": "training scenes", "setting": f"{k} scenes (N = 30)", **proposed_scores(scans, net_k)})
+ablations = pd.DataFrame(rows)
+display(ablations.round(4))
+ablations.to_csv(out / "ablations.csv", index=False)
+
+# %% [markdown]
+# **Reading the ablations.** Step 2 matters most: without the merge, cylindrical surfaces
+# stay in several pieces that the network (and the fusion) were not built for, and both
+# rates drop far. Noise off changes little, because the network was trained with noise
+# on and the segmentation thresholds leave room for it; doubled noise costs more, mostly
+# through the segmentation (normals blur, more surfaces split). The grid size and the
+# training-set size are compared at the smaller protocol; the numbers are in
+# `results/ablations.csv` and the book's text was written from the run recorded there.

@@ -1,0 +1,156 @@
+"""Figure regression: compare freshly regenerated result tables with the committed ``results/``.
+
+``python -m repro.regress NEW_DIR [REF_DIR]`` (``REF_DIR`` defaults to ``results/``)
+compares every CSV of ``REF_DIR`` with the file of the same name in ``NEW_DIR`` and
+exits non-zero, listing every difference, when any is out of tolerance.
+
+Tolerance, cell by cell (rows in the order the notebooks write them):
+
+* text cells (methods, primitives, rules, failure names) must be equal;
+* shares and rates (columns named like a rate, or cells holding a fraction in [0, 1])
+  within **2 points** (0.02);
+* counts (columns or cells of whole numbers) within 2 or 2 % of the reference,
+  whichever is more;
+* measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
+  5 % or 0.001, whichever is more.
+
+Why: on the machine type that made ``results/`` the regeneration is deterministic up to
+CGAL's unseedable generator (a segment or two in chapter 6), so the counts agree to
+within one or two. A CPU with other vector units (bf16 or not) trains a slightly
+different network; that moves a rate by a point at most in our runs, so 2 points flags
+real drift without flagging a CPU change. Timing tables are not compared
+(:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor per-trial listings whose aggregates are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from . import paths
+
+SKIP_FILES = {"benchmarks.csv", "grasp_trials.csv"}
+"""Timings (machine-dependent) and the per-trial listing (its aggregates are compared)."""
+SKIP_COLUMNS = {"wall_time"}
+
+
+RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
+"""Column names with these words hold shares in [0, 1], compared within 2 points."""
+NUMBER_WORDS = ("_m", "error", "deg", "(cm)", "pixels", "width", "lifted", "time", "above")
+"""Column names with these words hold measurements (metres, degrees, pixels), compared relatively."""
+
+
+def _is_whole(x: float) -> bool:
+    return float(x).is_integer()
+
+
+def close(new, ref, kind: str = "auto") -> bool:
+    """Whether one cell of a regenerated table is within tolerance of the reference cell.
+
+    ``kind`` is ``"rate"``, ``"count"``, ``"number"`` or ``"auto"`` (decided from the two
+    values, as :func:`column_kind` decides for a column).
+
+    Examples
+    --------
+    >>> close(0.951, 0.94), close(0.97, 0.94), close(301, 300), close("disk", "disk")
+    (True, False, True, True)
+    >>> close(1.0, 0.0, "rate")
+    False
+    """
+    try:
+        a, b = float(new), float(ref)
+    except (TypeError, ValueError):
+        return str(new) == str(ref)
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    if kind == "auto":
+        if 0.0 <= a <= 1.0 and 0.0 <= b <= 1.0 and not (_is_whole(a) and _is_whole(b)):
+            kind = "rate"
+        else:
+            kind = "count" if _is_whole(a) and _is_whole(b) else "number"
+    if kind == "rate":
+        return abs(a - b) <= 0.02 + 1e-12
+    if kind == "count" and _is_whole(a) and _is_whole(b):
+        return abs(a - b) <= max(2.0, 0.02 * abs(b))
+    return abs(a - b) <= max(0.05 * abs(b), 1e-3)
+
+
+def column_kind(name: str, values: pd.Series) -> str:
+    """How a column is compared: ``text``, ``number`` or ``rate`` (by its name), ``count``, or ``auto``.
+
+    Measurement and rate columns are known by their names (:data:`NUMBER_WORDS`,
+    :data:`RATE_WORDS`); a column of whole numbers holds counts; any other column (one
+    mixing counts and shares, as a table of measures does) is decided cell by cell.
+    """
+    v = pd.to_numeric(values, errors="coerce")
+    if v.isna().all() and values.notna().any():
+        return "text"
+    low = str(name).lower()
+    if any(w in low for w in NUMBER_WORDS):
+        return "number"
+    if any(w in low for w in RATE_WORDS):
+        return "rate"
+    finite = v.dropna()
+    if len(finite) and (finite % 1 == 0).all():
+        return "count"
+    return "auto"
+
+
+def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list[str]:
+    """Differences out of tolerance between two tables (empty list: they agree)."""
+    problems = []
+    if list(new.columns) != list(ref.columns):
+        return [f"{name}: columns differ: {list(new.columns)} vs reference {list(ref.columns)}"]
+    if len(new) != len(ref):
+        return [f"{name}: {len(new)} rows, reference has {len(ref)}"]
+    for col in ref.columns:
+        if col in SKIP_COLUMNS:
+            continue
+        kind = column_kind(col, ref[col])
+        for i, (a, b) in enumerate(zip(new[col], ref[col])):
+            if not close(a, b, "auto" if kind == "text" else kind):
+                problems.append(f"{name}: row {i}, {col!r}: {a!r} vs reference {b!r}")
+    return problems
+
+
+def compare_dirs(new_dir, ref_dir=None) -> list[str]:
+    """Compare every reference CSV with its regenerated twin; missing files are differences too."""
+    new_dir, ref_dir = Path(new_dir), Path(ref_dir) if ref_dir else paths.results_dir()
+    refs = sorted(f for f in ref_dir.glob("*.csv") if f.name not in SKIP_FILES)
+    if not refs:
+        return [f"no reference CSV files in {ref_dir}"]
+    problems = []
+    for f in refs:
+        g = new_dir / f.name
+        if not g.is_file():
+            problems.append(f"{f.name}: not regenerated (missing in {new_dir})")
+            continue
+        problems += compare_tables(pd.read_csv(g), pd.read_csv(f), f.name)
+    return problems
+
+
+def main(argv=None) -> int:
+    """Command line: exit 0 when every table agrees within tolerance, 1 otherwise."""
+    ap = argparse.ArgumentParser(prog="python -m repro.regress", description=__doc__.splitlines()[0])
+    ap.add_argument("new_dir", help="folder of regenerated CSV files")
+    ap.add_argument("ref_dir", nargs="?", default=None, help="reference folder (default: results/)")
+    args = ap.parse_args(argv)
+    problems = compare_dirs(args.new_dir, args.ref_dir)
+    ref = Path(args.ref_dir) if args.ref_dir else paths.results_dir()
+    n = len([f for f in ref.glob("*.csv") if f.name not in SKIP_FILES])
+    if problems:
+        print(f"figure regression FAILED: {len(problems)} difference(s) out of tolerance in {n} tables",
+              file=sys.stderr)
+        for p in problems:
+            print("  " + p, file=sys.stderr)
+        return 1
+    print(f"figure regression passed: {n} tables agree with {ref} within tolerance")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,65 @@
+import pandas as pd
+
+from repro import regress
+
+
+def _write(d, name, df):
+    d.mkdir(parents=True, exist_ok=True)
+    df.to_csv(d / name, index=False)
+
+
+def fig(rate=0.95, successes=285, method="proposed"):
+    return pd.DataFrame({"method": [method, "RANSAC"], "n": [300, 300], "successes": [successes, 270],
+                         "rate": [rate, 0.9], "ci_low": [rate - 0.03, 0.86], "ci_high": [rate + 0.02, 0.93]})
+
+
+def test_identical_tables_pass(tmp_path):
+    _write(tmp_path / "ref", "fig7.csv", fig())
+    _write(tmp_path / "new", "fig7.csv", fig())
+    assert regress.compare_dirs(tmp_path / "new", tmp_path / "ref") == []
+    assert regress.main([str(tmp_path / "new"), str(tmp_path / "ref")]) == 0
+
+
+def test_drift_beyond_two_points_fails_loudly(tmp_path, capsys):
+    _write(tmp_path / "ref", "fig7.csv", fig(rate=0.95, successes=285))
+    _write(tmp_path / "new", "fig7.csv", fig(rate=0.92, successes=276))
+    problems = regress.compare_dirs(tmp_path / "new", tmp_path / "ref")
+    assert any("'rate'" in p for p in problems) and any("'successes'" in p for p in problems)
+    assert regress.main([str(tmp_path / "new"), str(tmp_path / "ref")]) == 1
+    assert "figure regression FAILED" in capsys.readouterr().err
+
+
+def test_small_drift_within_tolerance_passes(tmp_path):
+    _write(tmp_path / "ref", "fig7.csv", fig(rate=0.95, successes=285))
+    _write(tmp_path / "new", "fig7.csv", fig(rate=0.94, successes=283))
+    assert regress.compare_dirs(tmp_path / "new", tmp_path / "ref") == []
+
+
+def test_renamed_method_missing_file_and_changed_columns_fail(tmp_path):
+    _write(tmp_path / "ref", "fig7.csv", fig())
+    _write(tmp_path / "ref", "fig8.csv", fig())
+    _write(tmp_path / "new", "fig7.csv", fig(method="other"))
+    problems = regress.compare_dirs(tmp_path / "new", tmp_path / "ref")
+    assert any("fig8.csv: not regenerated" in p for p in problems)
+    assert any("'method'" in p for p in problems)
+    _write(tmp_path / "new", "fig8.csv", fig().drop(columns="ci_high"))
+    assert any("columns differ" in p for p in regress.compare_dirs(tmp_path / "new", tmp_path / "ref"))
+
+
+def test_timings_are_not_compared(tmp_path):
+    _write(tmp_path / "ref", "benchmarks.csv", pd.DataFrame({"measure": ["x"], "value": [100.0]}))
+    _write(tmp_path / "ref", "fig7.csv", fig())
+    _write(tmp_path / "new", "benchmarks.csv", pd.DataFrame({"measure": ["x"], "value": [900.0]}))
+    _write(tmp_path / "new", "fig7.csv", fig())
+    assert regress.compare_dirs(tmp_path / "new", tmp_path / "ref") == []
+
+
+def test_measurements_compare_relatively_and_mixed_columns_cell_by_cell():
+    assert regress.column_kind("median_size_error_m", pd.Series([0.0032])) == "number"
+    assert regress.column_kind("step 2", pd.Series([544.0, 0.94])) == "auto"
+    assert regress.close(0.0033, 0.0032, "number") and not regress.close(0.005, 0.0032, "number")
+    assert regress.close(0.93, 0.941) and not regress.close(0.91, 0.941)
+
+
+def test_committed_results_agree_with_themselves():
+    assert regress.compare_dirs(regress.paths.results_dir(), regress.paths.results_dir()) == []
