@@ -90,3 +90,26 @@ def test_end_to_end_object_grids_and_classify():
     assert sorted(truth.tolist()) == [0, 1, 2]
     out = end_to_end.classify(network.ShapeNets3D(n_classes=3), scan, seg, VoxelConfig())
     assert set(out) == set(labels.tolist()) and set(out.values()) <= {0, 1, 2}
+
+
+@pytest.mark.parametrize("kind, expect", [("rectangle", SP.RECTANGLE), ("disk", SP.DISK),
+                                          ("cylinder", SP.CYLINDRICAL_SURFACE), ("sphere", SP.SPHERICAL_CAP)])
+def test_cgal_efficient_ransac_names_clean_patches(kind, expect):
+    from repro.baselines import efficient_ransac
+
+    p, n = patch(kind, np.random.default_rng(3))
+    assert efficient_ransac.classify_segment(p, n) == expect
+
+
+def test_cgal_object_vote_and_empty_input():
+    from repro.baselines import efficient_ransac
+    from repro.primitives import ObjectPrimitive
+
+    rng = np.random.default_rng(4)
+    side, ns = patch("cylinder", rng)
+    top, nt = patch("disk", rng, n=300)
+    obj = efficient_ransac.classify_object(np.vstack([side, top]), np.vstack([ns, nt]))
+    assert obj == ObjectPrimitive.CYLINDER
+    assert efficient_ransac.classify_segment(np.zeros((0, 3)), np.zeros((0, 3))) is None
+    nan = np.full((50, 3), np.nan)
+    assert efficient_ransac.classify_object(nan, nan) is None

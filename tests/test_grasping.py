@@ -126,3 +126,17 @@ def test_spec_of_the_wrong_primitive_is_refused(world):
     with pytest.raises(ValueError, match="asks for a sphere"):
         G.run_trial(0, "sphere", cfg=G.TrialConfig(perception="ground_truth"), world=world,
                     spec=box_on_desk((0.08, 0.1, 0.1)))
+
+
+def test_cli_grasp_true_shape(tmp_path, capsys):
+    import json
+
+    from repro.cli import main
+
+    png = tmp_path / "trial.png"
+    assert main(["grasp", "hexahedron", "--true-shape", "--seed", "1000", "--frames", str(png)]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["primitive"] == "hexahedron" and row["seed"] == 1000 and isinstance(row["success"], bool)
+    assert png.stat().st_size > 1000
+    assert main(["grasp", "sphere", "--true-shape", "--seed", "-3"]) == 2
+    assert "repro grasp: error" in capsys.readouterr().err

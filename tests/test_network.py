@@ -115,3 +115,19 @@ def test_segment_labels_and_dataset(tmp_path, monkeypatch):
     np.testing.assert_array_equal(g, g2)
     ids, grids = voxelize_segments(np.zeros((4, 3)), np.full(4, -1))
     assert len(ids) == 0 and grids.shape == (0, 30, 30, 30)
+
+
+@pytest.mark.parametrize("n", [16, 20, 40])
+def test_shapenets_layers_fit_other_grid_sizes(n):
+    import torch
+
+    from repro.network import ShapeNets3D
+
+    assert ShapeNets3D(n=n)(torch.zeros(2, 1, n, n, n)).shape == (2, 4)
+
+
+def test_grid_too_small_for_the_layers_is_refused():
+    from repro.network import ShapeNets3D
+
+    with pytest.raises(ValueError, match="at least 16 voxels"):
+        ShapeNets3D(n=12)

@@ -263,3 +263,17 @@ def test_resting_height_of_turned_shapes():
     hit = rays[np.isfinite(t)] * t[np.isfinite(t), None]
     world = hit @ spec.T_world_camera[:3, :3].T + spec.T_world_camera[:3, 3]
     assert world[:, 2].min() == pytest.approx(0.0, abs=2e-3)       # the visible underside reaches the desk
+
+
+def test_noise_scale_doubles_the_depth_spread(renderer):
+    from repro.camera import KinectV2Noise
+
+    exact = simulate(4, EXACT, renderer=renderer)
+    spread = []
+    for scale in (1.0, 2.0):
+        noisy = simulate(4, SceneConfig(noise=KinectV2Noise(scale=scale)), renderer=renderer)
+        both = exact.valid & noisy.valid
+        spread.append((noisy.points[..., 2][both] - exact.points[..., 2][both]).std())
+    assert 1.7 < spread[1] / spread[0] < 2.3
+    with pytest.raises(ValueError, match="scale"):
+        KinectV2Noise(scale=-1.0)

@@ -1,4 +1,4 @@
-"""The ``repro`` command line: ``simulate``, ``segment``, ``train``, ``approximate``, ``bench``.
+"""The ``repro`` command line: ``simulate``, ``segment``, ``train``, ``approximate``, ``grasp``, ``bench``.
 
 Errors in the input (impossible parameters, unreadable files) end with a one-line
 message naming the problem and exit status 2, never a traceback.
@@ -70,6 +70,28 @@ def _approximate(args) -> int:
     return 0
 
 
+def _grasp(args) -> int:
+    import json
+
+    from . import network
+    from .sim import grasping
+
+    cfg = grasping.TrialConfig(perception="ground_truth" if args.true_shape else "network",
+                               graspable_only=not args.any_size)
+    net = None
+    if not args.true_shape:
+        from .pipeline import default_model
+
+        net = network.load(args.model) if args.model else default_model()
+    r = grasping.run_trial(args.seed, args.primitive, net, cfg, frames=bool(args.frames))
+    if args.frames:
+        from . import plots
+
+        plots.trial_frames(r.frames, f"{args.primitive}, seed {args.seed}").savefig(args.frames, dpi=110)
+    print(json.dumps(r.row(), default=float))
+    return 0
+
+
 def _bench(args) -> int:
     from . import benchmarks
 
@@ -110,6 +132,15 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached default model")
     a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
     a.set_defaults(func=_approximate)
+
+    r = sub.add_parser("grasp", help="one simulated JACO2 grasp trial (chapter 7); prints its outcome as JSON")
+    r.add_argument("primitive", choices=["hexahedron", "cylinder", "sphere"])
+    r.add_argument("--seed", type=int, default=1000, help="trial seed (size, pose, noise); reported trials: 1000..1029")
+    r.add_argument("--model", help="network file; default: the cached default model")
+    r.add_argument("--true-shape", action="store_true", help="grasp rules on the true shape (no scan, no network)")
+    r.add_argument("--any-size", action="store_true", help="the paper's whole size range, also objects wider than the hand")
+    r.add_argument("--frames", help="write the trial's image sequence to this PNG")
+    r.set_defaults(func=_grasp)
 
     from .benchmarks import BENCHMARKS
 

@@ -71,14 +71,19 @@ class Fit:
         return (s * self.extents / 2) @ self.rotation.T + self.center
 
 
+def cross3(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` costs ~15 us of overhead per call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def support_frame(plane: np.ndarray):
     """Orthonormal ``(e1, e2, up)`` of a plane ``(n, c)`` (rows), ``up`` = its unit normal."""
     up = np.asarray(plane[:3], float)
     up = up / np.linalg.norm(up)
     helper = np.array([1.0, 0, 0]) if abs(up[0]) < 0.9 else np.array([0, 1.0, 0])
-    e1 = np.cross(up, helper)
+    e1 = cross3(up, helper)
     e1 /= np.linalg.norm(e1)
-    return np.stack([e1, np.cross(up, e1), up])
+    return np.stack([e1, cross3(up, e1), up])
 
 
 def _to_support(points, plane):
@@ -294,9 +299,9 @@ def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | No
     rms, pose, (c_q, a_q, r, length) = min(candidates, key=lambda x: x[0])
     axis = a_q @ F
     c = _from_support(F, plane, c_q)
-    x = np.cross(axis, F[2]) if pose == "lying" else F[0]
+    x = cross3(axis, F[2]) if pose == "lying" else F[0]
     x = x / np.linalg.norm(x)
-    R = np.stack([x, np.cross(axis, x), axis], axis=1)
+    R = np.stack([x, cross3(axis, x), axis], axis=1)
     return Fit(ObjectPrimitive.CYLINDER, c, R, np.array([2 * r, 2 * r, length]), rms,
                {"pose": pose, "residuals": {p: float(e) for e, p, _ in candidates}})
 

@@ -28,7 +28,7 @@ import dataclasses
 
 import numpy as np
 
-from .fitting import Fit, support_frame
+from .fitting import Fit, cross3, support_frame
 from .primitives import ObjectPrimitive, SurfacePrimitive
 
 
@@ -133,24 +133,25 @@ def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None) -> l
     return out
 
 
-def grasp_for(surface: Surface, fit: Fit, plane: np.ndarray, cfg: GraspConfig = GraspConfig()) -> Grasp:
-    """Apply the roll rules of Figure 3 to one surface."""
-    up = support_frame(plane)[2]
+def grasp_for(surface: Surface, fit: Fit, plane: np.ndarray, cfg: GraspConfig = GraspConfig(), frame=None) -> Grasp:
+    """Apply the roll rules of Figure 3 to one surface (``frame``: ``support_frame(plane)``, if known)."""
+    frame = support_frame(plane) if frame is None else frame
+    up = frame[2]
     approach = -_unit(surface.normal)
     if surface.kind == SurfacePrimitive.CYLINDRICAL_SURFACE:
-        closing = _unit(np.cross(fit.rotation[:, 2], approach))
+        closing = _unit(cross3(fit.rotation[:, 2], approach))
         rule = "cylindrical surface: close perpendicular to the axis"
     elif surface.touches_desk:
-        closing = np.cross(approach, up)
+        closing = cross3(approach, up)
         if np.linalg.norm(closing) < 1e-6:
-            closing = support_frame(plane)[0]
+            closing = frame[0]
         closing = _unit(closing)
         rule = "touches the desk: close parallel to the desk"
     else:
         # minimum opening width among directions perpendicular to the approach (1 degree steps,
         # plus the shape's own axes so that a box's edge is hit exactly)
-        b1 = _unit(np.cross(approach, up if abs(approach @ up) < 0.99 else support_frame(plane)[0]))
-        b2 = np.cross(approach, b1)
+        b1 = _unit(cross3(approach, up if abs(approach @ up) < 0.99 else frame[0]))
+        b2 = cross3(approach, b1)
         ang = np.linspace(0, np.pi, 180, endpoint=False)[:, None]
         dirs = np.cos(ang) * b1 + np.sin(ang) * b2
         axes = fit.rotation.T - (fit.rotation.T @ approach)[:, None] * approach
@@ -181,5 +182,6 @@ def grasps(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None, cfg: G
     >>> best.surface, round(best.width, 3), (best.approach.round(3) + 0.0).tolist()
     ('+z face', 0.1, [0.0, 0.0, 1.0])
     """
-    cands = [grasp_for(s, fit, plane, cfg) for s in surfaces(fit, plane, points)]
+    frame = support_frame(plane)
+    cands = [grasp_for(s, fit, plane, cfg, frame) for s in surfaces(fit, plane, points)]
     return sorted(cands, key=lambda g: (not g.feasible, -round(g.from_above, 6), g.width))

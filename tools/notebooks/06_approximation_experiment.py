@@ -211,10 +211,24 @@ display(ablations.round(4))
 ablations.to_csv(out / "ablations.csv", index=False)
 
 # %% [markdown]
-# **Reading the ablations.** Step 2 matters most: without the merge, cylindrical surfaces
-# stay in several pieces that the network (and the fusion) were not built for, and both
-# rates drop far. Noise off changes little, because the network was trained with noise
-# on and the segmentation thresholds leave room for it; doubled noise costs more, mostly
-# through the segmentation (normals blur, more surfaces split). The grid size and the
-# training-set size are compared at the smaller protocol; the numbers are in
-# `results/ablations.csv` and the book's text was written from the run recorded there.
+# **Reading the ablations** (numbers of the recorded run, `results/ablations.csv`).
+#
+# * **Step 2 is essential.** Without the merge the test scenes give about twice as many
+#   segments, and only about half of them get the right surface primitive: the pieces of
+#   a cylindrical side and the slivers along a box's edges are not what the network
+#   learnt (it was trained on step-2 segments), and the object primitive drops to about
+#   70 %. The paper's two-step design is what makes the surface classifier work.
+# * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, more surfaces split
+#   or merge, and surface success falls to about two thirds and object success to about
+#   86 %. Switching the noise *off* also lowers surface success (to about 90 %) while
+#   object success stays put: without the grazing-angle and edge dropouts, thin rims along
+#   depth edges survive as small segments of their own (on the first ten test scenes 22
+#   segments under 100 points instead of 3), and those rims are where the network, trained
+#   with noise on, errs; they carry few points, so the point-weighted fusion hardly notices.
+#   A network should be trained with the noise it will meet.
+# * **Grid size.** At the smaller protocol N = 30, the paper's choice, is best; N = 20
+#   loses detail, and N = 40 (a third layer output of 8³ and a 30-million-weight first
+#   dense layer) is under-trained by five epochs on 60 scenes. This is a comparison at a
+#   fixed small budget, not a claim that 40 could not do better with more training.
+# * **Training-set size.** 15 scenes are far too few (about 77 %); 60 scenes reach about
+#   96 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.

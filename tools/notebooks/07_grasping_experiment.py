@@ -182,11 +182,19 @@ display(grasping.failure_table(trials_gt))
 
 # %%
 full = grasping.TrialConfig(opening=opening, graspable_only=False)
-trials_full, _ = grasping.run_experiment(n_per_primitive, net, full)
+trials_full, frames_full = grasping.run_experiment(n_per_primitive, net, full)
 table_full = grasping.fig11_table(trials_full)
 table_full.insert(1, "setting", "whole size range")
 display(table_full.round(4))
 display(grasping.failure_table(trials_full))
+for (prim, seed), shots in frames_full.items():
+    row = trials_full[(trials_full.primitive == prim) & (trials_full.seed == seed)].iloc[0]
+    if row.failure == "wider than the opening":
+        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure} (extents {row.extents} m): not attempted")
+        break
+all_trials = pd.concat([trials, trials_nc, trials_gt, trials_full])
+never = [f for f in grasping.FAILURES if f not in set(all_trials.failure)]
+print("failure kinds that did not occur in any run of this chapter:", ", ".join(never) or "none")
 settings = pd.concat([fig11.assign(setting="Figure 11 (objects that fit the hand)"), table_nc, table_gt, table_full],
                      ignore_index=True)
 settings.to_csv(out / "grasp_settings.csv", index=False)
@@ -213,23 +221,32 @@ display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
 # %% [markdown]
 # ## How this compares with the paper
 #
-# The numbers are in `results/fig11.csv`; the book's text below was written from the
-# last full run (see the README for its date and machine).
+# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) every one of
+# the 90 trials succeeded: 100 % for hexahedra, cylinders and spheres against the paper's
+# 93.3 / 83.3 / 80.0 %, above the issue's targets of 95 / 90 / 90 %. With 30 trials a
+# primitive the 95 % interval of a perfect score still reaches down to 88.6 %, and the
+# other runs of this chapter show where grasps are lost. Why we think we are above the
+# paper:
 #
-# * Our success rates are above the paper's for every primitive. We think the main
-#   reasons are that (1) our perception is better on simulated data than the paper's was
-#   (chapter 6: 99.7 % of the object primitives right; here the SR300 sees each object
-#   from under a metre, and the network, trained on Kinect V2 scenes only, carries over);
-#   (2) our feasibility check tries the ranked grasps in turn and drops those whose hand
-#   would touch the desk, the paper's Figure 12 A/B failure — the "no desk check" run
-#   shows what that check buys; (3) the objects are exact primitives of 200 g with high
-#   friction, held by a rigid-body simulation.
-# * Failures that remain are mostly physical: a lying cylinder grasped from an oblique
-#   approach rolls out as the fingers close, or slips during the lift.
-# * Our objects are smaller than the paper's range suggests: only objects whose
-#   narrowest grasp fits the JACO2's 12 cm opening are drawn (10–11 cm wide in that
-#   direction). The paper does not say what it did; its 85.6 % overall would be
-#   impossible with the whole range and this hand.
-# * We cannot compare with Gazebo's contact model or MoveIt's exact settings; the motion
-#   follows the planned joint path kinematically (it is collision-free by construction)
-#   and only the approach, grasp, lift and hold run under physics.
+# 1. **Perception is better on our data.** Chapter 6 finds 99.7 % of the object
+#    primitives right on simulated Kinect V2 scenes; here the SR300 sees a single object
+#    from under a metre, and the network (trained on Kinect V2 scenes only) carries over.
+#    The paper names misapproximation as one cause of its failures; we saw none.
+# 2. **Our feasibility check.** The ranked grasps are tried in turn, and a grasp whose
+#    hand would touch the desk is skipped — the paper's Figure 12 A/B failure. Without
+#    that check ("no desk check" above) two cylinder trials fail, one of them by the hand
+#    hitting the desk on the approach (its frames are shown above).
+# 3. **The objects are easy to hold.** Exact primitives of 200 g with high friction, all
+#    narrower than the hand in their narrowest grasp direction (10–11 cm), in a rigid-body
+#    simulation. The paper does not say how heavy or slippery its objects were; the
+#    sensitivity section shows that the hand settings alone can cost one cylinder in ten
+#    (fingertip coupling) or three in ten (a slower lift).
+# 4. **Our objects are smaller than the paper's range suggests**: only objects whose
+#    narrowest grasp fits the JACO2's 12 cm opening are drawn. With the whole range,
+#    three trials in four fail before the arm moves, correctly reported as too wide.
+#
+# The "true shape" run (the rules applied to the exact shapes) lost one grasp where the
+# perceived shape did not: at this level single trials decide, and both are within each
+# other's intervals. We cannot compare with Gazebo's contact model or MoveIt's exact
+# settings; the arm follows the planned joint path kinematically (it is collision-free by
+# construction) and only the approach, grasp, lift and hold run under physics.
