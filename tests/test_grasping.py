@@ -140,3 +140,15 @@ def test_cli_grasp_true_shape(tmp_path, capsys):
     assert png.stat().st_size > 1000
     assert main(["grasp", "sphere", "--true-shape", "--seed", "-3"]) == 2
     assert "repro grasp: error" in capsys.readouterr().err
+
+
+def test_failure_examples_pick_one_failed_trial_per_kind():
+    import pandas as pd
+
+    trials = pd.DataFrame({"primitive": ["cylinder", "cylinder", "sphere"], "seed": [1, 2, 3],
+                           "success": [False, False, True], "failure": ["slip during the lift"] * 2 + [""],
+                           "surface": ["side", "side", "cap"], "extents": ["0.1 0.1 0.2"] * 3})
+    frames = {("cylinder", 1): [("a", None)], ("cylinder", 2): [("b", None)], ("sphere", 3): [("c", None)]}
+    ex = G.failure_examples(trials, frames)
+    assert len(ex) == 1 and ex[0][0].startswith("cylinder, seed 1: slip during the lift")
+    assert G.failure_examples(trials, frames, ["wider than the opening"]) == []

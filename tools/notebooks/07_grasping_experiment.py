@@ -136,10 +136,8 @@ print(f"{len(trials)} trials in {trials.wall_time.sum():.0f} s "
 failures = grasping.failure_table(trials)
 display(failures)
 failures.to_csv(out / "fig11_failures.csv")
-for (prim, seed), shots in frames.items():
-    row = trials[(trials.primitive == prim) & (trials.seed == seed)].iloc[0]
-    if not row.success:
-        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure} (grasp: {row.surface or 'none'})")
+for title, shots in grasping.failure_examples(trials, frames):
+    plots.trial_frames(shots, title)
 
 # %% [markdown]
 # **Figure 12 A/B: the desk.** Our ranking already prefers approaches from above, and the
@@ -149,15 +147,11 @@ for (prim, seed), shots in frames.items():
 
 # %%
 no_check = grasping.TrialConfig(opening=opening, desk_check=False)
-trials_nc, frames_nc = grasping.run_experiment(n_per_primitive, net, no_check)
-table_nc = grasping.fig11_table(trials_nc)
-table_nc.insert(1, "setting", "no desk check")
+table_nc, trials_nc, frames_nc = grasping.run_setting("no desk check", n_per_primitive, net, no_check)
 display(table_nc.round(4))
 display(grasping.failure_table(trials_nc))
-for (prim, seed), shots in frames_nc.items():
-    row = trials_nc[(trials_nc.primitive == prim) & (trials_nc.seed == seed)].iloc[0]
-    if row.failure == "desk collision on approach":
-        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure}")
+for title, shots in grasping.failure_examples(trials_nc, frames_nc, ["desk collision on approach"]):
+    plots.trial_frames(shots, title)
 
 # %% [markdown]
 # ## Perception against the robot
@@ -168,9 +162,7 @@ for (prim, seed), shots in frames_nc.items():
 
 # %%
 gt = grasping.TrialConfig(opening=opening, perception="ground_truth")
-trials_gt, _ = grasping.run_experiment(n_per_primitive, None, gt, keep_frames=())
-table_gt = grasping.fig11_table(trials_gt)
-table_gt.insert(1, "setting", "true shape")
+table_gt, trials_gt, _ = grasping.run_setting("true shape", n_per_primitive, None, gt)
 display(table_gt.round(4))
 display(grasping.failure_table(trials_gt))
 
@@ -182,16 +174,11 @@ display(grasping.failure_table(trials_gt))
 
 # %%
 full = grasping.TrialConfig(opening=opening, graspable_only=False)
-trials_full, frames_full = grasping.run_experiment(n_per_primitive, net, full)
-table_full = grasping.fig11_table(trials_full)
-table_full.insert(1, "setting", "whole size range")
+table_full, trials_full, frames_full = grasping.run_setting("whole size range", n_per_primitive, net, full)
 display(table_full.round(4))
 display(grasping.failure_table(trials_full))
-for (prim, seed), shots in frames_full.items():
-    row = trials_full[(trials_full.primitive == prim) & (trials_full.seed == seed)].iloc[0]
-    if row.failure == "wider than the opening":
-        plots.trial_frames(shots, f"{prim}, seed {seed}: {row.failure} (extents {row.extents} m): not attempted")
-        break
+for title, shots in grasping.failure_examples(trials_full, frames_full, ["wider than the opening"]):
+    plots.trial_frames(shots, title)
 all_trials = pd.concat([trials, trials_nc, trials_gt, trials_full])
 never = [f for f in grasping.FAILURES if f not in set(all_trials.failure)]
 print("failure kinds that did not occur in any run of this chapter:", ", ".join(never) or "none")

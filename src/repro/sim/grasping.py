@@ -568,3 +568,27 @@ def share_that_fits(n: int = 20000, cfg: TrialConfig = TrialConfig(), seed: int 
         w = [narrowest_width(p, sample_shape(rng, p, scfg)[0]) for _ in range(n)]
         out[prim] = float(np.mean(np.asarray(w) <= limit))
     return out
+
+
+def run_setting(setting: str, n_per_primitive: int, net, cfg: TrialConfig, seed0: int = TRIAL_SEED_BASE,
+                progress: bool = True):
+    """:func:`run_experiment` for one named setting: ``(Figure 11 table with a setting column, trials, frames)``."""
+    trials, frames = run_experiment(n_per_primitive, net, cfg, seed0=seed0, progress=progress)
+    table = fig11_table(trials)
+    table.insert(1, "setting", setting)
+    return table, trials, frames
+
+
+def failure_examples(trials, frames, kinds=None, per_kind: int = 1) -> list:
+    """``(title, frames)`` of up to ``per_kind`` failed trials of each failure kind in ``kinds`` (default: all)."""
+    out, shown = [], {}
+    for (prim, seed), shots in frames.items():
+        row = trials[(trials.primitive == prim) & (trials.seed == seed)]
+        if row.empty or bool(row.success.iloc[0]):
+            continue
+        r = row.iloc[0]
+        if (kinds is None or r.failure in kinds) and shown.get(r.failure, 0) < per_kind:
+            shown[r.failure] = shown.get(r.failure, 0) + 1
+            what = f"grasp: {r.surface}" if r.surface else f"extents {r.extents} m, not attempted"
+            out.append((f"{prim}, seed {seed}: {r.failure} ({what})", shots))
+    return out
