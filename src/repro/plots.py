@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -384,11 +385,12 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
         ax.text(i - 0.2, top + 1, f"{a:.1f}", ha="center", fontsize=8)
         if np.isfinite(b):
             ax.text(i + 0.2, b + 1, f"{b:.1f}", ha="center", fontsize=8)
-    ax.set_xticks(x, [m.split(" (")[0] for m in table.method])
+    ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 14) for m in table.method])
     ax.set_ylim(0, 108)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)
+    wrapped = any("\n" in t.get_text() for t in ax.get_xticklabels())
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17 if wrapped else -0.1), ncol=2, fontsize=8, frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig
 

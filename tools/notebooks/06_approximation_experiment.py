@@ -105,11 +105,20 @@ print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of
 # recordings make that test fragile, which fits its much larger gap; we also do not know
 # how the paper's RANSAC chose between models or told a rectangle from a disk, and ours
 # was set up with care (its outline threshold was chosen on training scenes). The
-# proposed method is still ahead on our data (the two 95 % intervals barely touch); the
-# size of the gap is where we differ from the paper, and the issue's target of a gap at
-# least as large as the paper's is not met. The remaining RANSAC mistakes (confusion matrix above) are mostly small
-# disks and rectangles whose ragged outlines the corner test misreads, and a few curved
-# patches that a sphere explains about as well as a cylinder.
+# proposed method is still ahead on our data (in the recorded run 99.6 % against 97.1 %,
+# and the two 95 % intervals do not overlap); the size of the gap is where we differ from
+# the paper, and the issue's target of a gap at least as large as the paper's is not met.
+# The remaining RANSAC mistakes (confusion matrix above) are mostly small disks and
+# rectangles whose ragged outlines the corner test misreads, and a few curved patches that
+# a sphere explains about as well as a cylinder.
+#
+# **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
+# (92.0 %). It found a shape in every segment; its mistakes fall on the flat ones
+# (rectangles 90.5 %, disks 84.1 %, curved surfaces 94 % and more, see the per-class
+# rates). We think this is because it is built to split large scans into many shapes:
+# on one segment it may explain the points by several, and the largest of them, a part
+# of the face, then has an outline that misleads the rectangle-or-disk test. It was not
+# tuned, on purpose; it stands for what an off-the-shelf detector gives.
 
 # %% [markdown]
 # ## Figure 8: object primitives against the curvature method and end-to-end 3D ShapeNets
@@ -160,10 +169,11 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 # %% [markdown]
 # **How this compares with the paper.** The order is the paper's: the proposed method
 # first, end-to-end 3D ShapeNets next, the curvature method last (the paper's text gives
-# no number for it). On our clean simulated data both networks are far above the paper's
-# rates, and the proposed method's lead over end-to-end 3D ShapeNets is a single object
-# out of 300: the two 95 % intervals overlap almost entirely, so our data neither confirm
-# nor refute the paper's 6.7-point advantage. The paper's reason for the advantage (a
+# no number for it), with CGAL's Efficient RANSAC voting by points between the last two.
+# On our clean simulated data both networks are far above the paper's rates, and in the
+# recorded run the proposed method's lead over end-to-end 3D ShapeNets is three objects
+# out of 300 (99.7 % against 98.7 %): the two 95 % intervals overlap, so our data
+# neither confirm nor refute the paper's 6.7-point advantage. The paper's reason for the advantage (a
 # surface is a simpler shape to learn than a whole object) would matter most where the
 # data are hardest, which ours are not. The curvature method names spheres reliably and
 # does worst on cylinders (see its per-class rates and confusion matrix): its curvature
