@@ -27,8 +27,12 @@ epochs = 10
 # closes the other: a box reaches down to the desk, a cylinder stands or lies on it, a
 # sphere touches it. Boxes: the minimum-area rectangle of the points projected on the
 # desk, and the height of the top. Cylinders: a standing and a lying hypothesis, each an
-# algebraic circle fit constrained by the desk, the better one kept. Spheres: an algebraic
-# fit with the centre one radius above the desk.
+# algebraic circle fit constrained by the desk, the better one kept; "better" counts the
+# points' distances and how well their normals agree with the normals the pose predicts
+# (distances alone can take a standing cylinder for a fatter lying one), and the lying
+# axis is tried from both in-plane directions of the normals (an end disk's normals can
+# swing the estimate by 90°). Spheres: an algebraic fit with the centre one radius above
+# the desk.
 #
 # `repro.pipeline.approximate(scan)` runs everything from the scan to grasps; chapter 5
 # covers the grasp rules.

@@ -20,7 +20,8 @@ epochs = 10
 #   1. on a *cylindrical surface*, perpendicular to the cylinder's axis (c-1);
 #   2. on a surface that *touches the desk*, parallel to the desk, so no finger has to
 #      pass under the object (c-2);
-#   3. otherwise, along the direction of *minimum opening width* (c-3).
+#   3. otherwise, along the direction of *minimum opening width* (c-3); where several
+#      directions tie (every direction on a sphere), the one most parallel to the desk.
 #
 # `repro.grasp` applies them to every approachable surface of the fitted primitive (the
 # bottom is on the desk), for curved surfaces at the centroid of the part the sensor sees.
