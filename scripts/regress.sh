@@ -11,5 +11,14 @@ export PYTHONHASHSEED=0
 fresh="$(mktemp -d)"
 trap 'rm -rf "$fresh"' EXIT
 export REPRO_BUILD="$fresh/build"
-.venv/bin/python -m repro.reproduce --results-dir "$fresh/results"
+keep="$root/build/regress-results"      # the regenerated tables stay here for a look afterwards
+mkdir -p "$root/build"
+rm -rf "$keep"
+rc=0
+.venv/bin/python -m repro.reproduce --results-dir "$fresh/results" || rc=$?
+[ -d "$fresh/results" ] && cp -r "$fresh/results" "$keep"
+if [ "$rc" -ne 0 ]; then
+  echo "regress: the full reproduction failed (exit $rc)" >&2
+  exit "$rc"
+fi
 .venv/bin/python -m repro.regress "$fresh/results" results

@@ -63,3 +63,19 @@ def test_measurements_compare_relatively_and_mixed_columns_cell_by_cell():
 
 def test_committed_results_agree_with_themselves():
     assert regress.compare_dirs(regress.paths.results_dir(), regress.paths.results_dir()) == []
+
+
+def test_cgal_rows_get_the_wider_tolerance_and_units_their_floor():
+    ref = fig(method="Efficient RANSAC (CGAL)")
+    new = ref.copy()
+    new.loc[0, "rate"] += 0.03
+    new.loc[0, "successes"] += 11
+    assert regress.compare_tables(new, ref) == []
+    plain = fig()
+    moved = plain.copy()
+    moved.loc[0, "rate"] += 0.03
+    assert regress.compare_tables(moved, plain)
+    a = pd.DataFrame({"median_cylinder_axis_error_deg": [0.0128]})
+    b = pd.DataFrame({"median_cylinder_axis_error_deg": [0.0107]})
+    assert regress.compare_tables(a, b) == []
+    assert regress.compare_tables(pd.DataFrame({"median_cylinder_axis_error_deg": [1.2]}), b)

@@ -12,11 +12,13 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
 * counts (columns or cells of whole numbers) within 2 or 2 % of the reference,
   whichever is more;
 * measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
-  5 % or 0.001, whichever is more.
+  5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
+* rows of CGAL's Efficient RANSAC within 5 points (counts 5 %): its generator is seeded
+  from the clock, and two full runs gave 480 and 491 of 522 segments.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
-CGAL's unseedable generator (a segment or two in chapter 6), so the counts agree to
-within one or two. A CPU with other vector units (bf16 or not) trains a slightly
+CGAL's unseedable generator and last-digit differences in floating point, so counts
+agree to within one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
 different network; that moves a rate by a point at most in our runs, so 2 points flags
 real drift without flagging a CPU change. Timing tables are not compared
 (:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor per-trial listings whose aggregates are.
@@ -36,6 +38,12 @@ from . import paths
 SKIP_FILES = {"benchmarks.csv", "grasp_trials.csv"}
 """Timings (machine-dependent) and the per-trial listing (its aggregates are compared)."""
 SKIP_COLUMNS = {"wall_time"}
+UNIT_FLOORS = (("_deg", 0.5), ("_m", 0.001), ("(cm)", 0.1), ("pixels", 2.0))
+"""Smallest difference that counts for a measurement, by the unit its column name ends in
+(degrees, metres, centimetres, pixels); 0.001 otherwise."""
+UNSEEDED_ROWS = ("CGAL",)
+"""Rows whose method name contains one of these come from CGAL's Efficient RANSAC, whose
+random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
 
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
@@ -48,7 +56,8 @@ def _is_whole(x: float) -> bool:
     return float(x).is_integer()
 
 
-def close(new, ref, kind: str = "auto") -> bool:
+def close(new, ref, kind: str = "auto", floor: float = 1e-3, rate_tol: float = 0.02,
+          count_share: float = 0.02) -> bool:
     """Whether one cell of a regenerated table is within tolerance of the reference cell.
 
     ``kind`` is ``"rate"``, ``"count"``, ``"number"`` or ``"auto"`` (decided from the two
@@ -73,10 +82,10 @@ def close(new, ref, kind: str = "auto") -> bool:
         else:
             kind = "count" if _is_whole(a) and _is_whole(b) else "number"
     if kind == "rate":
-        return abs(a - b) <= 0.02 + 1e-12
+        return abs(a - b) <= rate_tol + 1e-12
     if kind == "count" and _is_whole(a) and _is_whole(b):
-        return abs(a - b) <= max(2.0, 0.02 * abs(b))
-    return abs(a - b) <= max(0.05 * abs(b), 1e-3)
+        return abs(a - b) <= max(2.0, count_share * abs(b))
+    return abs(a - b) <= max(0.05 * abs(b), floor)
 
 
 def column_kind(name: str, values: pd.Series) -> str:
@@ -107,14 +116,29 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list
         return [f"{name}: columns differ: {list(new.columns)} vs reference {list(ref.columns)}"]
     if len(new) != len(ref):
         return [f"{name}: {len(new)} rows, reference has {len(ref)}"]
+    unseeded = [any(w in " ".join(map(str, row)) for w in UNSEEDED_ROWS) for row in ref.astype(str).to_numpy()]
     for col in ref.columns:
         if col in SKIP_COLUMNS:
             continue
         kind = column_kind(col, ref[col])
+        floor = next((f for suffix, f in UNIT_FLOORS if str(col).endswith(suffix) or suffix in str(col)), 1e-3)
         for i, (a, b) in enumerate(zip(new[col], ref[col])):
-            if not close(a, b, "auto" if kind == "text" else kind):
+            loose = {"rate_tol": 0.05, "count_share": 0.05} if unseeded[i] else {}
+            if not close(a, b, "auto" if kind == "text" else kind, floor, **loose):
                 problems.append(f"{name}: row {i}, {col!r}: {a!r} vs reference {b!r}")
     return problems
+
+
+def largest_rate_change(new: pd.DataFrame, ref: pd.DataFrame) -> float:
+    """The largest difference between two tables over their rate columns (0 when none; for the report)."""
+    worst = 0.0
+    if list(new.columns) != list(ref.columns) or len(new) != len(ref):
+        return float("nan")
+    for col in ref.columns:
+        if column_kind(col, ref[col]) == "rate":
+            d = (pd.to_numeric(new[col], errors="coerce") - pd.to_numeric(ref[col], errors="coerce")).abs().max()
+            worst = max(worst, float(d) if pd.notna(d) else 0.0)
+    return worst
 
 
 def compare_dirs(new_dir, ref_dir=None) -> list[str]:
@@ -149,6 +173,9 @@ def main(argv=None) -> int:
             print("  " + p, file=sys.stderr)
         return 1
     print(f"figure regression passed: {n} tables agree with {ref} within tolerance")
+    for f in sorted(f for f in ref.glob("*.csv") if f.name not in SKIP_FILES):
+        d = largest_rate_change(pd.read_csv(Path(args.new_dir) / f.name), pd.read_csv(f))
+        print(f"  {f.name:32s} largest rate change {100 * d:5.2f} points")
     return 0
 
 
