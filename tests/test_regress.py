@@ -79,3 +79,11 @@ def test_cgal_rows_get_the_wider_tolerance_and_units_their_floor():
     b = pd.DataFrame({"median_cylinder_axis_error_deg": [0.0107]})
     assert regress.compare_tables(a, b) == []
     assert regress.compare_tables(pd.DataFrame({"median_cylinder_axis_error_deg": [1.2]}), b)
+
+
+def test_one_item_of_a_small_sample_is_within_tolerance_two_are_not():
+    ref = pd.DataFrame({"primitive": ["cylinder"], "trials": [30], "successes": [28], "rate": [28 / 30]})
+    one = ref.assign(successes=27, rate=27 / 30)
+    two = ref.assign(successes=25, rate=25 / 30)
+    assert regress.compare_tables(one, ref) == []
+    assert any("'rate'" in p for p in regress.compare_tables(two, ref))

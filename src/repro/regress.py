@@ -8,7 +8,8 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
 
 * text cells (methods, primitives, rules, failure names) must be equal;
 * shares and rates (columns named like a rate, or cells holding a fraction in [0, 1])
-  within **2 points** (0.02);
+  within **2 points** (0.02), or one item of the row's sample where the table gives its
+  size (one grasp trial in 30 moves a rate by 3.3 points);
 * counts (columns or cells of whole numbers) within 2 or 2 % of the reference,
   whichever is more;
 * measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
@@ -41,6 +42,9 @@ SKIP_COLUMNS = {"wall_time"}
 UNIT_FLOORS = (("_deg", 0.5), ("_m", 0.001), ("(cm)", 0.1), ("pixels", 2.0))
 """Smallest difference that counts for a measurement, by the unit its column name ends in
 (degrees, metres, centimetres, pixels); 0.001 otherwise."""
+SIZE_COLUMNS = ("n", "trials", "objects", "segments")
+"""A row's sample size, where the table has it: a rate may move by one item of it (one grasp
+trial in 30 is 3.3 points), or by 2 points, whichever is more."""
 UNSEEDED_ROWS = ("CGAL",)
 """Rows whose method name contains one of these come from CGAL's Efficient RANSAC, whose
 random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
@@ -117,6 +121,9 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list
     if len(new) != len(ref):
         return [f"{name}: {len(new)} rows, reference has {len(ref)}"]
     unseeded = [any(w in " ".join(map(str, row)) for w in UNSEEDED_ROWS) for row in ref.astype(str).to_numpy()]
+    size_col = next((c for c in SIZE_COLUMNS if c in ref.columns), None)
+    sizes = [float(x) if size_col is not None and pd.notna(x) and float(x) > 0 else 0.0
+             for x in (ref[size_col] if size_col is not None else [None] * len(ref))]
     for col in ref.columns:
         if col in SKIP_COLUMNS:
             continue
@@ -124,6 +131,8 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list
         floor = next((f for suffix, f in UNIT_FLOORS if str(col).endswith(suffix) or suffix in str(col)), 1e-3)
         for i, (a, b) in enumerate(zip(new[col], ref[col])):
             loose = {"rate_tol": 0.05, "count_share": 0.05} if unseeded[i] else {}
+            if kind == "rate" and sizes[i] and not unseeded[i]:
+                loose = {"rate_tol": max(0.02, 1.0 / sizes[i] + 1e-9)}     # one item of a small sample
             if not close(a, b, "auto" if kind == "text" else kind, floor, **loose):
                 problems.append(f"{name}: row {i}, {col!r}: {a!r} vs reference {b!r}")
     return problems

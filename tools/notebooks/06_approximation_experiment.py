@@ -29,8 +29,9 @@ ablation_train_sizes = [15, 60]
 # Beyond the paper, both figures carry a state-of-the-art non-learned peer: **Efficient
 # RANSAC** (Schnabel, Wahl and Klein 2007) as implemented in CGAL. The chapter ends with
 # ablations: step 2 of the segmentation, the grid size N, the sensor noise and the
-# training-set size. CI regenerates every result of the book and compares it with
-# `results/` (the README says how and within which tolerance).
+# training-set size. `scripts/regress.sh` regenerates every result of the book and
+# compares it with `results/` (the README says how, within which tolerance, and why it
+# is not yet part of CI).
 #
 # **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
 # and validation scene), Kinect V2 noise on; segments of at least 30 points from the
