@@ -284,10 +284,6 @@ def true_fit(spec: ObjectSpec) -> Fit:
                np.asarray(spec.extents, float), 0.0)
 
 
-def _depth_along(fit: Fit, approach: np.ndarray) -> float:
-    return float(grasp_rules.width_along(fit, approach))
-
-
 @dataclasses.dataclass
 class Plan:
     """An executable grasp: the chosen candidate and its joint-space motions."""
@@ -299,8 +295,10 @@ class Plan:
     target: np.ndarray
 
 
-def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
+def plan_grasp(world: World, candidates, fit: Fit, cfg: TrialConfig):
     """The first candidate (in rank order) that is feasible as the module docstring defines it.
+
+    ``fit`` is the object's shape in the world frame (it bounds how deep the hand goes).
 
     Returns ``(plan or None, reason, tried)``; ``reason`` is the failure category when no
     candidate is feasible.
@@ -319,7 +317,7 @@ def plan_grasp(world: World, candidates, fit_extent_along, cfg: TrialConfig):
     for g in fitting:
         tried += 1
         a = g.approach / np.linalg.norm(g.approach)
-        depth = min(arm.insertion(g.width), 0.5 * fit_extent_along(a))
+        depth = min(arm.insertion(g.width), 0.5 * float(grasp_rules.width_along(fit, a)))
         target = g.position + a * depth
         for sign in (1.0, -1.0):
             R = tool_rotation(a, sign * g.closing)
@@ -448,8 +446,6 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
             candidates = grasp_rules.grasps(fit, np.array([0, 0, 1.0, 0.0]), np.array([cfg.eye], float),
                                             grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
 
-            def extent_along(a):
-                return _depth_along(fit, a)
         else:
             scan = render_scan(SceneSpec(T_wc, (spec,)), cfg.scene_config(), rng)
             net = net if net is not None else default_model()
@@ -464,17 +460,14 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
                 predicted = best.primitive.label
                 candidates = world_grasps(best, T_wc)
                 R, t = T_wc[:3, :3], T_wc[:3, 3]
-                fit_w = dataclasses.replace(best.fit, center=R @ best.fit.center + t, rotation=R @ best.fit.rotation)
-
-                def extent_along(a):
-                    return _depth_along(fit_w, a)
+                fit = dataclasses.replace(best.fit, center=R @ best.fit.center + t, rotation=R @ best.fit.rotation)
         if shots is not None:
             shots.append(("on the desk", world.snapshot()))
         world.rejections = {}
         if not predicted:
             failure, plan, tried = "no object found", None, 0
         else:
-            plan, failure, tried = plan_grasp(world, candidates, extent_along, cfg)
+            plan, failure, tried = plan_grasp(world, candidates, fit, cfg)
         lifted, sim_t = 0.0, 60 * cfg.dt
         if plan is not None:
             failure, lifted, t_exec = execute(world, plan, cfg, shots)
