@@ -62,7 +62,7 @@ class SegmentationConfig:
 
     plane_distance: float = 0.008
     plane_iterations: int = 200
-    plane_sample_stride: int = 5
+    plane_sample_stride: int = 10
     min_support_fraction: float = 0.05
     max_object_height: float = 0.6
     normal_radius_px: int = 1
@@ -155,42 +155,72 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
             f"no support plane: the best plane holds {len(inliers)} of {len(sample)} sampled points "
             f"(< {cfg.min_support_fraction:.0%}); is there a desk or floor in view?")
     model = model / norm
+    model = refine_plane(sample, model, cfg.plane_distance)
     return -model if model[3] < 0 else model
+
+
+def refine_plane(points: np.ndarray, model: np.ndarray, distance: float, rounds: int = 3) -> np.ndarray:
+    """Least-squares refit of a plane ``(a, b, c, d)`` to the points within ``distance`` of it.
+
+    Open3D's RANSAC runs its iterations on several threads, so the plane it returns can
+    differ in the last digits from run to run. A few rounds of refitting to the inliers
+    (the smallest principal axis of their scatter) converge to the same inlier set and so
+    to the same plane, and use every point rather than the sampled ones.
+    """
+    pts = np.asarray(points, np.float64)
+    for _ in range(rounds):
+        inl = pts[np.abs(pts @ model[:3] + model[3]) < distance]
+        if len(inl) < 3:
+            break
+        c = inl.mean(axis=0)
+        d = inl - c
+        w, v = np.linalg.eigh(d.T @ d)
+        n = v[:, 0]
+        n = n if n @ model[:3] >= 0 else -n
+        new = np.array([n[0], n[1], n[2], -n @ c])
+        if np.array_equal(new, model):
+            break
+        model = new
+    return model
 
 
 # ----------------------------------------------------------------------------- normals
 
 @numba.njit(cache=True)
-def _window_mean(points, mask, v, u, k, out):  # pragma: no cover - compiled
+def _window_means(points, mask, k):  # pragma: no cover - compiled
+    """Mean of the mask points in the (2k+1)^2 window around every mask pixel."""
     h, w = mask.shape
-    n = 0
-    out[0] = out[1] = out[2] = 0.0
-    for y in range(max(v - k, 0), min(v + k + 1, h)):
-        for x in range(max(u - k, 0), min(u + k + 1, w)):
-            if mask[y, x]:
-                out[0] += points[y, x, 0]
-                out[1] += points[y, x, 1]
-                out[2] += points[y, x, 2]
-                n += 1
-    out[0] /= n
-    out[1] /= n
-    out[2] /= n
+    means = np.zeros((h, w, 3))
+    for v in range(h):
+        for u in range(w):
+            if not mask[v, u]:
+                continue
+            n = 0
+            sx = sy = sz = 0.0
+            for y in range(max(v - k, 0), min(v + k + 1, h)):
+                for x in range(max(u - k, 0), min(u + k + 1, w)):
+                    if mask[y, x]:
+                        sx += points[y, x, 0]
+                        sy += points[y, x, 1]
+                        sz += points[y, x, 2]
+                        n += 1
+            means[v, u, 0] = sx / n
+            means[v, u, 1] = sy / n
+            means[v, u, 2] = sz / n
+    return means
 
 
 @numba.njit(cache=True)
 def _grid_normals(points, mask, k):  # pragma: no cover - compiled
     h, w = mask.shape
     normals = np.full((h, w, 3), np.nan, np.float32)
-    c = np.empty(3)
-    a = np.empty(3)
-    b = np.empty(3)
+    means = _window_means(points, mask, k)
     du = np.empty(3)
     dv = np.empty(3)
     for v in range(h):
         for u in range(w):
             if not mask[v, u]:
                 continue
-            _window_mean(points, mask, v, u, k, c)
             ok = True
             for axis in range(2):
                 d = du if axis == 0 else dv
@@ -198,17 +228,13 @@ def _grid_normals(points, mask, k):  # pragma: no cover - compiled
                 v0, u0 = (v, u - k) if axis == 0 else (v - k, u)
                 has1 = 0 <= v1 < h and 0 <= u1 < w and mask[v1, u1]
                 has0 = 0 <= v0 < h and 0 <= u0 < w and mask[v0, u0]
-                if has1:
-                    _window_mean(points, mask, v1, u1, k, a)
-                else:
-                    a[:] = c
-                if has0:
-                    _window_mean(points, mask, v0, u0, k, b)
-                else:
-                    b[:] = c
                 if not (has0 or has1):
                     ok = False
-                d[:] = a - b
+                    break
+                for i in range(3):
+                    a = means[v1, u1, i] if has1 else means[v, u, i]
+                    b = means[v0, u0, i] if has0 else means[v, u, i]
+                    d[i] = a - b
             if not ok:
                 continue
             nx = du[1] * dv[2] - du[2] * dv[1]
@@ -217,7 +243,7 @@ def _grid_normals(points, mask, k):  # pragma: no cover - compiled
             norm = math.sqrt(nx * nx + ny * ny + nz * nz)
             if norm == 0:
                 continue
-            if nx * c[0] + ny * c[1] + nz * c[2] > 0:   # turn towards the camera
+            if nx * means[v, u, 0] + ny * means[v, u, 1] + nz * means[v, u, 2] > 0:   # turn towards the camera
                 norm = -norm
             normals[v, u, 0] = nx / norm
             normals[v, u, 1] = ny / norm
@@ -255,18 +281,41 @@ def knn_normals(points: np.ndarray, k: int = 12) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- graph
 
-def grid_edges(mask: np.ndarray) -> np.ndarray:
-    """Pixel-neighbour pairs (8-neighbourhood) between ``mask`` pixels, as flat indices (E x 2)."""
+@numba.njit(cache=True)
+def _grid_edges(points, mask):  # pragma: no cover - compiled
     h, w = mask.shape
-    idx = np.arange(h * w).reshape(h, w)
-    m = mask.ravel()
-    out = []
+    n = 0
     for dv, du in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        a = idx[: h - dv, max(0, -du): w - max(0, du)].ravel()
-        b = idx[dv:, max(0, du): w - max(0, -du)].ravel()
-        keep = m[a] & m[b]
-        out.append(np.stack([a[keep], b[keep]], axis=1))
-    return np.concatenate(out)
+        for v in range(h - dv):
+            for u in range(max(0, -du), w - max(0, du)):
+                if mask[v, u] and mask[v + dv, u + du]:
+                    n += 1
+    edges = np.empty((n, 2), np.int64)
+    length = np.empty(n)
+    i = 0
+    for dv, du in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        for v in range(h - dv):
+            for u in range(max(0, -du), w - max(0, du)):
+                if mask[v, u] and mask[v + dv, u + du]:
+                    edges[i, 0] = v * w + u
+                    edges[i, 1] = (v + dv) * w + u + du
+                    x = points[v, u, 0] - points[v + dv, u + du, 0]
+                    y = points[v, u, 1] - points[v + dv, u + du, 1]
+                    z = points[v, u, 2] - points[v + dv, u + du, 2]
+                    length[i] = math.sqrt(x * x + y * y + z * z)
+                    i += 1
+    return edges, length
+
+
+def grid_edges(mask: np.ndarray, points: np.ndarray | None = None):
+    """Pixel-neighbour pairs (8-neighbourhood) between ``mask`` pixels, as flat indices (E x 2).
+
+    With ``points`` (H x W x 3), also returns the length of every pair.
+    """
+    m = np.ascontiguousarray(mask, np.bool_)
+    p = np.zeros(m.shape + (3,)) if points is None else np.ascontiguousarray(points, np.float64)
+    edges, length = _grid_edges(p, m)
+    return edges if points is None else (edges, length)
 
 
 def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
@@ -280,18 +329,97 @@ def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
     return np.unique(e[e[:, 0] != e[:, 1]], axis=0)
 
 
+@numba.njit(cache=True)
+def _find(parent, i):  # pragma: no cover - compiled
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True)
+def _clusters(n, edges, min_points):  # pragma: no cover - compiled
+    """Connected components of ``edges`` over ``n`` nodes, numbered by their smallest node.
+
+    Nodes without an edge get -1, and so do components under ``min_points`` nodes.
+    Returns the labels, the number of dropped components and of their nodes.
+    """
+    parent = np.arange(n)
+    touched = np.zeros(n, np.bool_)
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        touched[a] = touched[b] = True
+        ra, rb = _find(parent, a), _find(parent, b)
+        if ra != rb:
+            if ra < rb:
+                parent[rb] = ra
+            else:
+                parent[ra] = rb
+    comp = np.full(n, -1, np.int64)
+    ids = np.full(n, -1, np.int64)
+    count = 0
+    for i in range(n):
+        if touched[i]:
+            r = _find(parent, i)
+            if ids[r] == -1:
+                ids[r] = count
+                count += 1
+            comp[i] = ids[r]
+    size = np.zeros(count, np.int64)
+    for i in range(n):
+        if comp[i] >= 0:
+            size[comp[i]] += 1
+    remap = np.full(count, -1, np.int64)
+    kept = 0
+    dropped, dropped_points = 0, 0
+    for c in range(count):
+        if size[c] >= min_points:
+            remap[c] = kept
+            kept += 1
+        else:
+            dropped += 1
+            dropped_points += size[c]
+    for i in range(n):
+        if comp[i] >= 0:
+            comp[i] = remap[comp[i]]
+    return comp, dropped, dropped_points
+
+
 def _components(n: int, edges: np.ndarray) -> np.ndarray:
     g = coo_matrix((np.ones(len(edges), np.int8), (edges[:, 0], edges[:, 1])), shape=(n, n))
     return connected_components(g, directed=False)[1]
 
 
-def _csr(n: int, edges: np.ndarray):
-    both = np.concatenate([edges, edges[:, ::-1]])
-    order = np.argsort(both[:, 0], kind="stable")
-    both = both[order]
-    indptr = np.zeros(n + 1, np.int64)
-    np.add.at(indptr, both[:, 0] + 1, 1)
-    return np.cumsum(indptr), both[:, 1].astype(np.int64)
+@numba.njit(cache=True)
+def _csr_smoothness(n, edges, nrm):  # pragma: no cover - compiled
+    """Adjacency of an undirected edge list (CSR, neighbours in edge order) and smoothness.
+
+    Smoothness is 1 - the mean normal agreement of a node with its neighbours (0 on a
+    perfect plane, 2 for a node without neighbours); seeds of step 1 are taken smoothest first.
+    """
+    deg = np.zeros(n + 1, np.int64)
+    tot0 = np.zeros(n)
+    tot1 = np.zeros(n)
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        deg[a + 1] += 1
+        deg[b + 1] += 1
+        d = nrm[a, 0] * nrm[b, 0] + nrm[a, 1] * nrm[b, 1] + nrm[a, 2] * nrm[b, 2]
+        tot0[a] += d
+        tot1[b] += d
+    indptr = np.cumsum(deg)
+    fill = indptr[:-1].copy()
+    indices = np.empty(2 * edges.shape[0], np.int64)
+    for side in range(2):
+        for e in range(edges.shape[0]):
+            a, b = (edges[e, 0], edges[e, 1]) if side == 0 else (edges[e, 1], edges[e, 0])
+            indices[fill[a]] = b
+            fill[a] += 1
+    smooth = np.empty(n)
+    for i in range(n):
+        c = indptr[i + 1] - indptr[i]
+        smooth[i] = 1.0 - (tot0[i] + tot1[i]) / c if c > 0 else 2.0
+    return indptr, indices, smooth
 
 
 @numba.njit(cache=True)
@@ -333,7 +461,7 @@ def _grow(indptr, indices, pts, nrm, order, td2, cos_tn):  # pragma: no cover - 
     return labels
 
 
-def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothness: np.ndarray,
+def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothness: np.ndarray | None = None,
                    t_d: float = 0.015, t_n_deg: float = 25.0) -> np.ndarray:
     """Step 1 (Eq. 1): region growing over the neighbour graph ``edges`` of ``pts``.
 
@@ -341,7 +469,8 @@ def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothne
     ----------
     pts, nrm : (N, 3) points and unit normals.
     edges : (E, 2) neighbour pairs.
-    smoothness : (N,) seeds are taken in increasing order of this (e.g. local normal spread).
+    smoothness : (N,) seeds are taken in increasing order of this; by default 1 - the mean
+        normal agreement with the neighbours (smoothest first).
     t_d : distance threshold between the attention point and its neighbour (metres).
     t_n_deg : largest angle between a neighbour's normal and the segment's mean normal.
 
@@ -352,8 +481,9 @@ def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothne
     n = len(pts)
     if n == 0:
         return np.zeros(0, np.int64)
-    indptr, indices = _csr(n, edges)
-    order = np.argsort(smoothness, kind="stable").astype(np.int64)
+    indptr, indices, smooth = _csr_smoothness(n, np.ascontiguousarray(edges, np.int64),
+                                              np.ascontiguousarray(nrm, np.float64))
+    order = np.argsort(smooth if smoothness is None else smoothness, kind="stable").astype(np.int64)
     return _grow(indptr, indices, np.ascontiguousarray(pts, np.float64), np.ascontiguousarray(nrm, np.float64),
                  order, t_d * t_d, math.cos(math.radians(t_n_deg)))
 
@@ -428,16 +558,6 @@ def absorb_fragments(labels: np.ndarray, edges: np.ndarray, min_points: int = 30
 
 # ----------------------------------------------------------------------------- pipeline
 
-def _smoothness(nrm: np.ndarray, edges: np.ndarray) -> np.ndarray:
-    """1 - mean normal agreement with the graph neighbours (0 on a perfect plane)."""
-    n = len(nrm)
-    dots = np.einsum("ij,ij->i", nrm[edges[:, 0]], nrm[edges[:, 1]])
-    tot = np.bincount(edges[:, 0], dots, n) + np.bincount(edges[:, 1], dots, n)
-    cnt = np.bincount(edges[:, 0], minlength=n) + np.bincount(edges[:, 1], minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(cnt > 0, 1 - tot / np.maximum(cnt, 1), 2.0)
-
-
 class _Clock:
     """Adds the seconds since the previous call to ``timings[stage]`` (no-op without a dict)."""
 
@@ -480,7 +600,8 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     pts = np.asarray(scan.points, np.float64)
     shape = pts.shape[:-1]
     flat = pts.reshape(-1, 3)
-    valid = np.all(np.isfinite(flat), axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        valid = np.isfinite(flat.sum(axis=1))      # NaN or inf in any coordinate
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
     notes: list[str] = []
@@ -494,7 +615,8 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     normals = np.full(flat.shape, np.nan)
     if scan.organized:
         normals = grid_normals(pts, cand.reshape(shape), cfg.normal_radius_px).reshape(-1, 3)
-        edges = grid_edges(cand.reshape(shape))
+        ok = ~np.isnan(normals[:, 0])
+        edges, length = grid_edges(ok.reshape(shape), pts)
     else:
         ci = np.flatnonzero(cand)
         if len(ci) > cfg.knn:
@@ -502,30 +624,17 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
             edges = ci[knn_edges(flat[ci], min(cfg.knn, len(ci) - 1))]
         else:
             edges = np.zeros((0, 2), np.int64)
-    ok = np.all(np.isfinite(normals), axis=1)
-    edges = edges[ok[edges[:, 0]] & ok[edges[:, 1]]]
+        ok = np.all(np.isfinite(normals), axis=1)
+        edges = edges[ok[edges[:, 0]] & ok[edges[:, 1]]]
+        length = np.linalg.norm(flat[edges[:, 0]] - flat[edges[:, 1]], axis=1)
     clock("normals and neighbours")
-    length = np.linalg.norm(flat[edges[:, 0]] - flat[edges[:, 1]], axis=1)
-    # Objects: Euclidean clustering = connected components of short neighbour edges.
-    close = edges[length < cfg.cluster_distance]
-    nodes = np.flatnonzero(np.bincount(close.ravel(), minlength=len(flat)))
-    obj = np.full(len(flat), -1, np.int64)
-    if len(nodes):
-        local = np.searchsorted(nodes, close)
-        comp = _components(len(nodes), local)
-        sizes = np.bincount(comp)
-        big = sizes >= cfg.min_object_points
-        if (~big).any():
-            notes.append(f"dropped {int((~big).sum())} cluster(s) under {cfg.min_object_points} points "
-                         f"({int(sizes[~big].sum())} points)")
-        # Number objects by their first pixel (nodes are sorted, so the first occurrence is the smallest).
-        _, first_idx = np.unique(comp, return_index=True)
-        first = nodes[first_idx]
-        keep_ids = np.flatnonzero(big)
-        keep_ids = keep_ids[np.argsort(first[keep_ids])]
-        remap = np.full(len(sizes), -1, np.int64)
-        remap[keep_ids] = np.arange(len(keep_ids))
-        obj[nodes] = remap[comp]
+    # Objects: Euclidean clustering = connected components of short neighbour edges,
+    # numbered by their first pixel.
+    obj, n_dropped, n_dropped_points = _clusters(len(flat), np.ascontiguousarray(edges[length < cfg.cluster_distance]),
+                                                 cfg.min_object_points)
+    if n_dropped:
+        notes.append(f"dropped {n_dropped} cluster(s) under {cfg.min_object_points} points "
+                     f"({n_dropped_points} points)")
     clock("objects")
     if obj.max() < 0:
         notes.append("no object above the support plane")
@@ -535,9 +644,11 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     # Steps 1 and 2 run on the object points, over edges inside one object.
     e = edges[(length < cfg.t_d) & (obj[edges[:, 0]] >= 0) & (obj[edges[:, 0]] == obj[edges[:, 1]])]
     members = np.flatnonzero(obj >= 0)
-    le = np.searchsorted(members, e)
+    position = np.full(len(flat), -1, np.int64)
+    position[members] = np.arange(len(members))
+    le = position[e]
     nrm = normals[members]
-    lab1 = region_growing(flat[members], nrm, le, _smoothness(nrm, le), cfg.t_d, cfg.t_n)
+    lab1 = region_growing(flat[members], nrm, le, None, cfg.t_d, cfg.t_n)
     clock("step 1")
     lab2 = merge_segments(lab1, nrm, le, cfg.boundary_angle, cfg.merge_ratio, cfg.min_boundary_pairs,
                           cfg.min_segment_points) if cfg.step2 else lab1
