@@ -13,7 +13,7 @@ from repro.cli import main
 from repro.primitives import ObjectPrimitive as OP
 from repro.scene import Renderer, SceneConfig, render_scan, simulate, single_object
 from repro.segmentation import (SegmentationConfig, SegmentationError, SegmentationWarning, grid_normals,
-                                segment)
+                                refine_plane, segment)
 
 EXACT = SceneConfig(noise=KinectV2Noise(enabled=False))
 NOISY = SceneConfig()
@@ -196,3 +196,28 @@ def test_scoring_on_perfect_and_merged_labels(scene_and_seg):
     merged = ev.score_surfaces(sid, oid, oid)         # every object one segment
     multi = merged.groupby("object_id").size() > 1
     assert merged[merged.object_id.isin(multi[multi].index)].under.any()
+
+
+def test_interior_pixels_tell_slivers_from_faces():
+    sid = np.full((12, 12), -1)
+    sid[1:6, 1:6] = 3                     # a 5 x 5 face: its inner 3 x 3 is interior
+    sid[8, 1:11] = 4                      # a one-pixel sliver: no interior
+    assert ev.interior_pixels(sid) == {3: 9}
+    s = ev.score_surfaces(sid, np.where(sid >= 0, 0, -1), sid, min_pixels=5)
+    assert dict(zip(s.surface_id, s.interior)) == {3: 9, 4: 0}
+    assert ev.interior_pixels(sid.ravel()) is None
+
+
+def test_refined_plane_forgets_small_ransac_differences():
+    # Open3D's threaded RANSAC can return planes that differ in the last digits; the
+    # refit to the inliers must turn both into the very same plane.
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(-0.5, 0.5, (5000, 2))
+    pts = np.c_[xy, 1.0 + 0.002 * rng.standard_normal(5000)]
+    pts = np.r_[pts, rng.uniform(-0.5, 0.5, (500, 3)) + [0, 0, 0.7]]   # clutter off the plane
+    a = np.array([0.0, 0.0, -1.0, 1.0])
+    b = np.array([1e-4, -2e-4, -1.0, 1.0003])
+    b /= np.linalg.norm(b[:3])
+    ra, rb = refine_plane(pts, a, 0.008), refine_plane(pts, b, 0.008)
+    assert np.array_equal(ra, rb)
+    assert abs(ra[2]) > 0.9999 and abs(abs(ra[3]) - 1.0) < 1e-3

@@ -39,7 +39,10 @@ def score_surfaces(surface_id: np.ndarray, object_id: np.ndarray, segment_label:
 
     Columns: ``object_id, surface_id, pixels, best_segment, coverage`` (share of the
     surface in its best segment), ``purity`` (share of that segment on the surface),
-    ``pieces`` (segments holding >= 10 % of the surface), and the verdicts ``found``
+    ``pieces`` (segments holding >= 10 % of the surface), ``interior`` (its pixels whose
+    whole 3 x 3 neighbourhood lies on it: a surface seen edge-on is a sliver with almost
+    none, and a grid normal there mixes in its neighbours; NaN for unorganized labels),
+    and the verdicts ``found``
     (coverage >= ``cover`` and purity >= ``purity``), ``over`` (split: best coverage
     below ``cover`` and at least two pieces) and ``under`` (merged: best purity below
     ``purity``).
@@ -65,10 +68,28 @@ def score_surfaces(surface_id: np.ndarray, object_id: np.ndarray, segment_label:
                          coverage=k[j] / n, purity=k[j] / seg_size[g[j]], pieces=int((k >= 0.1 * n).sum())))
     df = pd.DataFrame(rows, columns=["object_id", "surface_id", "pixels", "best_segment", "coverage", "purity",
                                      "pieces"])
+    inner = interior_pixels(surface_id)
+    df["interior"] = [inner.get(int(x), 0) for x in df.surface_id] if inner is not None else math.nan
     df["found"] = (df.coverage >= cover) & (df.purity >= purity)
     df["over"] = (df.coverage < cover) & (df.pieces >= 2)
     df["under"] = df.purity < purity
     return df
+
+
+def interior_pixels(surface_id: np.ndarray) -> dict | None:
+    """Per surface id: pixels whose eight neighbours carry the same id (None unless H x W)."""
+    sid = np.asarray(surface_id)
+    if sid.ndim != 2:
+        return None
+    c = sid[1:-1, 1:-1]
+    same = c >= 0
+    h, w = sid.shape
+    for dv in (-1, 0, 1):
+        for du in (-1, 0, 1):
+            if dv or du:
+                same &= sid[1 + dv: h - 1 + dv, 1 + du: w - 1 + du] == c
+    ids, counts = np.unique(c[same], return_counts=True)
+    return dict(zip(ids.tolist(), counts.tolist()))
 
 
 def score_objects(object_id: np.ndarray, object_label: np.ndarray, share: float = 0.9) -> pd.DataFrame:
@@ -108,11 +129,18 @@ def segment_purity(surface_id: np.ndarray, segment_label: np.ndarray) -> pd.Data
     return pd.DataFrame({"size": g.sum(), "purity": g.max() / g.sum()}).reset_index()
 
 
+MIN_INTERIOR = 50
+"""Interior pixels (:func:`interior_pixels`) of a surface that is more than an edge-on sliver."""
+
+
 def summarize_segmentation(surfaces: pd.DataFrame, objects: pd.DataFrame, purity: pd.DataFrame) -> dict:
     """The headline rates of a segmentation run (fractions in [0, 1])."""
     return {
         "surfaces": len(surfaces),
         "found": float(surfaces.found.mean()) if len(surfaces) else math.nan,
+        "found_interior": float(surfaces.found[surfaces.interior >= MIN_INTERIOR].mean())
+        if len(surfaces) and (surfaces.interior >= MIN_INTERIOR).any() else math.nan,
+        "surfaces_interior": int((surfaces.interior >= MIN_INTERIOR).sum()) if len(surfaces) else 0,
         "over_segmented": float(surfaces.over.mean()) if len(surfaces) else math.nan,
         "under_segmented": float(surfaces.under.mean()) if len(surfaces) else math.nan,
         "objects": len(objects),

@@ -33,12 +33,13 @@ def _label(x) -> str:
 
 
 def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
-                        ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True) -> pd.DataFrame:
+                        ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True,
+                        cgal: bool = True) -> pd.DataFrame:
     """One row per segment of every scan: truth and the surface primitive of each method.
 
-    Methods: ``proposed`` (the network), ``RANSAC`` (our baseline) and
-    ``Efficient RANSAC (CGAL)`` (:mod:`repro.baselines.efficient_ransac`; an empty string
-    where it detects nothing).
+    Methods: ``proposed`` (the network), ``RANSAC`` (our baseline) and, unless ``cgal`` is
+    false, ``Efficient RANSAC (CGAL)`` (:mod:`repro.baselines.efficient_ransac`; an empty
+    string where it detects nothing).
     """
     from tqdm import tqdm
 
@@ -57,11 +58,13 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
             if t < 0:
                 continue
             m = lab == i
-            rows.append({"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
-                         "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
-                         "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
-                         "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label,
-                         CGAL_METHOD: _label(efficient_ransac.classify_segment(pts[m], nrm[m]))})
+            row = {"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
+                   "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
+                   "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
+                   "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label}
+            if cgal:
+                row[CGAL_METHOD] = _label(efficient_ransac.classify_segment(pts[m], nrm[m]))
+            rows.append(row)
     return pd.DataFrame(rows)
 
 

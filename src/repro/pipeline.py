@@ -105,6 +105,29 @@ def approximate(scan: Scan, net=None, cfg: PipelineConfig = PipelineConfig()) ->
         No valid point or no support plane.
     """
     net = net if net is not None else default_model()
+    with _one_blas_thread():
+        return _approximate(scan, net, cfg)
+
+
+_BLAS = None
+
+
+def _one_blas_thread():
+    """Context in which numpy's BLAS runs on one thread.
+
+    OpenBLAS worker threads busy-wait for a while after each call; on two cores they
+    competed with torch's threads for the network stage that follows segmentation
+    (about 30 ms of a frame). Our matrix products are small, so one thread loses nothing.
+    """
+    global _BLAS
+    from threadpoolctl import ThreadpoolController
+
+    if _BLAS is None:
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=1, user_api="blas")
+
+
+def _approximate(scan: Scan, net, cfg: PipelineConfig) -> Approximation:
     timings: dict = {}
     t0 = time.perf_counter()
     with warnings.catch_warnings():

@@ -313,7 +313,11 @@ def grid_edges(mask: np.ndarray, points: np.ndarray | None = None):
     With ``points`` (H x W x 3), also returns the length of every pair.
     """
     m = np.ascontiguousarray(mask, np.bool_)
+    if m.ndim != 2:
+        raise ValueError(f"grid_edges needs an H x W mask, got shape {m.shape}")
     p = np.zeros(m.shape + (3,)) if points is None else np.ascontiguousarray(points, np.float64)
+    if p.shape != m.shape + (3,):
+        raise ValueError(f"points {p.shape} do not match the mask {m.shape}")
     edges, length = _grid_edges(p, m)
     return edges if points is None else (edges, length)
 

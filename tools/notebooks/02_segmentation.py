@@ -106,14 +106,17 @@ test_scans = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig()))
 summary, surfaces = evaluation.evaluate_segmentation(test_scans, cfg, progress=True)
 table = pd.DataFrame({
     "measure": ["visible surfaces (>= 100 px)", "found as one segment", "over-segmented", "under-segmented",
-                "segments", "pixel-weighted purity", "objects", "objects separated", "object pixels assigned"],
+                "segments", "pixel-weighted purity", "objects", "objects separated", "object pixels assigned",
+                f"surfaces with >= {evaluation.MIN_INTERIOR} interior px", "of those, found as one segment"],
     "step 1": [summary["step1_surfaces"], summary["step1_found"], summary["step1_over_segmented"],
                summary["step1_under_segmented"], summary["step1_segments"], summary["step1_pixel_weighted_purity"],
-               summary["step1_objects"], summary["step1_objects_separated"], summary["step1_object_pixels_assigned"]],
+               summary["step1_objects"], summary["step1_objects_separated"], summary["step1_object_pixels_assigned"],
+               summary["step1_surfaces_interior"], summary["step1_found_interior"]],
     "step 2": [summary["surfaces"], summary["found"], summary["over_segmented"], summary["under_segmented"],
                summary["segments"], summary["pixel_weighted_purity"], summary["objects"],
-               summary["objects_separated"], summary["object_pixels_assigned"]],
-    "target": ["", ">= 0.95", "", "", "", "", "", ">= 0.98", ""],
+               summary["objects_separated"], summary["object_pixels_assigned"],
+               summary["surfaces_interior"], summary["found_interior"]],
+    "target": ["", ">= 0.95", "", "", "", "", "", ">= 0.98", "", "", ""],
 })
 display(table.round(3))
 table.to_csv(out / "segmentation_scores.csv", index=False)
@@ -122,12 +125,25 @@ by_class = surfaces.groupby("surface_primitive").agg(surfaces=("found", "size"),
 display(by_class.round(3))
 by_size = surfaces.groupby(pd.cut(surfaces.pixels, [100, 300, 1000, 3000, 1e6]), observed=True).found.agg(["size", "mean"])
 display(by_size.rename(columns={"size": "surfaces", "mean": "found"}).round(3))
+by_interior = surfaces.groupby(pd.cut(surfaces.interior, [-1, 0, 10, 49, 200, 1e6]),
+                               observed=True).found.agg(["size", "mean"])
+display(by_interior.rename(columns={"size": "surfaces", "mean": "found"}).rename_axis("interior pixels").round(3))
+missed = surfaces[~surfaces.found]
+print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_INTERIOR).sum())} of them have "
+      f"fewer than {evaluation.MIN_INTERIOR} interior pixels")
 
 # %% [markdown]
-# The misses are almost all small faces of boxes, seen nearly edge-on: a few pixels wide,
-# their normals blur into the neighbouring face (the 3 × 3 averaging spans the whole
-# width), so step 1 never gives them a segment of their own, or their few points fall under
-# the fragment size and join the neighbour. Larger surfaces are found almost always.
+# The misses are almost all faces of boxes seen nearly edge-on. They pass the 100-pixel
+# floor because they are long, but they are slivers one to three pixels wide: counted by
+# *interior* pixels (those whose whole 3 × 3 neighbourhood lies on the surface) most
+# have none or a few dozen. A grid normal there averages over the neighbouring face and
+# the desk, and neighbouring pixels on a face inclined 80° or more to the view ray lie
+# further apart than $t_d$, so step 1 gets no hold on them: many of their pixels are left
+# without a normal or without an object, the rest join the neighbouring face. Surfaces
+# with at least 50 interior pixels (the last rows of the table) are found almost always.
+# That second rate is a diagnosis, not the target: the target counts every surface
+# of 100 pixels or more, and our rate on it is the one in the "found as one segment" row,
+# which the recorded run has a little under the 95 % asked for.
 #
 # ## How the scores move with the thresholds
 #

@@ -200,12 +200,15 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 #   2³ that is left (the padding of the grid scales with N: 2, 3, 4 voxels).
 
 # %%
-rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_scores(scans, net)}]
+rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_scores(scans, net),
+         "ransac_surface_rate": float((pred.RANSAC == pred.truth).mean())}]
 rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
              **proposed_scores(scans, net, SegmentationConfig(step2=False))})
 for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", KinectV2Noise(scale=2.0))):
     noisy = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig(noise=noise)))
-    rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net)})
+    baseline = surface_predictions(noisy, net, cgal=False, progress=False)
+    rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net),
+                 "ransac_surface_rate": float((baseline.RANSAC == baseline.truth).mean())})
 small = network.TrainConfig(epochs=ablation_epochs)
 for n in ablation_grid_sizes:
     data = DataConfig(n_train_scenes=n_ablation_train_scenes, n_val_scenes=n_ablation_val_scenes,

@@ -69,6 +69,14 @@ display(net_bench)
 # `repro.pipeline.approximate` on a 512 × 424 frame with 10 objects, the trained network
 # loaded: segmentation, voxelization and network, fitting, grasps. Target: at most 150 ms
 # median on 2 cores.
+#
+# Two things brought it there. The graph steps of the segmentation (pixel-neighbour
+# edges, Euclidean clusters, the adjacency of step 1) are compiled with numba rather than
+# assembled from numpy sorts and scatters, and `approximate` runs numpy's BLAS on one
+# thread: OpenBLAS's worker threads keep spinning for a while after each matrix product,
+# and on two cores they took the CPU from torch's threads in the network stage that
+# follows the segmentation (the forward pass of a frame's ~18 segments took about 55 ms
+# instead of about 30).
 
 # %%
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
