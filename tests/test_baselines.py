@@ -113,3 +113,22 @@ def test_cgal_object_vote_and_empty_input():
     assert efficient_ransac.classify_segment(np.zeros((0, 3)), np.zeros((0, 3))) is None
     nan = np.full((50, 3), np.nan)
     assert efficient_ransac.classify_object(nan, nan) is None
+
+
+def test_ransac_answers_on_degenerate_segments():
+    # a one-pixel rim: points on a line give no plane from three samples
+    t = np.linspace(0, 0.1, 50)
+    line = np.c_[t, 2 * t, np.full(50, 1.0)]
+    normals = np.tile([0.0, 0.0, -1.0], (50, 1))
+    assert classify_segment(line, normals) in set(SP)
+
+
+def test_paired_comparison_counts_discordant_items():
+    from repro.experiment import paired_comparison
+
+    pred = pd.DataFrame({"truth": ["a"] * 10, "x": ["a"] * 9 + ["b"], "y": ["a"] * 5 + ["b"] * 5})
+    r = paired_comparison(pred, "x", "y")
+    assert (r["a_only"], r["b_only"], r["items"]) == (4, 0, 10)
+    assert 0.1 < r["p_value"] < 0.2                  # exact: 2 / 2**4
+    same = paired_comparison(pred, "x", "x")
+    assert same["a_only"] == same["b_only"] == 0 and same["p_value"] == 1.0

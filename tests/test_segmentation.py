@@ -12,8 +12,15 @@ from repro.camera import KinectV2Noise
 from repro.cli import main
 from repro.primitives import ObjectPrimitive as OP
 from repro.scene import Renderer, SceneConfig, render_scan, simulate, single_object
-from repro.segmentation import (SegmentationConfig, SegmentationError, SegmentationWarning, grid_normals,
-                                refine_plane, segment)
+from repro.segmentation import (
+    SegmentationConfig,
+    SegmentationError,
+    SegmentationWarning,
+    grid_edges,
+    grid_normals,
+    refine_plane,
+    segment,
+)
 
 EXACT = SceneConfig(noise=KinectV2Noise(enabled=False))
 NOISY = SceneConfig()
@@ -221,3 +228,49 @@ def test_refined_plane_forgets_small_ransac_differences():
     ra, rb = refine_plane(pts, a, 0.008), refine_plane(pts, b, 0.008)
     assert np.array_equal(ra, rb)
     assert abs(ra[2]) > 0.9999 and abs(abs(ra[3]) - 1.0) < 1e-3
+
+
+def test_compiled_graph_steps_match_their_definitions():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from repro.segmentation import _clusters, _csr_smoothness, grid_edges
+
+    rng = np.random.default_rng(5)
+    mask = rng.random((20, 30)) < 0.6
+    pts = rng.random((20, 30, 3))
+    edges, length = grid_edges(mask, pts)
+    v, u = np.divmod(edges, 30)
+    assert mask.ravel()[edges].all() and (np.abs(v[:, 0] - v[:, 1]) <= 1).all() and (np.abs(u[:, 0] - u[:, 1]) <= 1).all()
+    assert np.allclose(length, np.linalg.norm(pts.reshape(-1, 3)[edges[:, 0]] - pts.reshape(-1, 3)[edges[:, 1]], axis=1))
+    assert len(np.unique(np.sort(edges, axis=1), axis=0)) == len(edges)       # each pair once
+    # clusters: the components of the graph, small ones dropped, numbered by first pixel
+    close = edges[length < 0.5]
+    comp, dropped, dropped_points = _clusters(600, close, 4)
+    n = 600
+    ref = connected_components(coo_matrix((np.ones(len(close)), (close[:, 0], close[:, 1])), shape=(n, n)),
+                               directed=False)[1]
+    touched = np.zeros(n, bool)
+    touched[close.ravel()] = True
+    sizes = np.bincount(ref[touched], minlength=ref.max() + 1)
+    kept = touched & (sizes[ref] >= 4)
+    assert ((comp >= 0) == kept).all()
+    assert dropped == int(((sizes > 0) & (sizes < 4)).sum()) and dropped_points == int(sizes[(sizes > 0) & (sizes < 4)].sum())
+    pairs = np.unique(np.c_[comp[kept], ref[kept]], axis=0)
+    assert len(pairs) == len(np.unique(comp[kept])) == len(np.unique(ref[kept]))   # same partition
+    first = [np.flatnonzero(comp == c)[0] for c in range(comp.max() + 1)]
+    assert first == sorted(first)
+    # adjacency: every edge both ways; smoothness 0 where all neighbours share a normal
+    nrm = np.tile([0.0, 0.0, 1.0], (n, 1))
+    indptr, indices, smooth = _csr_smoothness(n, edges, nrm)
+    assert indptr[-1] == 2 * len(edges)
+    assert sorted(indices[indptr[edges[0, 0]]:indptr[edges[0, 0] + 1]]).count(edges[0, 1]) == 1
+    deg = np.bincount(edges.ravel(), minlength=n)
+    assert np.allclose(smooth[deg > 0], 0) and np.all(smooth[deg == 0] == 2)
+
+
+def test_grid_edges_reject_wrong_shapes():
+    with pytest.raises(ValueError, match="H x W"):
+        grid_edges(np.ones(10, bool))
+    with pytest.raises(ValueError, match="do not match"):
+        grid_edges(np.ones((4, 4), bool), np.zeros((4, 5, 3)))

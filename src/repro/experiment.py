@@ -68,6 +68,21 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     return pd.DataFrame(rows)
 
 
+def paired_comparison(pred: pd.DataFrame, a: str, b: str) -> dict:
+    """Two methods on the same items: who is right where the other is wrong (exact McNemar test).
+
+    ``pred`` has a ``truth`` column and one column per method. Returns the counts
+    ``a_only`` (``a`` right, ``b`` wrong), ``b_only`` and the two-sided p-value of the
+    exact McNemar test (a binomial test of ``a_only`` among the discordant items).
+    """
+    from scipy.stats import binomtest
+
+    ra, rb = pred[a] == pred.truth, pred[b] == pred.truth
+    a_only, b_only = int((ra & ~rb).sum()), int((~ra & rb).sum())
+    p = binomtest(a_only, a_only + b_only, 0.5).pvalue if a_only + b_only else 1.0
+    return {"methods": f"{a} vs {b}", "items": len(pred), "a_only": a_only, "b_only": b_only, "p_value": float(p)}
+
+
 def success_table(pred: pd.DataFrame, methods, paper: dict, classes=None,
                   proposed_label: str = "proposed (3D ShapeNets surfaces)") -> pd.DataFrame:
     """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method.

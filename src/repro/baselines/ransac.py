@@ -138,6 +138,10 @@ def classify_segment(points: np.ndarray, normals: np.ndarray, cfg: RansacConfig 
         take = rng.choice(len(p), cfg.sample_points, replace=False)
         p, n = p[take], n[take]
     s_plane, nn, d = _planes(p, n, rng, cfg)
+    if nn is None:                         # every sample degenerate (points on a line): least squares
+        c = p.mean(0)
+        nn = np.linalg.svd(p - c, full_matrices=False)[2][-1]
+        d = -float(nn @ c)
     s_cyl, _ = _cylinders(p, n, rng, cfg)
     s_sph, _ = _spheres(p, n, rng, cfg)
     best = max(s_plane, s_cyl, s_sph)
