@@ -18,8 +18,10 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   from the clock, and two full runs gave 480 and 491 of 522 segments.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
-CGAL's unseedable generator and last-digit differences in floating point, so counts
-agree to within one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
+CGAL's unseedable generator (training uses fixed seeds and thread counts; the support
+plane is refitted to its inliers, so Open3D's threaded RANSAC no longer leaks its
+run-to-run last digits into the training data), so counts agree exactly or to within
+one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
 different network; that moves a rate by a point at most in our runs, so 2 points flags
 real drift without flagging a CPU change. Timing tables are not compared
 (:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor per-trial listings whose aggregates are.

@@ -19,9 +19,9 @@ sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 #
 # | stage | what we do | module function |
 # |---|---|---|
-# | support plane | Open3D RANSAC plane fit on a subsample; points within 8 mm, and behind it, are support | `segmentation.fit_support_plane` |
+# | support plane | Open3D RANSAC plane fit on every tenth valid point, refitted by least squares to its inliers (so that the threaded RANSAC gives the same plane in every run); points within 8 mm, and behind it, are support | `segmentation.fit_support_plane`, `refine_plane` |
 # | normals | organized clouds: average the 3 × 3 window of object pixels, cross product of the row and column differences (the idea of PCL's integral-image normals); unorganized clouds: Open3D's k-d-tree estimator | `segmentation.grid_normals`, `knn_normals` |
-# | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm | `segmentation.segment` |
+# | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm (compiled union-find) | `segmentation.segment` |
 # | step 1 | region growing with the paper's Eq. 1 | `segmentation.region_growing` |
 # | step 2 | merge neighbours whose boundary normals agree | `segmentation.merge_segments` |
 #

@@ -30,8 +30,8 @@ ablation_train_sizes = [15, 60]
 # RANSAC** (Schnabel, Wahl and Klein 2007) as implemented in CGAL. The chapter ends with
 # ablations: step 2 of the segmentation, the grid size N, the sensor noise and the
 # training-set size. `scripts/regress.sh` regenerates every result of the book and
-# compares it with `results/` (the README says how, within which tolerance, and why it
-# is not yet part of CI).
+# compares it with `results/`; CI runs it (the README says how and within which
+# tolerance).
 #
 # **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
 # and validation scene), Kinect V2 noise on; segments of at least 30 points from the
@@ -63,7 +63,8 @@ from IPython.display import display
 from repro import evaluation, network, paths, plots
 from repro.camera import KinectV2Noise
 from repro.dataset import load_or_simulate, test_seeds
-from repro.experiment import CGAL_METHOD, PAPER_FIG7, proposed_scores, success_table, surface_predictions
+from repro.experiment import (CGAL_METHOD, PAPER_FIG7, paired_comparison, proposed_scores, success_table,
+                              surface_predictions)
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.scene import SceneConfig
 from repro.segmentation import SegmentationConfig
@@ -93,6 +94,8 @@ for m in ("proposed", "RANSAC", CGAL_METHOD):
                                      [labels.index(p) for p in pred[m][ok]], 4)
     fig = plots.confusion(cm, labels, f"{m}: surface primitives of the test segments")
 print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of {len(pred)}")
+# the methods see the same segments: a paired test says more than two overlapping intervals
+display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC", CGAL_METHOD)]).round(4))
 
 # %% [markdown]
 # **How this compares with the paper.** Both our numbers are far above the paper's, and
@@ -106,19 +109,24 @@ print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of
 # recordings make that test fragile, which fits its much larger gap; we also do not know
 # how the paper's RANSAC chose between models or told a rectangle from a disk, and ours
 # was set up with care (its outline threshold was chosen on training scenes). The
-# proposed method is still ahead on our data (in the recorded run 99.6 % against 97.1 %,
-# and the two 95 % intervals do not overlap); the size of the gap is where we differ from
-# the paper, and the issue's target of a gap at least as large as the paper's is not met.
+# proposed method is still ahead on our data: in the recorded run 99.2 % against 96.9 %;
+# the two 95 % intervals touch, but on the same segments the proposed method is right on
+# 16 that RANSAC gets wrong and wrong on 4 that RANSAC gets right (exact McNemar test,
+# p ≈ 0.01, the table above). The size of the gap is where we differ from the paper, and
+# the issue's target of a gap at least as large as the paper's is not met. Harder data
+# alone do not open it in our hands: in the noise ablation at the end of the chapter,
+# doubled noise costs our network (trained at the normal noise) far more than RANSAC.
 # The remaining RANSAC mistakes (confusion matrix above) are mostly small disks and
 # rectangles whose ragged outlines the corner test misreads, and a few curved patches that
 # a sphere explains about as well as a cylinder.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (92.0 %). It found a shape in every segment; its mistakes fall on the flat ones
-# (rectangles 90.5 %, disks 84.1 %, curved surfaces 94 % and more, see the per-class
-# rates). We think this is because it is built to split large scans into many shapes:
-# on one segment it may explain the points by several, and the largest of them, a part
-# of the face, then has an outline that misleads the rectangle-or-disk test. It was not
+# (94.3 % in the recorded run; its generator is seeded from the clock, so this moves by
+# a point or two between runs: 93.1 % in another run of the same code). Its mistakes are
+# spread over rectangles, disks and cylindrical surfaces (see the per-class rates). We
+# think this is because it is built to split large scans into many shapes: on one
+# segment it may explain the points by several, and the largest of them, a part of the
+# face, then stands for the whole segment. It was not
 # tuned, on purpose; it stands for what an off-the-shelf detector gives.
 
 # %% [markdown]
@@ -172,8 +180,8 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 # first, end-to-end 3D ShapeNets next, the curvature method last (the paper's text gives
 # no number for it), with CGAL's Efficient RANSAC voting by points between the last two.
 # On our clean simulated data both networks are far above the paper's rates, and in the
-# recorded run the proposed method's lead over end-to-end 3D ShapeNets is three objects
-# out of 300 (99.7 % against 98.7 %): the two 95 % intervals overlap, so our data
+# recorded run the proposed method's lead over end-to-end 3D ShapeNets is two objects
+# out of 300 (99.7 % against 99.0 %): the two 95 % intervals overlap, so our data
 # neither confirm nor refute the paper's 6.7-point advantage. The paper's reason for the advantage (a
 # surface is a simpler shape to learn than a whole object) would matter most where the
 # data are hardest, which ours are not. The curvature method names spheres reliably and
@@ -228,21 +236,27 @@ ablations.to_csv(out / "ablations.csv", index=False)
 # **Reading the ablations** (numbers of the recorded run, `results/ablations.csv`).
 #
 # * **Step 2 is essential.** Without the merge the test scenes give about twice as many
-#   segments, and only about half of them get the right surface primitive: the pieces of
+#   segments, and under half of them get the right surface primitive: the pieces of
 #   a cylindrical side and the slivers along a box's edges are not what the network
 #   learnt (it was trained on step-2 segments), and the object primitive drops to about
-#   70 %. The paper's two-step design is what makes the surface classifier work.
+#   68 %. The paper's two-step design is what makes the surface classifier work.
 # * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, more surfaces split
-#   or merge, and surface success falls to about two thirds and object success to about
-#   86 %. Switching the noise *off* also lowers surface success (to about 90 %) while
-#   object success stays put: without the grazing-angle and edge dropouts, thin rims along
-#   depth edges survive as small segments of their own (on the first ten test scenes 22
-#   segments under 100 points instead of 3), and those rims are where the network, trained
-#   with noise on, errs; they carry few points, so the point-weighted fusion hardly notices.
-#   A network should be trained with the noise it will meet.
+#   or merge, and surface success falls to about two thirds and object success to 84 %.
+#   Switching the noise *off* also lowers surface success (to about 91 %) while object
+#   success stays put: without the grazing-angle and edge dropouts, thin rims along depth
+#   edges survive as small segments of their own (on the first ten test scenes 23 segments
+#   under 100 points instead of 3), and those rims are where the network, trained with
+#   noise on, errs; they carry few points, so the point-weighted fusion hardly notices.
+#   The last column is our RANSAC on the same segments: 96.9 % at the normal noise, 88.1 %
+#   without noise (the same rims) and **86.1 % with doubled noise, far ahead of the network
+#   (67.0 %)**. So more noise alone does not reproduce the paper's large gap over RANSAC;
+#   in our hands it reverses it, because the network meets a noise it was not trained on
+#   while RANSAC's inlier test only loses some support. A network should be trained with
+#   the noise it will meet; whether one trained at doubled noise would keep its lead we
+#   have not run.
 # * **Grid size.** At the smaller protocol N = 30, the paper's choice, is best; N = 20
 #   loses detail, and N = 40 (a third layer output of 8³ and a 30-million-weight first
 #   dense layer) is under-trained by five epochs on 60 scenes. This is a comparison at a
 #   fixed small budget, not a claim that 40 could not do better with more training.
 # * **Training-set size.** 15 scenes are far too few (about 77 %); 60 scenes reach about
-#   96 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.
+#   95 %, and the chapter-3 network (300 scenes, 10 epochs) 99.2 %.

@@ -208,12 +208,14 @@ display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
 # %% [markdown]
 # ## How this compares with the paper
 #
-# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) every one of
-# the 90 trials succeeded: 100 % for hexahedra, cylinders and spheres against the paper's
-# 93.3 / 83.3 / 80.0 %, above the issue's targets of 95 / 90 / 90 %. With 30 trials a
-# primitive the 95 % interval of a perfect score still reaches down to 88.6 %, and the
-# other runs of this chapter show where grasps are lost. Why we think we are above the
-# paper:
+# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) 89 of the 90
+# trials succeeded: 100 % for hexahedra and spheres and 96.7 % (29 of 30) for cylinders,
+# against the paper's 93.3 / 83.3 / 80.0 % and above the issue's targets of 95 / 90 / 90 %.
+# The one failure is a cylinder 10.4 cm across, near the limit of what the hand takes,
+# that slid out during the lift; the "true shape" run loses one cylinder the same way, so
+# this is the hand's failure, not perception's. With 30 trials a primitive the 95 %
+# interval of a perfect score still reaches down to 88.6 %, and the other runs of this
+# chapter show where grasps are lost. Why we think we are above the paper:
 #
 # 1. **Perception is better on our data.** Chapter 6 finds 99.7 % of the object
 #    primitives right on simulated Kinect V2 scenes; here the SR300 sees a single object
@@ -221,19 +223,20 @@ display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
 #    The paper names misapproximation as one cause of its failures; we saw none.
 # 2. **Our feasibility check.** The ranked grasps are tried in turn, and a grasp whose
 #    hand would touch the desk is skipped — the paper's Figure 12 A/B failure. Without
-#    that check ("no desk check" above) two cylinder trials fail, one of them by the hand
-#    hitting the desk on the approach (its frames are shown above).
+#    that check ("no desk check" above) four cylinder trials fail, one of them by the hand
+#    hitting the desk on the approach (its frames are shown above), three by slipping
+#    during the lift.
 # 3. **The objects are easy to hold.** Exact primitives of 200 g with high friction, all
 #    narrower than the hand in their narrowest grasp direction (10–11 cm), in a rigid-body
 #    simulation. The paper does not say how heavy or slippery its objects were; the
-#    sensitivity section shows that the hand settings alone can cost one cylinder in ten
-#    (fingertip coupling) or three in ten (a slower lift).
+#    sensitivity section shows that the hand settings alone can cost one or two
+#    cylinders in ten (fingertip coupling, a slower lift).
 # 4. **Our objects are smaller than the paper's range suggests**: only objects whose
 #    narrowest grasp fits the JACO2's 12 cm opening are drawn. With the whole range,
 #    three trials in four fail before the arm moves, correctly reported as too wide.
 #
-# The "true shape" run (the rules applied to the exact shapes) lost one grasp where the
-# perceived shape did not: at this level single trials decide, and both are within each
-# other's intervals. We cannot compare with Gazebo's contact model or MoveIt's exact
+# The "true shape" run (the rules applied to the exact shapes) scores the same as the
+# perceived shapes: at this level single trials decide, and both are within each other's
+# intervals. We cannot compare with Gazebo's contact model or MoveIt's exact
 # settings; the arm follows the planned joint path kinematically (it is collision-free by
 # construction) and only the approach, grasp, lift and hold run under physics.
