@@ -87,3 +87,14 @@ def test_one_item_of_a_small_sample_is_within_tolerance_two_are_not():
     two = ref.assign(successes=25, rate=25 / 30)
     assert regress.compare_tables(one, ref) == []
     assert any("'rate'" in p for p in regress.compare_tables(two, ref))
+
+
+def test_varying_network_rows_get_the_wider_tolerance_and_others_do_not():
+    ref = pd.DataFrame({"ablation": ["grid size N", "training scenes"],
+                        "setting": ["N = 20 (60 scenes)", "15 scenes (N = 30)"],
+                        "segments": [522, 522], "surface_rate": [0.90, 0.77]})
+    new = ref.copy()
+    new.loc[0, "surface_rate"] += 0.04
+    assert regress.compare_tables(new, ref) == []
+    new.loc[1, "surface_rate"] += 0.04
+    assert len(regress.compare_tables(new, ref)) == 1

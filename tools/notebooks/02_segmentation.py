@@ -136,10 +136,12 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_IN
 # The misses are almost all faces of boxes seen nearly edge-on. They pass the 100-pixel
 # floor because they are long, but they are slivers one to three pixels wide: counted by
 # *interior* pixels (those whose whole 3 × 3 neighbourhood lies on the surface) most
-# have none or a few dozen. A grid normal there averages over the neighbouring face and
-# the desk, and neighbouring pixels on a face inclined 80° or more to the view ray lie
-# further apart than $t_d$, so step 1 gets no hold on them: many of their pixels are left
-# without a normal or without an object, the rest join the neighbouring face. Surfaces
+# have none or a few dozen. On a face inclined 80° or more to the view ray the sensor
+# model (like a real time-of-flight camera) loses most returns, so many of the pixels
+# that remain have no valid neighbour at all: they get no grid normal and no edge, and
+# stay outside every object. Where two or three pixels do touch, their grid normal
+# averages over the neighbouring face and the desk, and neighbouring points lie further
+# apart than $t_d$, so step 1 gets no hold on them and they join the neighbouring face. Surfaces
 # with at least 50 interior pixels (the last rows of the table) are found almost always.
 # That second rate is a diagnosis, not the target: the issue's target counts every surface
 # of 100 pixels or more, and our rate on it is the one in the "found as one segment" row,
