@@ -132,3 +132,12 @@ def test_paired_comparison_counts_discordant_items():
     assert 0.1 < r["p_value"] < 0.2                  # exact: 2 / 2**4
     same = paired_comparison(pred, "x", "x")
     assert same["a_only"] == same["b_only"] == 0 and same["p_value"] == 1.0
+
+
+def test_proposed_scores_refuse_a_grid_the_network_does_not_take():
+    from repro.experiment import proposed_scores
+    from repro.network import ShapeNets3D
+    from repro.voxel import VoxelConfig
+
+    with pytest.raises(ValueError, match="20\\^3 grids"):
+        proposed_scores([], ShapeNets3D(n=20), vox_cfg=VoxelConfig(n=30))

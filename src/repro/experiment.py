@@ -153,8 +153,12 @@ def object_success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFra
     return success_table(pred, methods, paper, [o.label for o in ObjectPrimitive], "proposed (surfaces + fusion)")
 
 
-def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30) -> dict:
+def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
+                    vox_cfg=None) -> dict:
     """Surface- and object-primitive success of the proposed method alone (the ablations of chapter 6).
+
+    ``vox_cfg`` must be the voxel grid the network was trained on (default: the
+    standard grid of ``net.n`` voxels, 3 of padding).
 
     Surfaces: every segment of at least ``min_points`` points with ground truth, as in
     :func:`surface_predictions`. Objects: every true object, matched to the estimated
@@ -165,7 +169,10 @@ def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig
     from .primitives import ObjectPrimitive
     from .voxel import VoxelConfig
 
-    pcfg = PipelineConfig(segmentation=seg_cfg, voxel=VoxelConfig(n=net.n), min_segment_points=min_points)
+    vox_cfg = vox_cfg or VoxelConfig(n=net.n)
+    if vox_cfg.n != net.n:
+        raise ValueError(f"the network takes {net.n}^3 grids, the voxel configuration makes {vox_cfg.n}^3")
+    pcfg = PipelineConfig(segmentation=seg_cfg, voxel=vox_cfg, min_segment_points=min_points)
     s_ok = s_n = o_ok = o_n = 0
     for scan in scans:
         res = approximate(scan, net, pcfg)

@@ -121,7 +121,7 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # a sphere explains about as well as a cylinder.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (94.3 % in the recorded run; its generator is seeded from the clock, so this moves by
+# (94.6 % in the recorded run; its generator is seeded from the clock, so this moves by
 # a point or two between runs: 93.1 % in another run of the same code). Its mistakes are
 # spread over rectangles, disks and cylindrical surfaces (see the per-class rates). We
 # think this is because it is built to split large scans into many shapes: on one
@@ -223,7 +223,7 @@ for n in ablation_grid_sizes:
                       voxel=VoxelConfig(n=n, pad=max(1, round(3 * n / 30))))
     net_n, _, _ = train_or_load(data, small)
     rows.append({"ablation": "grid size N", "setting": f"N = {n} ({n_ablation_train_scenes} scenes)",
-                 **proposed_scores(scans, net_n)})
+                 **proposed_scores(scans, net_n, vox_cfg=data.voxel)})
 for k in ablation_train_sizes:
     data = DataConfig(n_train_scenes=k, n_val_scenes=n_ablation_val_scenes)
     net_k, _, _ = train_or_load(data, small)
@@ -254,9 +254,13 @@ ablations.to_csv(out / "ablations.csv", index=False)
 #   while RANSAC's inlier test only loses some support. A network should be trained with
 #   the noise it will meet; whether one trained at doubled noise would keep its lead we
 #   have not run.
-# * **Grid size.** At the smaller protocol N = 30, the paper's choice, is best; N = 20
-#   loses detail, and N = 40 (a third layer output of 8³ and a 30-million-weight first
-#   dense layer) is under-trained by five epochs on 60 scenes. This is a comparison at a
-#   fixed small budget, not a claim that 40 could not do better with more training.
+# * **Grid size.** At the smaller protocol the three grid sizes are close: 96.0 % of the
+#   surfaces at N = 20, 95.4 % at the paper's N = 30, 94.4 % at N = 40 (a third layer
+#   output of 8³ and a 30-million-weight first dense layer, the slowest to train in five
+#   epochs). With 522 segments one standard error is about one point, so these do not
+#   rank the sizes; on our primitives a coarser grid loses nothing that matters. (Each
+#   network is scored on the grid it was trained on, padding included: an earlier version
+#   of this chapter scored N = 20 and 40 with the padding of N = 30 and reported them
+#   five to six points lower.)
 # * **Training-set size.** 15 scenes are far too few (about 77 %); 60 scenes reach about
 #   95 %, and the chapter-3 network (300 scenes, 10 epochs) 99.2 %.
