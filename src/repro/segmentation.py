@@ -2,8 +2,10 @@
 
 Pipeline for one scan (:func:`segment`):
 
-1. **Support plane.** Open3D's RANSAC plane fit on a subsample of the valid points; the
-   plane's points (and everything behind it) are the support. The normal is turned
+1. **Support plane.** Open3D's RANSAC plane fit on a subsample of the valid points,
+   refitted by least squares to its inliers (:func:`refine_plane`: the threaded RANSAC
+   differs in the last digits from run to run, the refit does not); the plane's points
+   (and everything behind it) are the support. The normal is turned
    towards the camera, so "above the support" has a sign, whatever the support's height
    or tilt.
 2. **Normals.** On an organized cloud, from the pixel grid: points averaged over a
@@ -27,7 +29,8 @@ Pipeline for one scan (:func:`segment`):
    Segments still under ``min_segment_points`` join the neighbour they share the longest
    boundary with.
 
-The growing loop is compiled with numba; everything else is vectorized numpy/scipy.
+The graph steps (pixel-neighbour edges, clusters, adjacency, the growing loop) are
+compiled with numba; the rest is vectorized numpy/scipy.
 """
 
 from __future__ import annotations
@@ -174,7 +177,7 @@ def refine_plane(points: np.ndarray, model: np.ndarray, distance: float, rounds:
             break
         c = inl.mean(axis=0)
         d = inl - c
-        w, v = np.linalg.eigh(d.T @ d)
+        _, v = np.linalg.eigh(d.T @ d)
         n = v[:, 0]
         n = n if n @ model[:3] >= 0 else -n
         new = np.array([n[0], n[1], n[2], -n @ c])
