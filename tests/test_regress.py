@@ -90,8 +90,8 @@ def test_one_item_of_a_small_sample_is_within_tolerance_two_are_not():
 
 
 def test_varying_network_rows_get_the_wider_tolerance_and_others_do_not():
-    ref = pd.DataFrame({"ablation": ["grid size N", "training scenes"],
-                        "setting": ["N = 20 (60 scenes)", "15 scenes (N = 30)"],
+    ref = pd.DataFrame({"ablation": ["grid size N", "sensor noise"],
+                        "setting": ["N = 20 (60 scenes)", "noise doubled"],
                         "segments": [522, 522], "surface_rate": [0.90, 0.77]})
     new = ref.copy()
     new.loc[0, "surface_rate"] += 0.04
