@@ -168,7 +168,7 @@ def refine_plane(points: np.ndarray, model: np.ndarray, distance: float, rounds:
     Open3D's RANSAC runs its iterations on several threads, so the plane it returns can
     differ in the last digits from run to run. A few rounds of refitting to the inliers
     (the smallest principal axis of their scatter) converge to the same inlier set and so
-    to the same plane, and use every point rather than the sampled ones.
+    to the same plane, and use all inliers of the sample rather than three of them.
     """
     pts = np.asarray(points, np.float64)
     for _ in range(rounds):
