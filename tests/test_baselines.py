@@ -141,3 +141,26 @@ def test_proposed_scores_refuse_a_grid_the_network_does_not_take():
 
     with pytest.raises(ValueError, match="20\\^3 grids"):
         proposed_scores([], ShapeNets3D(n=20), vox_cfg=VoxelConfig(n=30))
+
+
+def test_ransac_variants_are_extra_columns_on_the_same_segments():
+    from repro.experiment import RANSAC_VARIANTS, surface_predictions
+    from repro.network import ShapeNets3D
+    from repro.scene import SceneConfig, simulate
+
+    scans = [simulate(7, SceneConfig(n_objects=2))]
+    base = surface_predictions(scans, ShapeNets3D(n=30).eval(), cgal=False, progress=False)
+    pred = surface_predictions(scans, ShapeNets3D(n=30).eval(), cgal=False, progress=False,
+                               ransac_variants=RANSAC_VARIANTS)
+    assert list(pred.columns) == list(base.columns) + list(RANSAC_VARIANTS)
+    assert len(pred) == len(base) > 0 and (pred.RANSAC == base.RANSAC).all()   # the baseline's draws are untouched
+    for name in RANSAC_VARIANTS:
+        assert pred[name].isin([s.label for s in SP]).all()
+
+
+def test_plain_ransac_still_names_clean_patches():
+    from repro.experiment import RANSAC_VARIANTS
+
+    cfg = RANSAC_VARIANTS["RANSAC, inlier count alone"]
+    p, n = patch("cylinder", np.random.default_rng(3))
+    assert classify_segment(p, n, cfg, np.random.default_rng(0)) == SP.CYLINDRICAL_SURFACE

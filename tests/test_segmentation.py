@@ -18,6 +18,7 @@ from repro.segmentation import (
     SegmentationWarning,
     grid_edges,
     grid_normals,
+    lone_neighbours,
     refine_plane,
     segment,
 )
@@ -256,6 +257,8 @@ def test_compiled_graph_steps_match_their_definitions():
     kept = touched & (sizes[ref] >= 4)
     assert ((comp >= 0) == kept).all()
     assert dropped == int(((sizes > 0) & (sizes < 4)).sum()) and dropped_points == int(sizes[(sizes > 0) & (sizes < 4)].sum())
+    _, dropped3, points3 = _clusters(600, close, 4, 3)          # components under 3 nodes go uncounted
+    assert dropped3 == int(((sizes >= 3) & (sizes < 4)).sum()) and points3 == int(sizes[(sizes >= 3) & (sizes < 4)].sum())
     pairs = np.unique(np.c_[comp[kept], ref[kept]], axis=0)
     assert len(pairs) == len(np.unique(comp[kept])) == len(np.unique(ref[kept]))   # same partition
     first = [np.flatnonzero(comp == c)[0] for c in range(comp.max() + 1)]
@@ -274,3 +277,38 @@ def test_grid_edges_reject_wrong_shapes():
         grid_edges(np.ones(10, bool))
     with pytest.raises(ValueError, match="do not match"):
         grid_edges(np.ones((4, 4), bool), np.zeros((4, 5, 3)))
+
+
+def test_lone_pixels_get_normals_from_their_3d_neighbours():
+    v, u = np.mgrid[0:40, 0:50]
+    pts = np.stack([(u - 25) * 0.003, (v - 20) * 0.003, 1.0 + 0.2 * (u - 25) * 0.003], -1)
+    mask = (u % 2 == 0) & (v % 2 == 0)          # no pixel has a valid row or column neighbour
+    grid = grid_normals(pts, mask)
+    assert np.isnan(grid[mask]).all()
+    ok = np.zeros(mask.size, bool)
+    lone, n, edges = lone_neighbours(pts.reshape(-1, 3), mask.ravel(), ok, k=8)
+    np.testing.assert_array_equal(lone, np.flatnonzero(mask))
+    expect = np.array([0.2, 0, -1.0]) / np.linalg.norm([0.2, 0, -1.0])
+    np.testing.assert_allclose(n, np.broadcast_to(expect, n.shape), atol=1e-6)
+    assert (edges[:, 0] < edges[:, 1]).all() and len(np.unique(edges, axis=0)) == len(edges)
+    assert np.isin(edges, lone).all()
+    # nothing to do when every candidate has a grid normal
+    lone, n, edges = lone_neighbours(pts.reshape(-1, 3), mask.ravel(), mask.ravel(), k=8)
+    assert len(lone) == len(n) == len(edges) == 0
+
+
+def test_lone_pixels_join_their_objects():
+    scan = simulate(5, SceneConfig())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        off = segment(scan, SegmentationConfig(lone_knn=0))
+        on = segment(scan)
+    obj = scan.labels["object_id"] >= 0
+    assert (on.object_label[obj] >= 0).mean() > (off.object_label[obj] >= 0).mean()
+    # the extra links stay inside true objects: each segment's pixels belong to its majority object
+    lab, truth = on.segment_label.ravel(), scan.labels["object_id"].ravel()
+    m = (lab >= 0) & (truth >= 0)
+    pairs, counts = np.unique(np.stack([lab[m], truth[m]]), axis=1, return_counts=True)
+    majority = np.zeros(lab.max() + 1)
+    np.maximum.at(majority, pairs[0], counts)
+    assert majority.sum() / m.sum() > 0.995

@@ -27,6 +27,15 @@ PAPER_FIG7 = {"proposed": 0.856, "RANSAC": 0.577}
 CGAL_METHOD = "Efficient RANSAC (CGAL)"
 """Column and method name of the CGAL peer in Figures 7 and 8."""
 
+RANSAC_VARIANTS = {"RANSAC, inlier count alone": ransac.RansacConfig(angle=90.0, prefer_simpler=1.0)}
+"""Our RANSAC baseline without its two safeguards: the plain form of the method.
+
+``angle = 90``: any normal supports a model, only the distance counts; ``prefer_simpler
+= 1``: the plane (then the cylinder) wins only on a tie, so the model with most inliers
+names the surface. Chapter 6 shows how much of the baseline's rate the safeguards
+are worth; Figure 7 keeps the full baseline.
+"""
+
 
 def _label(x) -> str:
     return "" if x is None else x.label
@@ -34,12 +43,14 @@ def _label(x) -> str:
 
 def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
                         ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True,
-                        cgal: bool = True) -> pd.DataFrame:
+                        cgal: bool = True, ransac_variants: dict | None = None) -> pd.DataFrame:
     """One row per segment of every scan: truth and the surface primitive of each method.
 
     Methods: ``proposed`` (the network), ``RANSAC`` (our baseline) and, unless ``cgal`` is
     false, ``Efficient RANSAC (CGAL)`` (:mod:`repro.baselines.efficient_ransac`; an empty
-    string where it detects nothing).
+    string where it detects nothing). ``ransac_variants`` maps further column names to
+    :class:`~repro.baselines.ransac.RansacConfig` s (e.g. :data:`RANSAC_VARIANTS`), each
+    run on the same segments with its own generator seeded like the baseline's.
     """
     from tqdm import tqdm
 
@@ -54,6 +65,7 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
         ids, proba = network.segment_likelihoods(net, pts, lab, min_points=min_points)
         truth, purity = label_segments(lab, scan.labels["surface_primitive"], ids)
         rng = np.random.default_rng(ransac_cfg.seed + k)
+        variant_rngs = {name: np.random.default_rng(c.seed + k) for name, c in (ransac_variants or {}).items()}
         for i, t, pur, pr in zip(ids, truth, purity, proba):
             if t < 0:
                 continue
@@ -62,6 +74,8 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
                    "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
                    "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
                    "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label}
+            for name, c in (ransac_variants or {}).items():
+                row[name] = ransac.classify_segment(pts[m], nrm[m], c, variant_rngs[name]).label
             if cgal:
                 row[CGAL_METHOD] = _label(efficient_ransac.classify_segment(pts[m], nrm[m]))
             rows.append(row)

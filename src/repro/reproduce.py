@@ -22,7 +22,8 @@ from . import paths
 SMOKE = {
     "01_scans": {"n_scenes": 2, "n_objects": 4},
     "02_segmentation": {"n_test_scenes": 2, "n_tune_scenes": 1, "sweep_t_d": [0.015], "sweep_t_n": [35],
-                        "sweep_merge_ratio": [0.6], "sweep_boundary_angle": [20]},
+                        "sweep_merge_ratio": [0.6], "sweep_boundary_angle": [20],
+                        "sweep_lone_knn": [8]},
     "03_network": {"n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "04_approximation": {"n_test_scenes": 2, "figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
     "05_grasp_rules": {"figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},

@@ -12,10 +12,15 @@ Pipeline for one scan (:func:`segment`):
    small window of object pixels, then the cross product of the horizontal and vertical
    differences of those averages (the idea of PCL's integral-image normals, compiled
    with numba).
-   Unorganized clouds fall back to Open3D's k-d-tree estimator.
+   Unorganized clouds fall back to Open3D's k-d-tree estimator. Pixels the grid leaves
+   without a normal (no valid neighbour on a row or a column: faces seen nearly edge-on,
+   where the sensor drops most returns) take theirs from their ``lone_knn`` nearest
+   object-candidate points in 3-D and are linked to them (:func:`lone_neighbours`), so
+   such a face is not lost as scattered single pixels.
 3. **Objects.** Connected components of the neighbour graph (pixel neighbours, or k
    nearest neighbours) whose edges are shorter than ``cluster_distance``: Euclidean
-   clustering. Clusters under ``min_object_points`` are dropped, with a warning.
+   clustering. Clusters under ``min_object_points`` are dropped, with a warning (specks
+   under :data:`MIN_REPORTED_CLUSTER` points, stray returns, without one).
 4. **Step 1** (Eq. 1, after Aldoma et al.): region growing in which a neighbour ``j`` of
    the current point ``h`` joins the segment when ``|p_h - p_j| < t_d`` and the angle
    between ``n_j`` and the segment's running mean normal is below ``t_n``. The paper
@@ -47,6 +52,10 @@ from scipy.sparse.csgraph import connected_components
 from .io import Scan, open3d
 
 
+MIN_REPORTED_CLUSTER = 10
+"""Dropped clusters of fewer points (stray returns, mostly pairs of lone pixels) get no warning."""
+
+
 class SegmentationError(ValueError):
     """The scan cannot be segmented (nothing valid, no support plane)."""
 
@@ -72,12 +81,13 @@ class SegmentationConfig:
     knn: int = 12
     cluster_distance: float = 0.02
     min_object_points: int = 100
-    t_d: float = 0.015
+    t_d: float = 0.02
     t_n: float = 35.0
     boundary_angle: float = 20.0
     merge_ratio: float = 0.6
     min_boundary_pairs: int = 4
     min_segment_points: int = 60
+    lone_knn: int = 8
     step2: bool = True
     seed: int = 0
 
@@ -325,6 +335,48 @@ def grid_edges(mask: np.ndarray, points: np.ndarray | None = None):
     return edges if points is None else (edges, length)
 
 
+def lone_neighbours(points: np.ndarray, cand: np.ndarray, ok: np.ndarray, k: int = 8):
+    """Normals and 3-D neighbour pairs for candidate pixels the pixel grid leaves alone.
+
+    A face seen nearly edge-on keeps few returns: many of its pixels have no valid pixel
+    neighbour on a row or a column, so the grid gives them no normal and no edge. Those
+    ``lone`` pixels (``cand`` and not ``ok``) get a normal from the principal axes of their
+    ``k`` nearest candidate points in 3-D (turned towards the camera) and an edge to each
+    of those neighbours.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        N x 3 (the flattened scan).
+    cand, ok : numpy.ndarray
+        bool, N: candidate object points, and those with a grid normal.
+
+    Returns
+    -------
+    lone : numpy.ndarray
+        Flat indices of the lone points that got a normal.
+    normals : numpy.ndarray
+        Their normals (len(lone) x 3).
+    edges : numpy.ndarray
+        E x 2 flat indices, each pair once.
+    """
+    from scipy.spatial import cKDTree
+
+    ci = np.flatnonzero(cand)
+    lone = np.flatnonzero(cand & ~ok)
+    if len(lone) == 0 or len(ci) <= k:
+        return lone[:0], np.zeros((0, 3)), np.zeros((0, 2), np.int64)
+    _, nb = cKDTree(points[ci]).query(points[lone], k=k + 1)
+    nb = ci[nb[:, 1:]]
+    q = points[nb] - points[nb].mean(axis=1, keepdims=True)
+    _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", q, q))
+    n = vec[:, :, 0]
+    n[np.einsum("ij,ij->i", n, points[lone]) > 0] *= -1
+    edges = np.sort(np.stack([np.repeat(lone, k), nb.ravel()], axis=1), axis=1)
+    edges = edges[edges[:, 0] != edges[:, 1]]    # a duplicated point may find itself
+    return lone, n, np.unique(edges, axis=0)     # two lone points may find each other
+
+
 def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
     """k-nearest-neighbour pairs of an unorganized cloud (E x 2, each pair once)."""
     from scipy.spatial import cKDTree
@@ -345,11 +397,12 @@ def _find(parent, i):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _clusters(n, edges, min_points):  # pragma: no cover - compiled
+def _clusters(n, edges, min_points, min_report=1):  # pragma: no cover - compiled
     """Connected components of ``edges`` over ``n`` nodes, numbered by their smallest node.
 
     Nodes without an edge get -1, and so do components under ``min_points`` nodes.
-    Returns the labels, the number of dropped components and of their nodes.
+    Returns the labels, the number of dropped components of at least ``min_report``
+    nodes and the number of their nodes (smaller specks are dropped without a count).
     """
     parent = np.arange(n)
     touched = np.zeros(n, np.bool_)
@@ -383,7 +436,7 @@ def _clusters(n, edges, min_points):  # pragma: no cover - compiled
         if size[c] >= min_points:
             remap[c] = kept
             kept += 1
-        else:
+        elif size[c] >= min_report:
             dropped += 1
             dropped_points += size[c]
     for i in range(n):
@@ -624,6 +677,11 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
         normals = grid_normals(pts, cand.reshape(shape), cfg.normal_radius_px).reshape(-1, 3)
         ok = ~np.isnan(normals[:, 0])
         edges, length = grid_edges(ok.reshape(shape), pts)
+        if cfg.lone_knn:
+            lone, n_lone, e_lone = lone_neighbours(flat, cand, ok, cfg.lone_knn)
+            normals[lone] = n_lone
+            edges = np.concatenate([edges, e_lone])
+            length = np.concatenate([length, np.linalg.norm(flat[e_lone[:, 0]] - flat[e_lone[:, 1]], axis=1)])
     else:
         ci = np.flatnonzero(cand)
         if len(ci) > cfg.knn:
@@ -638,7 +696,7 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     # Objects: Euclidean clustering = connected components of short neighbour edges,
     # numbered by their first pixel.
     obj, n_dropped, n_dropped_points = _clusters(len(flat), np.ascontiguousarray(edges[length < cfg.cluster_distance]),
-                                                 cfg.min_object_points)
+                                                 cfg.min_object_points, MIN_REPORTED_CLUSTER)
     if n_dropped:
         notes.append(f"dropped {n_dropped} cluster(s) under {cfg.min_object_points} points "
                      f"({n_dropped_points} points)")

@@ -8,6 +8,7 @@ sweep_t_d = [0.008, 0.01, 0.015, 0.02, 0.03]
 sweep_t_n = [15, 20, 25, 30, 35, 40, 45]
 sweep_merge_ratio = [0.2, 0.4, 0.6, 0.8, 0.95]
 sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
+sweep_lone_knn = [0, 4, 8, 12, 16]
 
 # %% [markdown]
 # # 2. Segmentation: desk, objects, surfaces (Figure 5)
@@ -21,6 +22,7 @@ sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 # |---|---|---|
 # | support plane | Open3D RANSAC plane fit on every tenth valid point, refitted by least squares to its inliers (so that the threaded RANSAC gives the same plane in every run); points within 8 mm, and behind it, are support | `segmentation.fit_support_plane`, `refine_plane` |
 # | normals | organized clouds: average the 3 × 3 window of object pixels, cross product of the row and column differences (the idea of PCL's integral-image normals); unorganized clouds: Open3D's k-d-tree estimator | `segmentation.grid_normals`, `knn_normals` |
+# | lone pixels | pixels the grid leaves without a normal (no valid neighbour on their row or column) take one from their 8 nearest object candidates in 3-D and are linked to them — our addition, see below | `segmentation.lone_neighbours` |
 # | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm (compiled union-find) | `segmentation.segment` |
 # | step 1 | region growing with the paper's Eq. 1 | `segmentation.region_growing` |
 # | step 2 | merge neighbours whose boundary normals agree | `segmentation.merge_segments` |
@@ -155,8 +157,8 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_IN
 tune_scans = list(load_or_simulate(train_seeds(n_tune_scenes, start=100), SceneConfig()))
 sweeps = {name: evaluation.segmentation_sweep(tune_scans, name, values, cfg)
           for name, values in (("t_d", sweep_t_d), ("t_n", sweep_t_n), ("merge_ratio", sweep_merge_ratio),
-                               ("boundary_angle", sweep_boundary_angle))}
-fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps})
+                               ("boundary_angle", sweep_boundary_angle), ("lone_knn", sweep_lone_knn))}
+fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps}, figsize=(16, 3.6))
 fig.savefig(out / "segmentation_sweeps.png", dpi=110)
 pd.concat(sweeps.values()).to_csv(out / "segmentation_sweeps.csv", index=False)
 

@@ -63,8 +63,8 @@ from IPython.display import display
 from repro import evaluation, network, paths, plots
 from repro.camera import KinectV2Noise
 from repro.dataset import load_or_simulate, test_seeds
-from repro.experiment import (CGAL_METHOD, PAPER_FIG7, paired_comparison, proposed_scores, success_table,
-                              surface_predictions)
+from repro.experiment import (CGAL_METHOD, PAPER_FIG7, RANSAC_VARIANTS, paired_comparison, proposed_scores,
+                              success_table, surface_predictions)
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.scene import SceneConfig
 from repro.segmentation import SegmentationConfig
@@ -76,7 +76,7 @@ out.mkdir(parents=True, exist_ok=True)
 net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                           network.TrainConfig(epochs=epochs))
 scans = list(load_or_simulate(test_seeds(n_test_scenes)))
-pred = surface_predictions(scans, net)
+pred = surface_predictions(scans, net, ransac_variants=RANSAC_VARIANTS)
 print(f"{len(pred)} segments from {len(scans)} test scenes")
 
 # %%
@@ -128,6 +128,19 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # segment it may explain the points by several, and the largest of them, a part of the
 # face, then stands for the whole segment. It was not
 # tuned, on purpose; it stands for what an off-the-shelf detector gives.
+
+# %% [markdown]
+# **How much of our RANSAC's rate its two safeguards are worth.** A point supports a
+# model only when its normal agrees with the model's as well as its distance, and the
+# simpler model wins when it explains nearly as many points. The paper does not say how
+# its RANSAC chose; the plainest reading is "the model with most inliers names the
+# surface". The same segments, with both safeguards taken away:
+
+# %%
+variants = success_table(pred, ["RANSAC", *RANSAC_VARIANTS], {})
+display(variants.round(4))
+variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out / "fig7_ransac_variants.csv",
+                                                                          index=False)
 
 # %% [markdown]
 # ## Figure 8: object primitives against the curvature method and end-to-end 3D ShapeNets
@@ -212,11 +225,13 @@ rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_sco
          "ransac_surface_rate": float((pred.RANSAC == pred.truth).mean())}]
 rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
              **proposed_scores(scans, net, SegmentationConfig(step2=False))})
-for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", KinectV2Noise(scale=2.0))):
+doubled = KinectV2Noise(scale=2.0)
+for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", doubled)):
     noisy = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig(noise=noise)))
     baseline = surface_predictions(noisy, net, cgal=False, progress=False)
     rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net),
                  "ransac_surface_rate": float((baseline.RANSAC == baseline.truth).mean())})
+ransac_doubled = rows[-1]["ransac_surface_rate"]
 small = network.TrainConfig(epochs=ablation_epochs)
 for n in ablation_grid_sizes:
     data = DataConfig(n_train_scenes=n_ablation_train_scenes, n_val_scenes=n_ablation_val_scenes,
@@ -224,6 +239,17 @@ for n in ablation_grid_sizes:
     net_n, _, _ = train_or_load(data, small)
     rows.append({"ablation": "grid size N", "setting": f"N = {n} ({n_ablation_train_scenes} scenes)",
                  **proposed_scores(scans, net_n, vox_cfg=data.voxel)})
+# Doubled noise met by a network trained at the normal noise and by one trained at doubled
+# noise, both with the small protocol, on the doubled-noise test scenes of the row above.
+data_doubled = DataConfig(n_train_scenes=n_ablation_train_scenes, n_val_scenes=n_ablation_val_scenes,
+                          scene=SceneConfig(noise=doubled))
+net_doubled, _, _ = train_or_load(data_doubled, small)
+net_normal, _, _ = train_or_load(DataConfig(n_train_scenes=n_ablation_train_scenes,
+                                            n_val_scenes=n_ablation_val_scenes), small)   # N = 30 above: cached
+for trained, net_x in (("normal", net_normal), ("doubled", net_doubled)):
+    rows.append({"ablation": "sensor noise",
+                 "setting": f"noise doubled, trained at {trained} noise ({n_ablation_train_scenes} scenes)",
+                 **proposed_scores(noisy, net_x), "ransac_surface_rate": ransac_doubled})
 for k in ablation_train_sizes:
     data = DataConfig(n_train_scenes=k, n_val_scenes=n_ablation_val_scenes)
     net_k, _, _ = train_or_load(data, small)
