@@ -135,19 +135,23 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_IN
       f"fewer than {evaluation.MIN_INTERIOR} interior pixels")
 
 # %% [markdown]
-# The misses are almost all faces of boxes seen nearly edge-on. They pass the 100-pixel
-# floor because they are long, but they are slivers one to three pixels wide: counted by
-# *interior* pixels (those whose whole 3 × 3 neighbourhood lies on the surface) most
-# have none or a few dozen. On a face inclined 80° or more to the view ray the sensor
-# model (like a real time-of-flight camera) loses most returns, so many of the pixels
-# that remain have no valid neighbour at all: they get no grid normal and no edge, and
-# stay outside every object. Where two or three pixels do touch, their grid normal
-# averages over the neighbouring face and the desk, and neighbouring points lie further
-# apart than $t_d$, so step 1 gets no hold on them and they join the neighbouring face. Surfaces
-# with at least 50 interior pixels (the last rows of the table) are found almost always.
-# That second rate is a diagnosis, not the target: the issue's target counts every surface
-# of 100 pixels or more, and our rate on it is the one in the "found as one segment" row,
-# which the recorded run has a little under the 95 % asked for.
+# The surfaces that are hardest to find are faces of boxes seen nearly edge-on. They
+# pass the 100-pixel floor because they are long, but they are slivers one to three
+# pixels wide: counted by *interior* pixels (those whose whole 3 × 3 neighbourhood lies on
+# the surface) many have none or a few dozen. On a face inclined 80° or more to the view
+# ray the sensor model (like a real time-of-flight camera) loses most returns, so many of
+# the pixels that remain have no valid neighbour on their row or their column: the grid
+# gives them no normal and no edge. Before the *lone-pixel* step those pixels stayed
+# outside every object, and such faces were the bulk of the misses (the recorded run
+# before it: 94.1 %, 512 of 544 surfaces found, 28 of the 32 misses under 50 interior
+# pixels). Now each lone pixel takes its normal from its 8 nearest object candidates in
+# 3-D (principal axes, as for an unorganized cloud) and is linked to them, so the scattered
+# returns of an edge-on face hold together; this is our addition, not the paper's (a
+# k-nearest-neighbour graph over all points, as PCL's region growing builds, has no lone
+# points but costs several times our whole segmentation). The last rows of the table count the surfaces with at least 50
+# interior pixels separately: they are found almost always, and what misses are left are
+# mostly the thinnest slivers, whose few returns still split or join their neighbour.
+# The target counts every surface of 100 pixels or more: the "found as one segment" row.
 #
 # ## How the scores move with the thresholds
 #
@@ -163,12 +167,16 @@ fig.savefig(out / "segmentation_sweeps.png", dpi=110)
 pd.concat(sweeps.values()).to_csv(out / "segmentation_sweeps.csv", index=False)
 
 # %% [markdown]
-# Small $t_d$ breaks surfaces at depth noise; small $t_n$ cuts them into many step-1
-# patches, which step 2 then has to mend; a large $t_n$ lets a face swallow its
-# neighbour. The boundary angle is the sharpest control: below 10° the noisy normals of
-# one surface disagree across its own patch borders and nothing merges, above 25° box
-# faces start to merge through their blurred creases. The merge ratio matters little in
-# between.
+# Small $t_d$ breaks surfaces at depth noise and leaves the rims of objects as many tiny
+# segments; at $t_d$ = 2 cm, the object split's own distance, every link inside an object
+# may grow a segment. (On 60 training scenes, seeds 100–159: 96.2 % of the surfaces found at
+# 1.5 cm, 97.8 % at 2 and at 2.5 cm; we took the smaller.) Without the lone-pixel links
+# (`lone_knn` = 0) the edge-on faces fall apart; 8 neighbours and more are alike. $t_n$
+# matters little between 15° and 45°: a small one cuts more step-1 patches, and step 2
+# mends them. The boundary angle is the sharpest control: below 15° the noisy normals of
+# one surface disagree across its own patch borders and nothing merges, at 25° and above
+# box faces start to merge through their blurred creases. The merge ratio matters little
+# between 0.4 and 0.8.
 #
 # ## Real scans it has never seen
 #

@@ -43,16 +43,16 @@ ablation_train_sizes = [15, 60]
 # plane, a cylinder and a sphere to each segment (200 minimal samples each; a point
 # supports a model within 4 mm and 30° of it), keeps the best-supported model, prefers the
 # simpler one when it explains at least 97 % as many points, and tells a rectangle from a
-# disk by the outline: does the convex hull fill its minimum-area rectangle better than
-# its circumscribed circle?
+# disk by the outline: a circle is fitted to the corners of the inliers' convex hull, and
+# corners that stray from it by more than 6 % of its radius on average make a rectangle.
 #
 # **Efficient RANSAC (CGAL)** (`repro.baselines.efficient_ransac`): CGAL's shape detection
 # run on each segment's points and normals, planes, cylinders and spheres, at the same
 # 4 mm and 30° as our RANSAC; the detected shape explaining most points names the
 # segment (a plane is a rectangle or a disk by the same outline test). Nothing was tuned;
 # a segment where CGAL detects no shape gets no answer and counts as a failure. CGAL's
-# random generator cannot be seeded from Python, so this row can move by a segment or
-# two between runs.
+# random generator cannot be seeded from Python, so this row moves by a few segments
+# (one or two points) between runs.
 
 # %%
 from pathlib import Path
@@ -99,30 +99,31 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 
 # %% [markdown]
 # **How this compares with the paper.** Both our numbers are far above the paper's, and
-# the gap between the methods is much smaller (a few points, where the paper has 27.9).
+# the gap between the methods is much smaller (a point or two, where the paper has 27.9).
 # Our data are simulated: the shapes are exact primitives, the noise follows a published
 # Kinect V2 model but has none of a real sensor's systematic errors (multipath at concave
 # corners, reflective or dark materials, flying pixels beyond what we drop), and the
-# segments come from a segmentation that finds 94 % of the surfaces whole (chapter 2).
-# On such clean data a careful RANSAC is a strong baseline: its millimetre-level inlier
-# test is exactly what exact primitives with 1–3 mm noise reward. The paper's real
-# recordings make that test fragile, which fits its much larger gap; we also do not know
-# how the paper's RANSAC chose between models or told a rectangle from a disk, and ours
-# was set up with care (its outline threshold was chosen on training scenes). The
-# proposed method is still ahead on our data: in the recorded run 99.2 % against 96.9 %;
-# the two 95 % intervals touch, but on the same segments the proposed method is right on
-# 16 that RANSAC gets wrong and wrong on 4 that RANSAC gets right (exact McNemar test,
-# p ≈ 0.01, the table above). The size of the gap is where we differ from the paper, and
-# the issue's target of a gap at least as large as the paper's is not met. Harder data
-# alone do not open it in our hands: in the noise ablation at the end of the chapter,
-# doubled noise costs our network (trained at the normal noise) far more than RANSAC.
-# The remaining RANSAC mistakes (confusion matrix above) are mostly small disks and
-# rectangles whose ragged outlines the corner test misreads, and a few curved patches that
-# a sphere explains about as well as a cylinder.
+# segments come from a segmentation that finds about 97 % of the surfaces whole
+# (chapter 2). On such clean data RANSAC is a strong baseline: its millimetre-level
+# inlier test is exactly what exact primitives with 1–3 mm noise reward. The paper's
+# data were real Kinect V2 recordings, which make that test fragile; that fits its much
+# larger gap, but we cannot check it without labelled real recordings. The proposed
+# method is still ahead on our data (recorded run: 99.6 % against 97.8 %); the two 95 %
+# intervals overlap, and the paired count on the same segments (the table above: where
+# one method is right and the other wrong) says how much the lead is worth. The size of
+# the gap is where we differ from the paper, and the issue's target of a gap at least as
+# large as the paper's is not met. Two checks of the obvious explanations, both below:
+# RANSAC in its plainest form (no safeguards) is barely worse than ours, so the paper's
+# low RANSAC rate is not explained by a naive implementation; and doubled sensor noise
+# costs a network trained at the normal noise far more than RANSAC, while a network
+# trained at the doubled noise gets most of that back (the ablations at the end).
+# RANSAC's few mistakes (confusion matrix above) are spread over rectangles, disks and
+# cylindrical surfaces: outlines the corner test misreads, and curved patches another
+# model explains about as well.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (94.6 % in the recorded run; its generator is seeded from the clock, so this moves by
-# a point or two between runs: 93.1 % in another run of the same code). Its mistakes are
+# (93.9 % in the recorded run; its generator is seeded from the clock, so this moves by
+# a point or two between runs). Its mistakes are
 # spread over rectangles, disks and cylindrical surfaces (see the per-class rates). We
 # think this is because it is built to split large scans into many shapes: on one
 # segment it may explain the points by several, and the largest of them, a part of the
@@ -141,6 +142,12 @@ variants = success_table(pred, ["RANSAC", *RANSAC_VARIANTS], {})
 display(variants.round(4))
 variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out / "fig7_ransac_variants.csv",
                                                                           index=False)
+
+# %% [markdown]
+# In the recorded run the plain form gets 97.4 % against the full baseline's 97.8 %: on
+# segments this clean, the distance test alone nearly always lets the right model collect
+# the most points. Whatever made the paper's RANSAC reach only 57.7 %, a naive model
+# choice does not explain it on our data.
 
 # %% [markdown]
 # ## Figure 8: object primitives against the curvature method and end-to-end 3D ShapeNets
@@ -189,13 +196,13 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
     fig = plots.confusion(cm, onames, f"{m}: object primitives of the test objects")
 
 # %% [markdown]
-# **How this compares with the paper.** The order is the paper's: the proposed method
-# first, end-to-end 3D ShapeNets next, the curvature method last (the paper's text gives
-# no number for it), with CGAL's Efficient RANSAC voting by points between the last two.
-# On our clean simulated data both networks are far above the paper's rates, and in the
-# recorded run the proposed method's lead over end-to-end 3D ShapeNets is two objects
-# out of 300 (99.7 % against 99.0 %): the two 95 % intervals overlap, so our data
-# neither confirm nor refute the paper's 6.7-point advantage. The paper's reason for the advantage (a
+# **How this compares with the paper.** The order of the baselines is the paper's:
+# end-to-end 3D ShapeNets ahead, the curvature method last (the paper's text gives no
+# number for it), with CGAL's Efficient RANSAC voting by points between them. On our
+# clean simulated data both networks are far above the paper's rates; in the recorded run
+# both name every one of the 300 objects right (earlier runs: 299 and 297–299), so the
+# proposed method's 6.7-point lead in the paper cannot show here: our data neither
+# confirm nor refute it. The paper's reason for the advantage (a
 # surface is a simpler shape to learn than a whole object) would matter most where the
 # data are hardest, which ours are not. The curvature method names spheres reliably and
 # does worst on cylinders (see its per-class rates and confusion matrix): its curvature
@@ -212,7 +219,9 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 #   segments) classifies the step-1 segments.
 # * **Sensor noise**: the test scenes simulated again without noise and with the
 #   Kinect V2 model's axial and lateral spread doubled (`KinectV2Noise(scale=2)`); the
-#   network is the one of chapter 3, trained with the noise on.
+#   network is the one of chapter 3, trained with the noise on. Two more rows meet the
+#   doubled noise with small-protocol networks (below) trained at the normal and at the
+#   doubled noise.
 # * **Grid size N** and **training-set size**: networks trained again on the first
 #   training scenes with the smaller protocol set at the top of this notebook (fewer scenes
 #   and epochs than chapter 3, so that four more trainings take minutes, not an hour);
@@ -262,31 +271,32 @@ ablations.to_csv(out / "ablations.csv", index=False)
 # **Reading the ablations** (numbers of the recorded run, `results/ablations.csv`).
 #
 # * **Step 2 is essential.** Without the merge the test scenes give about twice as many
-#   segments, and under half of them get the right surface primitive: the pieces of
+#   segments, and only about half of them get the right surface primitive: the pieces of
 #   a cylindrical side and the slivers along a box's edges are not what the network
 #   learnt (it was trained on step-2 segments), and the object primitive drops to about
-#   68 %. The paper's two-step design is what makes the surface classifier work.
-# * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, more surfaces split
-#   or merge, and surface success falls to about two thirds and object success to 84 %.
-#   Switching the noise *off* also lowers surface success (to about 91 %) while object
-#   success stays put: without the grazing-angle and edge dropouts, thin rims along depth
-#   edges survive as small segments of their own (on the first ten test scenes 23 segments
-#   under 100 points instead of 3), and those rims are where the network, trained with
-#   noise on, errs; they carry few points, so the point-weighted fusion hardly notices.
-#   The last column is our RANSAC on the same segments: 96.9 % at the normal noise, 88.1 %
-#   without noise (the same rims) and **86.1 % with doubled noise, far ahead of the network
-#   (67.0 %)**. So more noise alone does not reproduce the paper's large gap over RANSAC;
-#   in our hands it reverses it, because the network meets a noise it was not trained on
-#   while RANSAC's inlier test only loses some support. A network should be trained with
-#   the noise it will meet; whether one trained at doubled noise would keep its lead we
-#   have not run.
-# * **Grid size.** At the smaller protocol the three grid sizes are close: 96.0 % of the
-#   surfaces at N = 20, 95.4 % at the paper's N = 30, 94.4 % at N = 40 (a third layer
+#   71 %. The paper's two-step design is what makes the surface classifier work.
+# * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, surfaces split
+#   (780 segments instead of 542), and the chapter-3 network, trained at the normal
+#   noise, falls to about 64 % of the surfaces and 82 % of the objects. Switching the
+#   noise *off* costs little (98.4 % of the surfaces, every object): without the
+#   grazing-angle and edge dropouts, thin rims along depth edges survive as small
+#   segments of their own (577 segments), and those rims are where the network, trained
+#   with noise on, errs. The last column is our RANSAC on the same segments: 97.8 % at
+#   the normal noise, 93.6 % without noise (the same rims) and 83.0 % with doubled noise,
+#   **far ahead of the network trained at the normal noise**. That reversal is the
+#   network meeting a noise it was not trained on, so the two rows after the grid sizes
+#   train the small-protocol network (60 scenes, 5 epochs) once at the normal and once
+#   at the doubled noise and score both on the doubled-noise test scenes: trained at the
+#   normal noise it gets 58.3 %, trained at the doubled noise **90.5 %, now 7.5 points
+#   ahead of RANSAC** (83.0 %). So noisier data do widen the gap in the proposed method's
+#   favour — from about 2 points to about 8 — provided the network is trained on them,
+#   but doubled Kinect noise alone is still far from the paper's 27.9 points.
+# * **Grid size.** At the smaller protocol the three grid sizes are close: 92.4 % of the
+#   surfaces at N = 20, 95.4 % at the paper's N = 30, 95.0 % at N = 40 (a third layer
 #   output of 8³ and a 30-million-weight first dense layer, the slowest to train in five
-#   epochs). With 522 segments one standard error is about one point, so these do not
-#   rank the sizes; on our primitives a coarser grid loses nothing that matters. (Each
-#   network is scored on the grid it was trained on, padding included: an earlier version
-#   of this chapter scored N = 20 and 40 with the padding of N = 30 and reported them
-#   five to six points lower.)
-# * **Training-set size.** 15 scenes are far too few (about 77 %); 60 scenes reach about
-#   95 %, and the chapter-3 network (300 scenes, 10 epochs) 99.2 %.
+#   epochs). With 542 segments one standard error is about one point, so N = 30 and 40
+#   are alike and N = 20 is a little behind. (Each network is scored on the grid it was
+#   trained on, padding included: an earlier version of this chapter scored N = 20 and 40
+#   with the padding of N = 30 and reported them five to six points lower.)
+# * **Training-set size.** 15 scenes are far too few (about 74 %); 60 scenes reach about
+#   95 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.

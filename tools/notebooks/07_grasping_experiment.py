@@ -208,16 +208,18 @@ display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
 # %% [markdown]
 # ## How this compares with the paper
 #
-# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) 89 of the 90
-# trials succeeded: 100 % for hexahedra and spheres and 96.7 % (29 of 30) for cylinders,
+# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) 88 of the 90
+# trials succeeded: 100 % for hexahedra and spheres and 93.3 % (28 of 30) for cylinders,
 # against the paper's 93.3 / 83.3 / 80.0 % and above the issue's targets of 95 / 90 / 90 %.
-# The one failure is a cylinder 10.4 cm across, near the limit of what the hand takes,
-# that slid out during the lift; the "true shape" run loses one cylinder the same way, so
-# this is the hand's failure, not perception's. With 30 trials a primitive the 95 %
+# The two failures are cylinders about 10.7 cm across, near the limit of what the hand
+# takes, that slid out during the lift (the primitive and the axis were right); the "true
+# shape" run loses one cylinder the same way, so these are the hand's failures more than
+# perception's. (Earlier runs of the same chapter, with a slightly different
+# segmentation, lost one cylinder, seed 1004, instead of these two.) With 30 trials a primitive the 95 %
 # interval of a perfect score still reaches down to 88.6 %, and the other runs of this
 # chapter show where grasps are lost. Why we think we are above the paper:
 #
-# 1. **Perception is better on our data.** Chapter 6 finds 99.7 % of the object
+# 1. **Perception is better on our data.** Chapter 6 finds 100 % of the object
 #    primitives right on simulated Kinect V2 scenes; here the SR300 sees a single object
 #    from under a metre, and the network (trained on Kinect V2 scenes only) carries over.
 #    The paper names misapproximation as one cause of its failures; we saw none.
