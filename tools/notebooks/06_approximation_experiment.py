@@ -61,6 +61,7 @@ import pandas as pd
 from IPython.display import display
 
 from repro import evaluation, network, paths, plots
+from repro.baselines.ransac import RansacConfig
 from repro.camera import KinectV2Noise
 from repro.dataset import load_or_simulate, test_seeds
 from repro.experiment import (CGAL_METHOD, PAPER_FIG7, RANSAC_VARIANTS, paired_comparison, proposed_scores,
@@ -122,13 +123,13 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # model explains about as well.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (93.9 % in the recorded run; its generator is seeded from the clock, so this moves by
-# a point or two between runs). Its mistakes are
-# spread over rectangles, disks and cylindrical surfaces (see the per-class rates). We
-# think this is because it is built to split large scans into many shapes: on one
-# segment it may explain the points by several, and the largest of them, a part of the
-# face, then stands for the whole segment. It was not
-# tuned, on purpose; it stands for what an off-the-shelf detector gives.
+# (93.2 % in the recorded run, 93.9 % in another of the same code: its generator is
+# seeded from the clock, so this moves by a point or two). Its mistakes are spread over
+# rectangles, disks and cylindrical surfaces (see the per-class rates). We think this is
+# because it is built to split large scans into many shapes: on one segment it may
+# explain the points by several, and the largest of them, a part of the face, then
+# stands for the whole segment. It was not tuned, on purpose; it stands for what an
+# off-the-shelf detector gives.
 
 # %% [markdown]
 # **How much of our RANSAC's rate its two safeguards are worth.** A point supports a
@@ -221,7 +222,9 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 #   Kinect V2 model's axial and lateral spread doubled (`KinectV2Noise(scale=2)`); the
 #   network is the one of chapter 3, trained with the noise on. Two more rows meet the
 #   doubled noise with small-protocol networks (below) trained at the normal and at the
-#   doubled noise.
+#   doubled noise. `ransac_surface_rate` is our RANSAC on the same segments;
+#   `ransac_scaled_surface_rate`, at doubled noise, the same with its 4 mm inlier
+#   distance doubled as well.
 # * **Grid size N** and **training-set size**: networks trained again on the first
 #   training scenes with the smaller protocol set at the top of this notebook (fewer scenes
 #   and epochs than chapter 3, so that four more trainings take minutes, not an hour);
@@ -235,12 +238,16 @@ rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_sco
 rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
              **proposed_scores(scans, net, SegmentationConfig(step2=False))})
 doubled = KinectV2Noise(scale=2.0)
+scaled = "RANSAC, inlier distance scaled with the noise"
 for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", doubled)):
     noisy = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig(noise=noise)))
-    baseline = surface_predictions(noisy, net, cgal=False, progress=False)
+    variant = {scaled: RansacConfig(distance=noise.scale * RansacConfig().distance)} if noise is doubled else None
+    baseline = surface_predictions(noisy, net, cgal=False, progress=False, ransac_variants=variant)
     rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net),
                  "ransac_surface_rate": float((baseline.RANSAC == baseline.truth).mean())})
 ransac_doubled = rows[-1]["ransac_surface_rate"]
+ransac_scaled = float((baseline[scaled] == baseline.truth).mean())
+rows[-1]["ransac_scaled_surface_rate"] = ransac_scaled
 small = network.TrainConfig(epochs=ablation_epochs)
 for n in ablation_grid_sizes:
     data = DataConfig(n_train_scenes=n_ablation_train_scenes, n_val_scenes=n_ablation_val_scenes,
@@ -258,7 +265,8 @@ net_normal, _, _ = train_or_load(DataConfig(n_train_scenes=n_ablation_train_scen
 for trained, net_x in (("normal", net_normal), ("doubled", net_doubled)):
     rows.append({"ablation": "sensor noise",
                  "setting": f"noise doubled, trained at {trained} noise ({n_ablation_train_scenes} scenes)",
-                 **proposed_scores(noisy, net_x), "ransac_surface_rate": ransac_doubled})
+                 **proposed_scores(noisy, net_x), "ransac_surface_rate": ransac_doubled,
+                 "ransac_scaled_surface_rate": ransac_scaled})
 for k in ablation_train_sizes:
     data = DataConfig(n_train_scenes=k, n_val_scenes=n_ablation_val_scenes)
     net_k, _, _ = train_or_load(data, small)
@@ -282,15 +290,17 @@ ablations.to_csv(out / "ablations.csv", index=False)
 #   grazing-angle and edge dropouts, thin rims along depth edges survive as small
 #   segments of their own (577 segments), and those rims are where the network, trained
 #   with noise on, errs. The last column is our RANSAC on the same segments: 97.8 % at
-#   the normal noise, 93.6 % without noise (the same rims) and 83.0 % with doubled noise,
+#   the normal noise, 93.6 % without noise (the same rims) and 83.1 % with doubled noise,
 #   **far ahead of the network trained at the normal noise**. That reversal is the
 #   network meeting a noise it was not trained on, so the two rows after the grid sizes
 #   train the small-protocol network (60 scenes, 5 epochs) once at the normal and once
 #   at the doubled noise and score both on the doubled-noise test scenes: trained at the
-#   normal noise it gets 58.3 %, trained at the doubled noise **90.5 %, now 7.5 points
-#   ahead of RANSAC** (83.0 %). So noisier data do widen the gap in the proposed method's
-#   favour — from about 2 points to about 8 — provided the network is trained on them,
-#   but doubled Kinect noise alone is still far from the paper's 27.9 points.
+#   normal noise it gets 58.3 %, trained at the doubled noise **90.5 %, now 7.4 points
+#   ahead of RANSAC** (83.1 %). RANSAC, too, may be adapted to the noise: with its inlier
+#   distance doubled to 8 mm (last column) it gets 83.5 %, so the lead stays. Noisier
+#   data do widen the gap in the proposed method's favour — from about 2 points to about
+#   7 — provided the network is trained on them, but doubled Kinect noise alone is still
+#   far from the paper's 27.9 points.
 # * **Grid size.** At the smaller protocol the three grid sizes are close: 92.4 % of the
 #   surfaces at N = 20, 95.4 % at the paper's N = 30, 95.0 % at N = 40 (a third layer
 #   output of 8³ and a 30-million-weight first dense layer, the slowest to train in five
