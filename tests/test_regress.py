@@ -90,11 +90,15 @@ def test_one_item_of_a_small_sample_is_within_tolerance_two_are_not():
 
 
 def test_varying_network_rows_get_the_wider_tolerance_and_others_do_not():
-    ref = pd.DataFrame({"ablation": ["grid size N", "sensor noise"],
-                        "setting": ["N = 20 (60 scenes)", "noise doubled"],
+    ref = pd.DataFrame({"ablation": ["grid size N", "reference"],
+                        "setting": ["N = 20 (60 scenes)", "chapter 3 network"],
                         "segments": [522, 522], "surface_rate": [0.90, 0.77]})
     new = ref.copy()
     new.loc[0, "surface_rate"] += 0.04
     assert regress.compare_tables(new, ref) == []
     new.loc[1, "surface_rate"] += 0.04
     assert len(regress.compare_tables(new, ref)) == 1
+    step1 = pd.DataFrame({"ablation": ["segmentation"], "setting": ["step 1 only (step 2 off)"],
+                          "segments": [1108], "surface_rate": [0.519]})
+    moved = step1.assign(surface_rate=0.490)          # seen between two clean regenerations
+    assert regress.compare_tables(moved, step1) == []

@@ -16,8 +16,9 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
 * rows of CGAL's Efficient RANSAC within 5 points (counts 5 %): its generator is seeded
   from the clock, and two full runs gave 480 and 491 of 522 segments; the same for the
-  rows of the end-to-end baseline and the small-protocol ablation networks
-  (:data:`VARYING_ROWS`), which clean runs did not reproduce exactly.
+  rows of the end-to-end baseline, the small-protocol ablation networks and the
+  out-of-distribution ablation rows (:data:`VARYING_ROWS`), which clean runs did not
+  reproduce exactly.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
 CGAL's unseedable generator (training uses fixed seeds and thread counts; the support
@@ -52,12 +53,16 @@ trial in 30 is 3.3 points), or by 2 points, whichever is more."""
 UNSEEDED_ROWS = ("CGAL",)
 """Rows whose method name contains one of these come from CGAL's Efficient RANSAC, whose
 random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
-VARYING_ROWS = ("end-to-end", "(60 scenes)", "scenes (N = 30)")
+VARYING_ROWS = ("end-to-end", "(60 scenes)", "scenes (N = 30)", "step 2 off", "noise off", "noise doubled")
 """Rows of networks that clean regenerations on the same machine did not reproduce
 exactly (the end-to-end baseline: 297 and 299 of 300 objects; the small-protocol
-ablation networks of chapter 6, 15 or 60 scenes and 5 epochs: up to 1.3 points), although
-training is seeded and such a network retrained in isolation comes out bit-identical;
-the cause is not traced. Compared within 5 points (counts 5 %), like CGAL's rows."""
+ablation networks of chapter 6, 15 or 60 scenes and 5 epochs: up to 1.3 points), and the
+ablation rows where the chapter-3 network meets segments unlike its training data (step 2
+off, noise off or doubled: a regeneration whose network had the same validation accuracy
+and the same Figure 7 gave 49.0 % instead of 51.9 % on the step-1 segments). The likeliest
+cause: Open3D's plane RANSAC still returns one of two slightly different planes for a few
+scans, so a training set now and then differs by a boundary pixel. Compared within 5
+points (counts 5 %), like CGAL's rows."""
 
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
