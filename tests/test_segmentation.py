@@ -19,7 +19,9 @@ from repro.segmentation import (
     grid_edges,
     grid_normals,
     lone_neighbours,
+    ransac_plane,
     refine_plane,
+    unique_pairs,
     segment,
 )
 
@@ -216,9 +218,8 @@ def test_interior_pixels_tell_slivers_from_faces():
     assert ev.interior_pixels(sid.ravel()) is None
 
 
-def test_refined_plane_forgets_small_ransac_differences():
-    # Open3D's threaded RANSAC can return planes that differ in the last digits; the
-    # refit to the inliers must turn both into the very same plane.
+def test_refined_plane_forgets_small_differences():
+    # Two planes that differ in the last digits refit to the very same plane.
     rng = np.random.default_rng(3)
     xy = rng.uniform(-0.5, 0.5, (5000, 2))
     pts = np.c_[xy, 1.0 + 0.002 * rng.standard_normal(5000)]
@@ -229,6 +230,40 @@ def test_refined_plane_forgets_small_ransac_differences():
     ra, rb = refine_plane(pts, a, 0.008), refine_plane(pts, b, 0.008)
     assert np.array_equal(ra, rb)
     assert abs(ra[2]) > 0.9999 and abs(abs(ra[3]) - 1.0) < 1e-3
+
+
+def test_ransac_plane_finds_the_plane_and_depends_on_the_generator_only():
+    rng = np.random.default_rng(4)
+    plane = np.c_[rng.uniform(-0.5, 0.5, (3000, 2)), 1.0 + 0.002 * rng.standard_normal(3000)]
+    clutter = rng.uniform(-0.5, 0.5, (2000, 3)) + [0, 0, 0.6]
+    pts = np.r_[clutter, plane]
+    m1, n1 = ransac_plane(pts, 0.008, 200, np.random.default_rng(7))
+    m2, n2 = ransac_plane(pts, 0.008, 200, np.random.default_rng(7))
+    assert np.array_equal(m1, m2) and n1 == n2
+    assert abs(m1[2]) > 0.99 and abs(abs(m1[3]) - 1.0) < 0.01
+    assert 2900 <= n1 <= 3100              # the plane's points, few of the clutter's
+    # Only degenerate triples (all points equal): no plane, and segment says so.
+    model, n = ransac_plane(np.ones((50, 3)), 0.008, 10, np.random.default_rng(0))
+    assert n == 0 and not model.any()
+    with pytest.raises(SegmentationError, match="no support plane"):
+        segment(io.Scan(points=np.ones((50, 3))))
+
+
+def test_support_plane_is_the_same_in_every_call():
+    # Open3D's threaded segment_plane gave this training scan two different planes in
+    # six calls; the seeded RANSAC must give one.
+    scan = simulate(27, NOISY)
+    planes = {segment(scan).plane.tobytes() for _ in range(6)}
+    assert len(planes) == 1
+
+
+def test_unique_pairs_and_lone_knn_bounds():
+    assert unique_pairs(np.array([3, 1, 1]), np.array([1, 3, 1])).tolist() == [[1, 3]]
+    for bad in (-1, 1, 2):
+        with pytest.raises(ValueError, match="lone_knn"):
+            SegmentationConfig(lone_knn=bad)
+    SegmentationConfig(lone_knn=0)
+    SegmentationConfig(lone_knn=3)
 
 
 def test_compiled_graph_steps_match_their_definitions():

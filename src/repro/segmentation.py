@@ -2,9 +2,10 @@
 
 Pipeline for one scan (:func:`segment`):
 
-1. **Support plane.** Open3D's RANSAC plane fit on a subsample of the valid points,
-   refitted by least squares to its inliers (:func:`refine_plane`: the threaded RANSAC
-   differs in the last digits from run to run, the refit does not); the plane's points
+1. **Support plane.** A seeded RANSAC plane fit (:func:`ransac_plane`, explicit numpy
+   generator: Open3D's threaded one gave slightly different planes from run to run) on
+   a subsample of the valid points, refitted by least squares to its inliers
+   (:func:`refine_plane`); the plane's points
    (and everything behind it) are the support. The normal is turned
    towards the camera, so "above the support" has a sign, whatever the support's height
    or tilt.
@@ -102,6 +103,8 @@ class SegmentationConfig:
             raise ValueError(f"merge_ratio must lie in [0, 1], got {self.merge_ratio}")
         if self.normal_radius_px < 1 or self.knn < 3 or self.plane_iterations < 1 or self.plane_sample_stride < 1:
             raise ValueError("normal_radius_px >= 1, knn >= 3, plane_iterations >= 1 and plane_sample_stride >= 1")
+        if self.lone_knn != 0 and self.lone_knn < 3:
+            raise ValueError(f"lone_knn is 0 (off) or at least 3 neighbours (a plane needs 3), got {self.lone_knn}")
 
 
 @dataclasses.dataclass(eq=False)
@@ -140,7 +143,15 @@ class Segmentation:
 # ----------------------------------------------------------------------------- plane
 
 def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = SegmentationConfig()) -> np.ndarray:
-    """RANSAC plane (Open3D) of the largest plane among ``points`` (N x 3, finite).
+    """Seeded RANSAC plane of the largest plane among ``points`` (N x 3, finite), refitted.
+
+    The RANSAC (:func:`ransac_plane`) runs on every ``plane_sample_stride``-th point with
+    ``plane_iterations`` hypotheses drawn from ``numpy.random.default_rng(cfg.seed)``; the
+    best plane is then refitted to its inliers (:func:`refine_plane`). We do not use
+    Open3D's ``segment_plane`` here: it runs its hypotheses on several threads and, in
+    Open3D 0.20, returned slightly different planes for the same scan and seed (see the
+    function's notes), which made the training sets, and so the networks, differ
+    between runs.
 
     Returns ``(a, b, c, d)`` with ``a x + b y + c z + d = 0``, unit normal, turned towards
     the camera at the origin (``d > 0``).
@@ -149,36 +160,86 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
     ------
     SegmentationError
         Too few points, or no plane holding ``min_support_fraction`` of them.
-    """
-    o3d = open3d()
 
+    Notes
+    -----
+    Measured before this change: calling ``segment`` six times in one process on
+    training scene 27 gave two support planes (differences ~1e-6) with Open3D's RANSAC,
+    although ``open3d.utility.random.seed`` was set before every call (upstream:
+    isl-org/Open3D#7270).
+    """
     pts = np.asarray(points, np.float64)
     if len(pts) < 3:
         raise SegmentationError(f"cannot fit a support plane to {len(pts)} points")
     sample = pts[:: cfg.plane_sample_stride] if len(pts) > 3 * cfg.plane_sample_stride else pts
-    o3d.utility.random.seed(cfg.seed)
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sample))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        model, inliers = pcd.segment_plane(cfg.plane_distance, 3, cfg.plane_iterations)
-    model = np.asarray(model, float)
-    norm = np.linalg.norm(model[:3])
-    if not np.isfinite(norm) or norm == 0 or len(inliers) < cfg.min_support_fraction * len(sample):
+    model, n_inliers = ransac_plane(sample, cfg.plane_distance, cfg.plane_iterations,
+                                    np.random.default_rng(cfg.seed))
+    if n_inliers < max(3, cfg.min_support_fraction * len(sample)):
         raise SegmentationError(
-            f"no support plane: the best plane holds {len(inliers)} of {len(sample)} sampled points "
+            f"no support plane: the best plane holds {n_inliers} of {len(sample)} sampled points "
             f"(< {cfg.min_support_fraction:.0%}); is there a desk or floor in view?")
-    model = model / norm
     model = refine_plane(sample, model, cfg.plane_distance)
     return -model if model[3] < 0 else model
+
+
+@numba.njit(cache=True)
+def _count_inliers(points, planes, distance):  # pragma: no cover - compiled
+    """Number of ``points`` within ``distance`` of each plane (rows ``a, b, c, d``)."""
+    counts = np.zeros(planes.shape[0], np.int64)
+    for h in range(planes.shape[0]):
+        a, b, c, d = planes[h, 0], planes[h, 1], planes[h, 2], planes[h, 3]
+        n = 0
+        for i in range(points.shape[0]):
+            if abs(a * points[i, 0] + b * points[i, 1] + c * points[i, 2] + d) < distance:
+                n += 1
+        counts[h] = n
+    return counts
+
+
+def ransac_plane(points: np.ndarray, distance: float, iterations: int,
+                 rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """Plane through three random points that has the most points within ``distance``.
+
+    Every hypothesis is drawn from ``rng`` up front and scored in one compiled loop, so
+    the result depends on the points and the generator only (ties go to the first
+    hypothesis). Degenerate triples (repeated or collinear points) score nothing.
+
+    Returns
+    -------
+    model : numpy.ndarray
+        ``(a, b, c, d)``, unit normal (zeros when every triple was degenerate).
+    n_inliers : int
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> pts = np.c_[rng.uniform(-1, 1, (200, 2)), np.zeros(200)]
+    >>> model, n = ransac_plane(pts, 0.01, 20, np.random.default_rng(1))
+    >>> n, bool(abs(model[2]) > 0.999)
+    (200, True)
+    """
+    pts = np.ascontiguousarray(points, np.float64)
+    if len(pts) < 3:
+        return np.zeros(4), 0
+    tri = pts[rng.integers(0, len(pts), size=(iterations, 3))]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(normal, axis=1)
+    good = norm > 1e-12
+    normal[good] /= norm[good, None]
+    normal[~good] = 0.0
+    planes = np.c_[normal, -np.einsum("ij,ij->i", normal, tri[:, 0])]
+    counts = _count_inliers(pts, np.ascontiguousarray(planes), float(distance))
+    counts[~good] = 0
+    best = int(np.argmax(counts))
+    return planes[best], int(counts[best])
 
 
 def refine_plane(points: np.ndarray, model: np.ndarray, distance: float, rounds: int = 3) -> np.ndarray:
     """Least-squares refit of a plane ``(a, b, c, d)`` to the points within ``distance`` of it.
 
-    Open3D's RANSAC runs its iterations on several threads, so the plane it returns can
-    differ in the last digits from run to run. A few rounds of refitting to the inliers
-    (the smallest principal axis of their scatter) converge to the same inlier set and so
-    to the same plane, and use all inliers of the sample rather than three of them.
+    A few rounds of refitting to the inliers (the smallest principal axis of their
+    scatter) use all inliers of the sample rather than the three points of the RANSAC
+    hypothesis; they stop when the plane no longer changes.
     """
     pts = np.asarray(points, np.float64)
     for _ in range(rounds):
@@ -372,9 +433,20 @@ def lone_neighbours(points: np.ndarray, cand: np.ndarray, ok: np.ndarray, k: int
     _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", q, q))
     n = vec[:, :, 0]
     n[np.einsum("ij,ij->i", n, points[lone]) > 0] *= -1
-    edges = np.sort(np.stack([np.repeat(lone, k), nb.ravel()], axis=1), axis=1)
-    edges = edges[edges[:, 0] != edges[:, 1]]    # a duplicated point may find itself
-    return lone, n, np.unique(edges, axis=0)     # two lone points may find each other
+    return lone, n, unique_pairs(np.repeat(lone, k), nb.ravel())
+
+
+def unique_pairs(i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Undirected pairs ``(i, j)`` as E x 2 ``(small, large)``, each once, no self-pairs.
+
+    Neighbour queries return a pair from both ends (two points that find each other)
+    and, for duplicated points, a point as its own neighbour.
+
+    >>> unique_pairs(np.array([0, 1, 2, 2]), np.array([1, 0, 2, 0])).tolist()
+    [[0, 1], [0, 2]]
+    """
+    e = np.sort(np.stack([i, j], axis=1), axis=1)
+    return np.unique(e[e[:, 0] != e[:, 1]], axis=0)
 
 
 def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
@@ -382,10 +454,7 @@ def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
     from scipy.spatial import cKDTree
 
     _, nb = cKDTree(points).query(points, k=k + 1)
-    i = np.repeat(np.arange(len(points)), k)
-    j = nb[:, 1:].ravel()
-    e = np.sort(np.stack([i, j], axis=1), axis=1)
-    return np.unique(e[e[:, 0] != e[:, 1]], axis=0)
+    return unique_pairs(np.repeat(np.arange(len(points)), k), nb[:, 1:].ravel())
 
 
 @numba.njit(cache=True)

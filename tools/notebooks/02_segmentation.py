@@ -20,7 +20,7 @@ sweep_lone_knn = [0, 4, 8, 12, 16]
 #
 # | stage | what we do | module function |
 # |---|---|---|
-# | support plane | Open3D RANSAC plane fit on every tenth valid point, refitted by least squares to its inliers (so that the threaded RANSAC gives the same plane in every run); points within 8 mm, and behind it, are support | `segmentation.fit_support_plane`, `refine_plane` |
+# | support plane | our seeded RANSAC plane fit (200 hypotheses from a numpy generator; Open3D's threaded one gave slightly different planes from run to run) on every tenth valid point, refitted by least squares to its inliers; points within 8 mm, and behind it, are support | `segmentation.fit_support_plane`, `ransac_plane`, `refine_plane` |
 # | normals | organized clouds: average the 3 × 3 window of object pixels, cross product of the row and column differences (the idea of PCL's integral-image normals); unorganized clouds: Open3D's k-d-tree estimator | `segmentation.grid_normals`, `knn_normals` |
 # | lone pixels | pixels the grid leaves without a normal (no valid neighbour on their row or column) take one from their 8 nearest object candidates in 3-D and are linked to them — our addition, see below | `segmentation.lone_neighbours` |
 # | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm (compiled union-find) | `segmentation.segment` |
