@@ -90,15 +90,34 @@ def test_one_item_of_a_small_sample_is_within_tolerance_two_are_not():
 
 
 def test_varying_network_rows_get_the_wider_tolerance_and_others_do_not():
-    ref = pd.DataFrame({"ablation": ["grid size N", "reference"],
-                        "setting": ["N = 20 (60 scenes)", "chapter 3 network"],
-                        "segments": [522, 522], "surface_rate": [0.90, 0.77]})
+    ref = pd.DataFrame({"ablation": ["sensor noise", "reference", "grid size N"],
+                        "setting": ["noise doubled", "chapter 3 network", "N = 20 (60 scenes)"],
+                        "segments": [780, 522, 522], "surface_rate": [0.64, 0.77, 0.92]})
     new = ref.copy()
     new.loc[0, "surface_rate"] += 0.04
     assert regress.compare_tables(new, ref) == []
     new.loc[1, "surface_rate"] += 0.04
-    assert len(regress.compare_tables(new, ref)) == 1
+    new.loc[2, "surface_rate"] += 0.04           # the small-protocol networks reproduce exactly now
+    assert len(regress.compare_tables(new, ref)) == 2
     step1 = pd.DataFrame({"ablation": ["segmentation"], "setting": ["step 1 only (step 2 off)"],
                           "segments": [1108], "surface_rate": [0.519]})
     moved = step1.assign(surface_rate=0.490)          # seen between two clean regenerations
     assert regress.compare_tables(moved, step1) == []
+
+
+def test_a_cgal_column_gets_the_unseeded_tolerance():
+    ref = pd.DataFrame({"mesh": ["brick"], "n": [30], "Efficient RANSAC (CGAL) rate": [0.80], "proposed rate": [0.80]})
+    new = ref.assign(**{"Efficient RANSAC (CGAL) rate": 0.84})
+    assert regress.compare_tables(new, ref) == []
+    assert len(regress.compare_tables(new.assign(**{"proposed rate": 0.9}), ref)) == 1
+
+
+def test_cgal_rows_of_small_samples_allow_their_sampling_scatter():
+    ref = pd.DataFrame({"method": ["Efficient RANSAC (CGAL)", "proposed"], "n": [150, 150],
+                        "successes": [126, 126], "rate": [0.84, 0.84]})
+    new = ref.assign(successes=[118, 126], rate=[118 / 150, 0.84])       # seen between two runs
+    assert regress.compare_tables(new, ref) == []
+    far = ref.assign(successes=[100, 126], rate=[100 / 150, 0.84])
+    assert len(regress.compare_tables(far, ref)) == 2                        # 17 points: drift
+    moved = ref.assign(successes=[126, 118], rate=[0.84, 118 / 150])
+    assert len(regress.compare_tables(moved, ref)) == 2                      # the seeded method may not

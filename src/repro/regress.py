@@ -14,16 +14,17 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   whichever is more;
 * measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
   5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
-* rows of CGAL's Efficient RANSAC within 5 points (counts 5 %): its generator is seeded
-  from the clock, and two full runs gave 480 and 491 of 522 segments; the same for the
-  rows of the end-to-end baseline, the small-protocol ablation networks and the
-  out-of-distribution ablation rows (:data:`VARYING_ROWS`), which clean runs did not
-  reproduce exactly.
+* rows of CGAL's Efficient RANSAC within 5 points (counts 5 %), or 3 binomial standard
+  errors of the row's rate where that is more (small samples): its generator is seeded
+  from the clock, and two full runs gave 480 and 491 of 522 segments (and 126 and 118 of
+  150 everyday objects); 5 points (counts 5 %) for the
+  out-of-distribution ablation rows (:data:`VARYING_ROWS`), which amplify any change
+  of the trained network.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
 CGAL's unseedable generator (training uses fixed seeds and thread counts; the support
-plane is refitted to its inliers, so Open3D's threaded RANSAC no longer leaks its
-run-to-run last digits into the training data), so counts agree exactly or to within
+plane comes from a seeded RANSAC of our own, so Open3D's threaded RANSAC no longer leaks
+its run-to-run last digits into the training data), so counts agree exactly or to within
 one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
 different network; that moves a rate by a point at most in our runs, so 2 points flags
 real drift without flagging a CPU change. Timing tables are not compared
@@ -51,18 +52,18 @@ SIZE_COLUMNS = ("n", "trials", "objects", "segments")
 """A row's sample size, where the table has it: a rate may move by one item of it (one grasp
 trial in 30 is 3.3 points), or by 2 points, whichever is more."""
 UNSEEDED_ROWS = ("CGAL",)
-"""Rows whose method name contains one of these come from CGAL's Efficient RANSAC, whose
-random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
-VARYING_ROWS = ("end-to-end", "(60 scenes)", "scenes (N = 30)", "step 2 off", "noise off", "noise doubled")
-"""Rows of networks that clean regenerations on the same machine did not reproduce
-exactly (the end-to-end baseline: 297 and 299 of 300 objects; the small-protocol
-ablation networks of chapter 6, 15 or 60 scenes and 5 epochs: up to 1.3 points), and the
-ablation rows where the chapter-3 network meets segments unlike its training data (step 2
-off, noise off or doubled: a regeneration whose network had the same validation accuracy
-and the same Figure 7 gave 49.0 % instead of 51.9 % on the step-1 segments). The likeliest
-cause: Open3D's plane RANSAC still returns one of two slightly different planes for a few
-scans, so a training set now and then differs by a boundary pixel. Compared within 5
-points (counts 5 %), like CGAL's rows."""
+"""Rows (or columns) whose name contains one of these come from CGAL's Efficient RANSAC,
+whose random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
+VARYING_ROWS = ("step 2 off", "noise off", "noise doubled")
+"""The ablation rows where the chapter-3 network meets segments unlike its training data
+(step 2 off, noise off or doubled). They amplify any difference in the trained network:
+while the support plane still came from Open3D's threaded RANSAC, a regeneration whose
+network had the same validation accuracy and the same Figure 7 gave 49.0 % instead of
+51.9 % on the step-1 segments. With the seeded plane two full runs gave identical tables
+(these rows included), but a CPU with other vector units trains a slightly different
+network, and these rows would show it most: compared within 5 points (counts 5 %), like
+CGAL's rows. (The end-to-end and small-protocol networks were on this list too while
+the plane moved; they reproduce exactly now and keep the normal tolerance.)"""
 
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
@@ -128,6 +129,25 @@ def column_kind(name: str, values: pd.Series) -> str:
     return "auto"
 
 
+def _unseeded_tolerance(ref: pd.DataFrame, i: int, size: float, cell) -> dict:
+    """Tolerance of a cell of CGAL's (clock-seeded) results: 5 points, or 3 binomial
+    standard errors of the row's rate at the row's sample size where that is more.
+
+    Its draws change from run to run, so its rates scatter like a random quantity: on
+    the 150 everyday objects of chapter 8 two runs gave 126 and 118 successes.
+    """
+    tol = 0.05
+    p = pd.to_numeric(ref["rate"], errors="coerce").iloc[i] if "rate" in ref.columns else float("nan")
+    if size:
+        p = p if pd.notna(p) and 0 <= p <= 1 else 0.5
+        tol = max(tol, 3 * math.sqrt(p * (1 - p) / size))
+    try:
+        share = max(0.05, tol * size / max(abs(float(cell)), 1.0))
+    except (TypeError, ValueError):
+        share = 0.05
+    return {"rate_tol": tol, "count_share": share}
+
+
 def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list[str]:
     """Differences out of tolerance between two tables (empty list: they agree)."""
     problems = []
@@ -143,11 +163,12 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list
     for col in ref.columns:
         if col in SKIP_COLUMNS:
             continue
+        unseeded_col = any(w in str(col) for w in UNSEEDED_ROWS)     # e.g. a "CGAL ... rate" column
         kind = column_kind(col, ref[col])
         floor = next((f for suffix, f in UNIT_FLOORS if str(col).endswith(suffix) or suffix in str(col)), 1e-3)
         for i, (a, b) in enumerate(zip(new[col], ref[col])):
-            loose = {"rate_tol": 0.05, "count_share": 0.05} if unseeded[i] else {}
-            if kind == "rate" and sizes[i] and not unseeded[i]:
+            loose = _unseeded_tolerance(ref, i, sizes[i], b) if unseeded[i] or unseeded_col else {}
+            if kind == "rate" and sizes[i] and not (unseeded[i] or unseeded_col):
                 loose = {"rate_tol": max(0.02, 1.0 / sizes[i] + 1e-9)}     # one item of a small sample
             if not close(a, b, "auto" if kind == "text" else kind, floor, **loose):
                 problems.append(f"{name}: row {i}, {col!r}: {a!r} vs reference {b!r}")
