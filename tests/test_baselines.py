@@ -52,6 +52,14 @@ def test_success_table_columns():
     assert list(t.columns[:7]) == ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
     assert t.successes.tolist() == [3, 2] and "proposed" in t.method[0]
     assert (t.ci_low <= t.rate).all() and (t.rate <= t.ci_high).all()
+    assert t.rate_disk.tolist() == [0.5, 0.0] and t.rate_rectangle.tolist() == [1.0, 1.0]
+    assert np.isnan(t.rate_cylindrical_surface).all()       # no such segment: no rate, not 0
+
+
+def test_success_table_counts_no_answer_as_wrong_in_every_rate():
+    pred = pd.DataFrame({"truth": ["disk", "disk", "rectangle"], "peer": ["disk", "", "rectangle"]})
+    t = success_table(pred, ["peer"], {})
+    assert t.rate[0] == pytest.approx(2 / 3) and t.rate_disk[0] == 0.5 and t.rate_rectangle[0] == 1.0
 
 
 def test_curvature_proxies_on_exact_shapes():
@@ -164,3 +172,18 @@ def test_plain_ransac_still_names_clean_patches():
     cfg = RANSAC_VARIANTS["RANSAC, inlier count alone"]
     p, n = patch("cylinder", np.random.default_rng(3))
     assert classify_segment(p, n, cfg, np.random.default_rng(0)) == SP.CYLINDRICAL_SURFACE
+
+
+def test_curvature_features_cache_gives_the_computed_features(tmp_path, monkeypatch):
+    from repro.baselines import curvature
+    from repro.dataset import load_or_simulate
+    from repro.scene import SceneConfig
+
+    monkeypatch.setenv("REPRO_BUILD", str(tmp_path))
+    scene = SceneConfig(n_objects=3)
+    X1, y1 = curvature.training_features_cached([0, 1], scene=scene, progress=False)
+    assert len(list((tmp_path / "datasets").glob("curvature-*.npz"))) == 1
+    X2, y2 = curvature.training_features_cached([0, 1], scene=scene, progress=False)     # from the cache
+    X0, y0 = curvature.training_features(load_or_simulate([0, 1], scene, progress=False))
+    assert np.array_equal(X1, X2) and np.array_equal(y1, y2)
+    assert np.array_equal(X0, X1) and np.array_equal(y0, y1) and len(y1) == 6

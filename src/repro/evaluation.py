@@ -222,9 +222,17 @@ def confusion_matrix(truth, predicted, n_classes: int) -> np.ndarray:
 
 
 def per_class_rates(cm: np.ndarray, names) -> dict:
-    """Recall of each class (share of its samples predicted right), keyed ``rate_<name>``."""
+    """Recall of each class (share of its samples predicted right), keyed ``rate_<name>``.
+
+    A class without samples gets NaN, not 0.
+
+    >>> per_class_rates(np.array([[3, 1], [0, 0]]), ["a", "b"])
+    {'rate_a': 0.75, 'rate_b': nan}
+    """
     cm = np.asarray(cm)
-    rec = np.diag(cm) / np.maximum(cm.sum(1), 1)
+    total = cm.sum(1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rec = np.where(total > 0, np.diag(cm) / np.maximum(total, 1), np.nan)
     return {f"rate_{n.replace(' ', '_')}": float(r) for n, r in zip(names, rec)}
 
 

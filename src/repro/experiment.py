@@ -110,12 +110,13 @@ def success_table(pred: pd.DataFrame, methods, paper: dict, classes=None,
     for m in methods:
         ok = pred[m] == pred.truth
         lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
-        answered = pred[m] != ""
-        cm = evaluation.confusion_matrix([names.index(t) for t in pred.truth[answered]],
-                                         [names.index(p) for p in pred[m][answered]], len(names))
+        # per class: the share of that class's items the method got right (no answer = wrong,
+        # as in the overall rate); NaN for a class the test set does not hold
+        per_class = {f"rate_{n.replace(' ', '_')}": float(ok[pred.truth == n].mean()) if (pred.truth == n).any()
+                     else np.nan for n in names}
         rows.append({"method": proposed_label if m == "proposed" else m, "n": len(pred),
                      "successes": int(ok.sum()), "rate": float(ok.mean()), "ci_low": lo, "ci_high": hi,
-                     "paper_rate": paper.get(m, np.nan), **evaluation.per_class_rates(cm, names)})
+                     "paper_rate": paper.get(m, np.nan), **per_class})
     return pd.DataFrame(rows)
 
 

@@ -108,7 +108,10 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # (chapter 2). On such clean data RANSAC is a strong baseline: its millimetre-level
 # inlier test is exactly what exact primitives with 1–3 mm noise reward. The paper's
 # data were real Kinect V2 recordings, which make that test fragile; that fits its much
-# larger gap, but we cannot check it without labelled real recordings. The proposed
+# larger gap, but we cannot check it without labelled real recordings. (Chapter 8 checks
+# the shapes at least: on scanned meshes of real objects, with bevelled edges and rims,
+# the network loses about ten points, RANSAC fourteen to seventeen, and the gap grows
+# to 6–10 points, still far from 27.9.) The proposed
 # method is still ahead on our data (recorded run: 99.6 % against 97.8 %); the two 95 %
 # intervals overlap, and the paired count on the same segments (the table above: where
 # one method is right and the other wrong) says how much the lead is worth. The size of
@@ -123,8 +126,9 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # model explains about as well.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (93.2 % in the recorded run, 93.9 % in another of the same code: its generator is
-# seeded from the clock, so this moves by a point or two). Its mistakes are spread over
+# (92.1 % in the recorded run, 92.3 % in another run of the same code, 93.2 % and 93.9 %
+# in runs of earlier code: its generator is seeded from the clock, so this moves by a
+# point or two). Its mistakes are spread over
 # rectangles, disks and cylindrical surfaces (see the per-class rates). We think this is
 # because it is built to split large scans into many shapes: on one segment it may
 # explain the points by several, and the largest of them, a part of the face, then
@@ -175,7 +179,7 @@ from repro.baselines import curvature, end_to_end
 from repro.dataset import train_seeds
 from repro.experiment import PAPER_FIG8, object_predictions, object_success_table
 
-X, y = curvature.training_features(load_or_simulate(train_seeds(n_curvature_scenes)))
+X, y = curvature.training_features_cached(train_seeds(n_curvature_scenes))
 curv = curvature.fit(X, y)
 e2e, e2e_history, e2e_val = end_to_end.train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                                                      network.TrainConfig(epochs=epochs))
@@ -239,14 +243,17 @@ rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
              **proposed_scores(scans, net, SegmentationConfig(step2=False))})
 doubled = KinectV2Noise(scale=2.0)
 scaled = "RANSAC, inlier distance scaled with the noise"
+doubled_scans = doubled_baseline = None
 for name, noise in (("noise off", KinectV2Noise(enabled=False)), ("noise doubled", doubled)):
     noisy = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig(noise=noise)))
     variant = {scaled: RansacConfig(distance=noise.scale * RansacConfig().distance)} if noise is doubled else None
     baseline = surface_predictions(noisy, net, cgal=False, progress=False, ransac_variants=variant)
     rows.append({"ablation": "sensor noise", "setting": name, **proposed_scores(noisy, net),
                  "ransac_surface_rate": float((baseline.RANSAC == baseline.truth).mean())})
-ransac_doubled = rows[-1]["ransac_surface_rate"]
-ransac_scaled = float((baseline[scaled] == baseline.truth).mean())
+    if noise is doubled:
+        doubled_scans, doubled_baseline = noisy, baseline
+ransac_doubled = float((doubled_baseline.RANSAC == doubled_baseline.truth).mean())
+ransac_scaled = float((doubled_baseline[scaled] == doubled_baseline.truth).mean())
 rows[-1]["ransac_scaled_surface_rate"] = ransac_scaled
 small = network.TrainConfig(epochs=ablation_epochs)
 for n in ablation_grid_sizes:
@@ -265,7 +272,7 @@ net_normal, _, _ = train_or_load(DataConfig(n_train_scenes=n_ablation_train_scen
 for trained, net_x in (("normal", net_normal), ("doubled", net_doubled)):
     rows.append({"ablation": "sensor noise",
                  "setting": f"noise doubled, trained at {trained} noise ({n_ablation_train_scenes} scenes)",
-                 **proposed_scores(noisy, net_x), "ransac_surface_rate": ransac_doubled,
+                 **proposed_scores(doubled_scans, net_x), "ransac_surface_rate": ransac_doubled,
                  "ransac_scaled_surface_rate": ransac_scaled})
 for k in ablation_train_sizes:
     data = DataConfig(n_train_scenes=k, n_val_scenes=n_ablation_val_scenes)
@@ -282,22 +289,22 @@ ablations.to_csv(out / "ablations.csv", index=False)
 #   segments, and only about half of them get the right surface primitive: the pieces of
 #   a cylindrical side and the slivers along a box's edges are not what the network
 #   learnt (it was trained on step-2 segments), and the object primitive drops to about
-#   71 %. The paper's two-step design is what makes the surface classifier work.
+#   70 %. The paper's two-step design is what makes the surface classifier work.
 # * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, surfaces split
 #   (780 segments instead of 542), and the chapter-3 network, trained at the normal
 #   noise, falls to about 64 % of the surfaces and 82 % of the objects. Switching the
-#   noise *off* costs little (98.4 % of the surfaces, every object): without the
+#   noise *off* costs little (98.3 % of the surfaces, every object): without the
 #   grazing-angle and edge dropouts, thin rims along depth edges survive as small
 #   segments of their own (577 segments), and those rims are where the network, trained
 #   with noise on, errs. The last column is our RANSAC on the same segments: 97.8 % at
-#   the normal noise, 93.6 % without noise (the same rims) and 83.1 % with doubled noise,
+#   the normal noise, 93.6 % without noise (the same rims) and 82.9 % with doubled noise,
 #   **far ahead of the network trained at the normal noise**. That reversal is the
 #   network meeting a noise it was not trained on, so the two rows after the grid sizes
 #   train the small-protocol network (60 scenes, 5 epochs) once at the normal and once
 #   at the doubled noise and score both on the doubled-noise test scenes: trained at the
-#   normal noise it gets 58.3 %, trained at the doubled noise **90.5 %, now 7.4 points
-#   ahead of RANSAC** (83.1 %). RANSAC, too, may be adapted to the noise: with its inlier
-#   distance doubled to 8 mm (last column) it gets 83.5 %, so the lead stays. Noisier
+#   normal noise it gets 58.5 %, trained at the doubled noise **90.0 %, now 7.1 points
+#   ahead of RANSAC** (82.9 %). RANSAC, too, may be adapted to the noise: with its inlier
+#   distance doubled to 8 mm (last column) it gets 83.3 %, so the lead stays. Noisier
 #   data do widen the gap in the proposed method's favour — from about 2 points to about
 #   7 — provided the network is trained on them, but doubled Kinect noise alone is still
 #   far from the paper's 27.9 points.

@@ -97,6 +97,39 @@ def training_features(scans, seg_cfg: SegmentationConfig = SegmentationConfig())
     return np.concatenate(X), np.concatenate(y)
 
 
+def training_features_cached(seeds, seg_cfg: SegmentationConfig = SegmentationConfig(), scene=None,
+                             progress: bool = True):
+    """:func:`training_features` of the training scenes ``seeds``, cached under ``build/``.
+
+    Keyed by the seeds, both configurations and the source of the modules that make the
+    scans, the segments and the features, so a stale cache is never read. (Chapters 6 and
+    8 both fit the curvature baseline on the same 300 training scenes.)
+    """
+    from .. import paths
+    from ..dataset import load_or_simulate
+    from ..scene import SceneConfig, config_to_dict
+
+    scene = scene or SceneConfig()
+    seeds = [int(s) for s in seeds]
+    key = paths.config_hash({"seeds": seeds, "segmentation": dataclasses.asdict(seg_cfg),
+                             "scene": config_to_dict(scene)},
+                            ("repro.scene", "repro.camera", "repro.raycast", "repro.segmentation",
+                             "repro.baselines.curvature"))
+    f = paths.build_dir() / "datasets" / f"curvature-{key}.npz"
+    if f.is_file():
+        try:
+            with np.load(f, allow_pickle=False) as z:
+                return z["X"], z["y"]
+        except Exception:
+            f.unlink()
+    X, y = training_features(load_or_simulate(seeds, scene, progress=progress), seg_cfg)
+    f.parent.mkdir(parents=True, exist_ok=True)
+    tmp = f.with_name(f.stem + ".tmp.npz")
+    np.savez(tmp, X=X, y=y)
+    tmp.replace(f)
+    return X, y
+
+
 def fit(X: np.ndarray, y: np.ndarray) -> CurvatureClassifier:
     """Class centres (medians) and feature scales from training objects."""
     centres = np.stack([np.median(X[y == c], axis=0) for c in range(3)])
