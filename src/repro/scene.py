@@ -274,14 +274,84 @@ def _silhouette(spec: ObjectSpec, T_cam_world: np.ndarray, intr: Intrinsics):
     return convex_hull_2d(uv)
 
 
+def try_place(rng: np.random.Generator, T_wc: np.ndarray, cfg: SceneConfig, shape, feet, sils):
+    """One placement attempt: a desk point under a random pixel, then ``shape`` there.
+
+    ``shape(rng, xy)`` draws the object for desk position ``xy`` and returns its
+    :class:`ObjectSpec`, or None when it does not fit the desk. The object is accepted
+    when its projected bounding box lies ``image_margin_px`` inside the image and keeps
+    that far from every silhouette in ``sils``, and its footprint keeps ``min_gap`` from
+    every footprint in ``feet``.
+
+    Returns
+    -------
+    tuple or None
+        ``(spec, footprint, silhouette)`` of an accepted object, None otherwise.
+    """
+    intr, m = cfg.intrinsics, cfg.image_margin_px
+    u, v = rng.uniform([m, m], [intr.width - 1 - m, intr.height - 1 - m])
+    ray = T_wc[:3, :3] @ np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
+    if ray[2] >= -1e-6:
+        return None
+    xy = (T_wc[:3, 3] + ray * (-T_wc[2, 3] / ray[2]))[:2]
+    spec = shape(rng, xy)
+    if spec is None:
+        return None
+    sil = _silhouette(spec, np.linalg.inv(T_wc), intr)
+    if sil is None or sil[:, 0].min() < m or sil[:, 1].min() < m \
+            or sil[:, 0].max() > intr.width - 1 - m or sil[:, 1].max() > intr.height - 1 - m:
+        return None
+    foot = _footprint(spec)
+    if all(_separated(foot, f, cfg.min_gap) for f in feet) and all(_separated(sil, s, m) for s in sils):
+        return spec, foot, sil
+    return None
+
+
+def place_objects(rng: np.random.Generator, cfg: SceneConfig, shapes):
+    """Camera and one object per entry of ``shapes`` (see :func:`try_place`), by rejection.
+
+    ``shapes`` is called as ``shapes(rng)`` at every scene restart and returns the list
+    of ``shape`` functions, one per object. Attempts per object and restarts are bounded
+    by ``cfg.attempts`` and ``cfg.restarts``.
+
+    Raises
+    ------
+    SceneError
+        The objects could not be placed.
+    """
+    n = 0
+    for _ in range(cfg.restarts):
+        T_wc = sample_camera(rng, cfg)
+        placed, feet, sils = [], [], []
+        todo = shapes(rng)
+        n = len(todo)
+        for shape in todo:
+            for _ in range(cfg.attempts):
+                hit = try_place(rng, T_wc, cfg, shape, feet, sils)
+                if hit is not None:
+                    placed.append(hit[0])
+                    feet.append(hit[1])
+                    sils.append(hit[2])
+                    break
+            else:
+                break                       # this object did not fit: start the scene again
+        else:
+            return SceneSpec(T_wc, tuple(placed))
+    raise SceneError(
+        f"could not place {n} objects without contact or occlusion inside the field of view "
+        f"after {cfg.restarts} scenes x {cfg.attempts} tries per object; ask for fewer objects, "
+        "smaller sizes or a larger camera distance")
+
+
 def sample_scene(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) -> SceneSpec:
     """Draw a camera and ``cfg.n_objects`` objects that fit the paper's conditions.
 
-    Objects are placed by rejection: a position under a random pixel of the image, a
-    random size and yaw; it is kept when its footprint is ``min_gap`` away from every
-    other one (no contact), its projected bounding box lies inside the image (in view)
-    and overlaps no other object's projected bounding box (no occlusion). The attempts
-    are bounded, so an impossible request ends in :class:`SceneError`, not a hang.
+    Objects are placed by rejection (:func:`place_objects`): a position under a random
+    pixel of the image, a random size and yaw; it is kept when its footprint is
+    ``min_gap`` away from every other one (no contact), its projected bounding box lies
+    inside the image (in view) and overlaps no other object's projected bounding box (no
+    occlusion). The attempts are bounded, so an impossible request ends in
+    :class:`SceneError`, not a hang.
 
     Examples
     --------
@@ -290,44 +360,22 @@ def sample_scene(rng: np.random.Generator, cfg: SceneConfig = SceneConfig()) -> 
     3
     """
     validate_config(cfg)
-    intr, m = cfg.intrinsics, cfg.image_margin_px
     k = int(cfg.n_objects)
-    for _ in range(cfg.restarts):
-        T_wc = sample_camera(rng, cfg)
-        T_cw = np.linalg.inv(T_wc)
+
+    def shape_of(prim):
+        def shape(rng, xy):
+            extents, R = sample_shape(rng, prim, cfg)
+            if np.any(np.abs(xy) > cfg.desk_half_size - extents.max()):
+                return None
+            half_h = resting_height(prim, extents, R)    # rests on the desk
+            return ObjectSpec(ObjectPrimitive(prim), extents, _pose(R, [xy[0], xy[1], half_h]))
+        return shape
+
+    def shapes(rng):
         prims = rng.permutation((np.arange(k) + rng.integers(3)) % 3)   # balanced; the extra ones rotate
-        placed, feet, sils = [], [], []
-        for prim in prims:
-            for _ in range(cfg.attempts):
-                u, v = rng.uniform([m, m], [intr.width - 1 - m, intr.height - 1 - m])
-                ray = T_wc[:3, :3] @ np.array([(u - intr.cx) / intr.fx, (v - intr.cy) / intr.fy, 1.0])
-                if ray[2] >= -1e-6:
-                    continue
-                xy = (T_wc[:3, 3] + ray * (-T_wc[2, 3] / ray[2]))[:2]
-                extents, R = sample_shape(rng, prim, cfg)
-                if np.any(np.abs(xy) > cfg.desk_half_size - extents.max()):
-                    continue
-                half_h = resting_height(prim, extents, R)    # rests on the desk
-                spec = ObjectSpec(ObjectPrimitive(prim), extents, _pose(R, [xy[0], xy[1], half_h]))
-                sil = _silhouette(spec, T_cw, intr)
-                if sil is None or sil[:, 0].min() < m or sil[:, 1].min() < m \
-                        or sil[:, 0].max() > intr.width - 1 - m or sil[:, 1].max() > intr.height - 1 - m:
-                    continue
-                foot = _footprint(spec)
-                if all(_separated(foot, f, cfg.min_gap) for f in feet) and \
-                        all(_separated(sil, s, m) for s in sils):
-                    placed.append(spec)
-                    feet.append(foot)
-                    sils.append(sil)
-                    break
-            else:
-                break                       # this object did not fit: start the scene again
-        if len(placed) == k:
-            return SceneSpec(T_wc, tuple(placed))
-    raise SceneError(
-        f"could not place {k} objects without contact or occlusion inside the field of view "
-        f"after {cfg.restarts} scenes x {cfg.attempts} tries per object; ask for fewer objects, "
-        "smaller sizes or a larger camera distance")
+        return [shape_of(p) for p in prims]
+
+    return place_objects(rng, cfg, shapes)
 
 
 # --------------------------------------------------------------------------- rendering
