@@ -152,3 +152,26 @@ def test_failure_examples_pick_one_failed_trial_per_kind():
     ex = G.failure_examples(trials, frames)
     assert len(ex) == 1 and ex[0][0].startswith("cylinder, seed 1: slip during the lift")
     assert G.failure_examples(trials, frames, ["wider than the opening"]) == []
+
+
+def test_grasp_benchmark_sums_the_times_of_trials_already_run():
+    import pandas as pd
+
+    from repro.benchmarks import bench_grasping
+
+    trials = pd.DataFrame({"wall_time": np.full(90, 0.5), "sim_time": np.full(90, 4.0)})
+    b = bench_grasping(30, trials=trials).set_index("measure")
+    assert b.loc["90 trials (s)", "value"] == 45.0 and b.loc["90 trials (s)", "target"] == "<= 600"
+    assert b.loc["per trial (s, mean)", "value"] == 0.5
+    assert "timed from: chapter 7's trials" in b.index
+
+
+def test_trials_in_two_worker_processes_give_the_one_worker_table():
+    cfg = G.TrialConfig(perception="ground_truth")
+    one, f1 = G.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, keep_frames=[("sphere", 7)])
+    two, f2 = G.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, keep_frames=[("sphere", 7)])
+    cols = [c for c in one.columns if c != "wall_time"]
+    assert one[cols].astype(str).equals(two[cols].astype(str))
+    assert set(f1) == set(f2) and ("sphere", 7) in f2 and len(f2[("sphere", 7)]) > 0
+    with pytest.raises(ValueError, match="workers"):
+        G.run_experiment(1, cfg=cfg, workers=0)

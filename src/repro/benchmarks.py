@@ -137,25 +137,41 @@ def bench_approximate(n: int = 30, seed0: int = 700_000, net=None) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
-def bench_grasping(n_per_primitive: int = 30, net=None) -> pd.DataFrame:
+def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataFrame:
     """The grasping experiment of chapter 7: ``3 n_per_primitive`` seeded trials, wall time.
 
     Target (issue "Grasping experiment in pybullet"): 90 trials within 10 minutes on 2 cores.
     Each trial: SR300 scan, the whole pipeline, IK, RRTConnect, physics of approach, grasp,
     lift and hold.
-    """
-    from .sim.grasping import run_experiment
 
-    t0 = time.perf_counter()
-    trials, _ = run_experiment(n_per_primitive, net, progress=False)
-    total = time.perf_counter() - t0
+    The time reported is the sum of the trials' own wall times (what one process needs;
+    the world is set up once). ``trials``: a trial table that already holds these trials
+    with their measured ``wall_time`` (chapter 7's ``grasp_trials.csv`` of the same run),
+    read instead of running the trials a second time. Without it (or when it holds
+    another number of trials) the trials are run here, and the elapsed time with
+    :func:`~repro.sim.grasping.default_workers` processes is reported as well.
+    """
+    from .sim.grasping import default_workers, run_experiment
+
+    n_expected = 3 * n_per_primitive
+    extra = []
+    if trials is not None and len(trials) == n_expected and "wall_time" in trials:
+        source = "chapter 7's trials"
+    else:
+        t0 = time.perf_counter()
+        trials, _ = run_experiment(n_per_primitive, net, progress=False)
+        source = "run here"
+        extra = [{"benchmark": "grasping", "measure": f"elapsed with {default_workers()} worker(s) (s)",
+                  "value": round(time.perf_counter() - t0, 1), "target": ""}]
+    total = float(trials.wall_time.sum())
     n = len(trials)
-    return pd.DataFrame([
+    return pd.DataFrame(extra + [
         {"benchmark": "grasping", "measure": f"{n} trials (s)", "value": round(total, 1),
          "target": "<= 600" if n == 90 else ""},
         {"benchmark": "grasping", "measure": "per trial (s, mean)", "value": round(total / max(n, 1), 2), "target": ""},
         {"benchmark": "grasping", "measure": "simulated per trial (s, mean)",
          "value": round(float(trials.sim_time.mean()), 2), "target": ""},
+        {"benchmark": "grasping", "measure": f"timed from: {source}", "value": float("nan"), "target": ""},
     ])
 
 

@@ -111,6 +111,11 @@ fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 
 # %% [markdown]
 # ## Figure 11: grasp success per object primitive
+#
+# The trials run in two worker processes, one per core, each with its own pybullet
+# world (`run_experiment(..., workers=...)`). A trial depends on its seed alone, so the
+# table is the same with one worker, to the last digit; only the chapter takes half as
+# long.
 
 # %%
 trials, frames = grasping.run_experiment(n_per_primitive, net, cfg)

@@ -87,10 +87,18 @@ display(approx)
 #
 # 30 trials per object primitive, each an SR300 scan, the whole method, inverse
 # kinematics, an RRTConnect plan and the physics of approach, grasp, lift and 2 s hold.
-# Target: the 90 trials within 10 minutes on 2 cores.
+# Target: the 90 trials within 10 minutes on 2 cores. The figure is the sum of the
+# trials' own wall times (the physics world is set up once for all of them); chapter 7
+# runs the trials two at a time, one per core, so each takes a little longer than alone
+# and the chapter about half of that sum.
 
 # %%
-grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net)
+# Chapter 7 has just run and timed these very trials (seeds 1000-1029 per primitive) when
+# this notebook runs after it in one reproduction: their measured times are summed rather
+# than the 90 trials run a second time. Run alone, the notebook times them itself.
+previous = out / "grasp_trials.csv"
+grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net,
+                                        trials=pd.read_csv(previous) if previous.is_file() else None)
 display(grasp_bench)
 
 # %%

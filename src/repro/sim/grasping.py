@@ -494,12 +494,50 @@ TRIAL_SEED_BASE = 1000
 simulation and its settings were developed (chapter 7 says which settings)."""
 
 
+_WORKER: dict = {}
+"""State of a trial worker process: its own pybullet world, the network and the settings."""
+
+
+def _start_worker(net, cfg: TrialConfig) -> None:
+    import torch
+
+    torch.set_num_threads(1)               # one core per worker: the workers share the machine
+    _WORKER.update(world=World(cfg), net=net, cfg=cfg)
+
+
+def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
+    """One job ``(primitive, seed, keep)`` of :func:`run_experiment`; snapshots kept only
+    for a requested trial or a failure (the only ones the experiment may show)."""
+    prim, seed, keep = job
+    r = run_trial(seed, prim, net, cfg, world, frames=True)
+    if not (keep or r.failure):
+        r.frames = []
+    return r
+
+
+def _worker_trial(job):
+    return _trial_keeping_frames(job, _WORKER["net"], _WORKER["cfg"], _WORKER["world"])
+
+
+def default_workers() -> int:
+    """Trial worker processes: one per core, at most 2 (the target machine has 2 cores)."""
+    import os
+
+    return max(1, min(2, os.cpu_count() or 1))
+
+
 def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = TRIAL_SEED_BASE,
-                   progress: bool = True, keep_frames=()) -> tuple:
+                   progress: bool = True, keep_frames=(), workers: int | None = None) -> tuple:
     """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
 
     ``frames`` maps ``(primitive, seed)`` to the snapshots of the trials named in
     ``keep_frames`` and of the first trial of every failure category.
+
+    ``workers`` (default :func:`default_workers`) processes run the trials side by side,
+    each with its own pybullet world. A trial's outcome depends on its seed alone (the
+    world is reset for every trial), so the table is the same for any number of workers
+    (a test checks it; on the 90 trials of Figure 11 two workers gave the one-worker
+    table to the last digit), apart from the measured ``wall_time``.
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -508,16 +546,26 @@ def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = Trial
 
     if cfg.perception == "network" and net is None:
         net = default_model()
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in PRIMITIVES for i in range(n_per_primitive)]
+    bar = dict(total=len(jobs), desc="grasp trials", disable=not progress, mininterval=5)
+    if workers == 1 or len(jobs) < 2:
+        with World(cfg) as world:
+            results = [_trial_keeping_frames(job, net, cfg, world) for job in tqdm(jobs, **bar)]
+    else:
+        import multiprocessing as mp
+
+        # spawn, not fork: torch and pybullet in the parent are not fork-safe
+        with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start_worker, (net, cfg)) as pool:
+            results = list(tqdm(pool.imap(_worker_trial, jobs), **bar))
     rows, frames, seen_failures = [], {}, set()
-    jobs = [(p, seed0 + i) for p in PRIMITIVES for i in range(n_per_primitive)]
-    with World(cfg) as world:
-        for prim, seed in tqdm(jobs, desc="grasp trials", disable=not progress, mininterval=5):
-            keep = (prim, seed) in keep_frames
-            r = run_trial(seed, prim, net, cfg, world, frames=True)
-            if keep or (r.failure and r.failure not in seen_failures):
-                frames[(prim, seed)] = r.frames
-                seen_failures.add(r.failure)
-            rows.append(r.row())
+    for (prim, seed, keep), r in zip(jobs, results):
+        if keep or (r.failure and r.failure not in seen_failures):
+            frames[(prim, seed)] = r.frames
+            seen_failures.add(r.failure)
+        rows.append(r.row())
     return pd.DataFrame(rows), frames
 
 
