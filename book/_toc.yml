@@ -8,5 +8,6 @@ chapters:
   - file: notebooks/05_grasp_rules
   - file: notebooks/06_approximation_experiment
   - file: notebooks/07_grasping_experiment
+  - file: notebooks/08_everyday_objects
   - file: notebooks/90_performance
   - file: references

@@ -413,3 +413,62 @@ def trial_frames(frames, title: str = "", figsize_per=(3.2, 2.5)):
 def figure11(table, title="Figure 11: grasp success per object primitive"):
     """Figure 11: our grasp success (95 % Wilson intervals) beside the paper's bars."""
     return bars_vs_paper(table.rename(columns={"primitive": "method"}), title)
+
+
+def everyday_examples(scans, segs, figsize_per=(4.6, 3.4)):
+    """Everyday-object scans, one row each: rendered view, surface ground truth, segments.
+
+    Ground truth in the surface-primitive colours; object pixels without a surface
+    primitive (rounded edges, rims) grey. All three panels are cropped to the objects.
+    """
+    n = len(scans)
+    fig, axes = plt.subplots(n, 3, figsize=(3 * figsize_per[0], n * figsize_per[1]), constrained_layout=True,
+                             squeeze=False)
+    cmap = _surface_cmap()
+    for row, scan, seg in zip(axes, scans, segs):
+        obj = scan.labels["object_id"] >= 0
+        crop = _crop(obj | (seg.object_label >= 0), pad=12)
+        truth = np.where(obj, scan.labels["surface_primitive"] + 1, -1).astype(float)
+        truth[truth < 0] = np.nan
+        row[0].imshow(scan.rgb[crop])
+        row[0].set_title("rendered view (YCB meshes)")
+        row[1].imshow(np.full(truth.shape, 1.0)[crop], cmap="gray", vmin=0, vmax=1)
+        row[1].imshow(truth[crop], cmap=cmap, vmin=-0.5, vmax=4.5, interpolation="nearest")
+        row[1].set_title("surface ground truth (grey: none)")
+        row[2].imshow(label_image(seg.segment_label)[crop], interpolation="nearest")
+        row[2].set_title(f"segments ({len(np.unique(seg.segment_label[seg.segment_label >= 0]))})")
+        for a in row:
+            a.set_xticks([])
+            a.set_yticks([])
+    _legend(axes[0, 1], SURFACE_COLORS, fontsize=7, loc="upper right")
+    return fig
+
+
+def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(7, 4)):
+    """Success rates (95 % Wilson intervals) of the same methods on several test sets.
+
+    ``tables`` maps a test-set name to a table with ``method, rate, ci_low, ci_high``
+    rows; methods are matched by name and drawn in the order of the first table.
+    """
+    names = list(tables)
+    methods = list(tables[names[0]].method)
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    width = 0.8 / len(names)
+    x = np.arange(len(methods))
+    colours = ("#8c8c8c", "#c44e52", "#4c72b0", "#55a868")
+    for k, name in enumerate(names):
+        t = tables[name].set_index("method").reindex(methods)
+        r = 100 * t.rate.to_numpy()
+        err = np.clip(np.nan_to_num(np.vstack([r - 100 * t.ci_low.to_numpy(), 100 * t.ci_high.to_numpy() - r])), 0, None)
+        pos = x - 0.4 + width * (k + 0.5)
+        ax.bar(pos, r, width, yerr=err, capsize=3, color=colours[k % len(colours)], label=name)
+        for p, v, top in zip(pos, r, 100 * t.ci_high.to_numpy()):
+            if np.isfinite(v):
+                ax.text(p, (top if np.isfinite(top) else v) + 1, f"{v:.1f}", ha="center", fontsize=7)
+    ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 14) for m in methods])
+    ax.set_ylim(0, 108)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=len(names), fontsize=8, frameon=False)
+    ax.grid(alpha=0.3, axis="y")
+    return fig

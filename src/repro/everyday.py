@@ -1,0 +1,344 @@
+"""Everyday objects: desk scans of scanned YCB meshes, for testing only.
+
+The simulated scenes of :mod:`repro.scene` hold exact primitives. Real objects are not
+exact: boxes have bevelled edges, bulging faces and printed seams, cans have rims and
+lids. This module renders desk scenes of four meshes of real objects from the YCB
+object set (Calli et al. 2015; the files and their licence are in ``data/ycb/``) with
+the same camera, desk and Kinect V2 noise as the training scenes, and labels every
+pixel from the mesh triangle its ray hits. Nothing here is ever used to train or tune:
+the chapter that uses it reports how the method and its baselines do on shapes they
+have never seen.
+
+Ground truth
+------------
+Each mesh is first put in its own frame (:func:`load_mesh`): centred on its bounding
+box, turned about the vertical so that its flat faces look along the axes. A triangle
+then gets a surface primitive from its normal, within ``label_angle`` degrees:
+
+* box-like objects (cracker box, foam brick, potted-meat can): a normal along one of
+  the six axis directions marks that face, a rectangle;
+* the soup can: a normal along its axis marks the top or bottom, a disk; a normal
+  perpendicular to it marks the side, a cylindrical surface.
+
+Triangles in between (rounded edges, rims, bevels) get no surface primitive; their
+pixels still belong to the object, and a segment made mostly of them is left out of the
+surface score, as segments without ground truth are in :mod:`repro.experiment`.
+
+Rays are cast with Open3D's ``RaycastingScene`` (Embree); the desk is the exact plane,
+as in :func:`repro.scene.render_scan`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from . import paths
+from .camera import apply_kinect_noise
+from .io import Scan, open3d, quiet_c_output
+from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
+from .scene import (SURFACES_PER_OBJECT, ObjectSpec, SceneConfig, SceneError, SceneSpec, _pose, _rays,
+                    desk_plane_camera, place_objects)
+
+YCB_OBJECTS = {
+    "YcbCrackerBox": ObjectPrimitive.HEXAHEDRON,
+    "YcbFoamBrick": ObjectPrimitive.HEXAHEDRON,
+    "YcbPottedMeatCan": ObjectPrimitive.HEXAHEDRON,
+    "YcbTomatoSoupCan": ObjectPrimitive.CYLINDER,
+}
+"""The meshes in ``data/ycb/`` and the object primitive each one is scored against.
+
+(The YCB mustard bottle, a bottle that no primitive fits exactly, is not among them; the
+set has no sphere-like object either, so these scenes hold no spheres.)"""
+
+MESH_FILE = "textured_simple_reoriented.obj"
+
+
+class MeshError(ValueError):
+    """A mesh file is missing or unreadable."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EverydayConfig:
+    """How everyday-object scenes are drawn.
+
+    Attributes
+    ----------
+    n_objects : int
+        Objects per scene.
+    cylinder_share : float
+        Probability that an object is the soup can (the only cylinder); the other
+        objects are drawn evenly from the three box-like meshes, so that the two object
+        primitives come about equally often.
+    lying_share : float
+        Probability that an object rests on a side face (a box) or on its side (the
+        can) instead of standing as the mesh comes.
+    label_angle : float
+        Degrees within which a triangle normal must lie along (or, for a can's side,
+        perpendicular to) an axis to be labelled.
+    scale : float
+        Every mesh is scaled by this factor (1: the objects' real sizes; the brick and
+        the soup can are then smaller than any training object).
+    scene : SceneConfig
+        Camera, desk, noise and spacing; its size and object-count fields are unused.
+    """
+
+    n_objects: int = 10
+    cylinder_share: float = 0.5
+    lying_share: float = 0.5
+    label_angle: float = 25.0
+    scale: float = 1.0
+    scene: SceneConfig = SceneConfig()
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_objects, bool) or not isinstance(self.n_objects, (int, np.integer)) or self.n_objects < 0:
+            raise SceneError(f"n_objects must be a non-negative integer, got {self.n_objects!r}")
+        for name in ("cylinder_share", "lying_share"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise SceneError(f"{name} is a probability, got {getattr(self, name)}")
+        if not 0 < self.label_angle < 45:
+            raise SceneError(f"label_angle must lie in (0, 45) degrees, got {self.label_angle}")
+        if not 0.1 <= self.scale <= 10:
+            raise SceneError(f"scale must lie in [0.1, 10], got {self.scale}")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Mesh:
+    """A mesh in its own frame: ``vertices`` (V x 3, metres), ``triangles`` (T x 3)."""
+
+    name: str
+    primitive: ObjectPrimitive
+    vertices: np.ndarray
+    triangles: np.ndarray
+    face: np.ndarray
+    """Face index of every triangle (box: 0..5 for +x, -x, +y, -y, +z, -z; can: 0 side,
+    1 top, 2 bottom), -1 where none."""
+    surface: np.ndarray
+    """Surface primitive of every triangle, -1 where none."""
+
+    @property
+    def extents(self) -> np.ndarray:
+        """Bounding-box edges along the mesh axes (metres)."""
+        return self.vertices.max(0) - self.vertices.min(0)
+
+
+def triangle_normals(vertices: np.ndarray, triangles: np.ndarray):
+    """Unit normals and areas of the triangles."""
+    v = np.asarray(vertices, np.float64)
+    t = np.asarray(triangles)
+    n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    area = np.linalg.norm(n, axis=1)
+    return n / np.maximum(area, 1e-18)[:, None], area / 2
+
+
+def canonical_yaw(normals: np.ndarray, areas: np.ndarray, band: float = 20.0) -> float:
+    """Angle (radians) about the vertical of a box's side faces, modulo 90 degrees.
+
+    Area-weighted mean of four times the azimuth of the near-horizontal normals (so that
+    the four side directions of a box fall on one angle), divided by four.
+
+    Examples
+    --------
+    >>> a = np.radians([10, 100, 190, 280])
+    >>> n = np.c_[np.cos(a), np.sin(a), np.zeros(4)]
+    >>> round(math.degrees(canonical_yaw(n, np.ones(4))), 6)
+    10.0
+    """
+    hor = np.abs(normals[:, 2]) < math.sin(math.radians(band))
+    phi = np.arctan2(normals[hor, 1], normals[hor, 0])
+    w = areas[hor]
+    return float(math.atan2((w * np.sin(4 * phi)).sum(), (w * np.cos(4 * phi)).sum()) / 4)
+
+
+def label_triangles(normals: np.ndarray, primitive: ObjectPrimitive, angle: float = 25.0):
+    """Face index and surface primitive of every triangle from its normal (module notes)."""
+    c = math.cos(math.radians(angle))
+    n = len(normals)
+    face = np.full(n, NONE, np.int8)
+    surf = np.full(n, NONE, np.int8)
+    if primitive == ObjectPrimitive.CYLINDER:
+        z = normals[:, 2]
+        cap = np.abs(z) > c
+        side = np.abs(z) < math.sin(math.radians(angle))
+        face[side], surf[side] = 0, SurfacePrimitive.CYLINDRICAL_SURFACE
+        face[cap] = np.where(z[cap] > 0, 1, 2)
+        surf[cap] = SurfacePrimitive.DISK
+    else:
+        k = np.abs(normals).argmax(1)
+        along = np.abs(normals[np.arange(n), k]) > c
+        face[along] = 2 * k[along] + (normals[np.arange(n), k][along] < 0)
+        surf[along] = SurfacePrimitive.RECTANGLE
+    return face, surf
+
+
+@functools.lru_cache(maxsize=16)
+def load_mesh(name: str, angle: float = 25.0, scale: float = 1.0) -> Mesh:
+    """One of :data:`YCB_OBJECTS` from ``data/ycb/<name>/``, in its own frame, labelled, scaled.
+
+    Raises
+    ------
+    MeshError
+        Unknown name, missing or unreadable file.
+    """
+    if name not in YCB_OBJECTS:
+        raise MeshError(f"unknown everyday object {name!r}; known: {', '.join(YCB_OBJECTS)}")
+    f = paths.data_dir() / "ycb" / name / MESH_FILE
+    if not f.is_file():
+        raise MeshError(f"mesh file {f} is missing (data/ycb/ ships with the repository)")
+    o3d = open3d()
+    with quiet_c_output():                 # the OBJ names a material file that is not shipped
+        m = o3d.io.read_triangle_mesh(str(f))
+    v, t = np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
+    if len(v) < 4 or len(t) < 4:
+        raise MeshError(f"{f} holds no usable mesh ({len(v)} vertices, {len(t)} triangles)")
+    prim = YCB_OBJECTS[name]
+    if prim == ObjectPrimitive.HEXAHEDRON:  # turn the side faces onto the axes
+        a = -canonical_yaw(*triangle_normals(v, t))
+        R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+        v = v @ R.T
+    v = scale * (v - (v.max(0) + v.min(0)) / 2)
+    normals, _ = triangle_normals(v, t)
+    face, surf = label_triangles(normals, prim, angle)
+    return Mesh(name, prim, v, t, face, surf)
+
+
+_LIE = {  # rotations that put another axis of the mesh up
+    "x up": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    "y up": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+}
+
+
+def _rest_pose(rng: np.random.Generator, mesh: Mesh, cfg: EverydayConfig) -> np.ndarray:
+    a = rng.uniform(0, 2 * math.pi)
+    yaw = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    if rng.random() < cfg.lying_share:
+        lie = _LIE["x up"] if mesh.primitive == ObjectPrimitive.CYLINDER else _LIE[("x up", "y up")[rng.integers(2)]]
+        return yaw @ lie
+    return yaw
+
+
+def sample_everyday_scene(rng: np.random.Generator, cfg: EverydayConfig = EverydayConfig()):
+    """Camera and ``cfg.n_objects`` meshes on the desk, placed as primitives are placed.
+
+    :func:`repro.scene.place_objects` does the placing: no two footprints within
+    ``min_gap``, every object inside the image, no projected bounding boxes overlapping.
+    Returns the :class:`~repro.scene.SceneSpec` (objects as their bounding boxes, which is
+    what placement and the silhouette test need) and the mesh name of each object.
+    """
+    sc = cfg.scene
+    boxes = [n for n, p in YCB_OBJECTS.items() if p == ObjectPrimitive.HEXAHEDRON]
+    cans = [n for n, p in YCB_OBJECTS.items() if p == ObjectPrimitive.CYLINDER]
+    names: list[str] = []
+
+    def shape_of(mesh):
+        def shape(rng, xy):
+            R = _rest_pose(rng, mesh, cfg)
+            if np.any(np.abs(xy) > sc.desk_half_size - mesh.extents.max()):
+                return None
+            z = -(mesh.vertices @ R.T)[:, 2].min()      # lowest vertex on the desk
+            return ObjectSpec(mesh.primitive, mesh.extents, _pose(R, [xy[0], xy[1], z]))
+        return shape
+
+    def shapes(rng):
+        names[:] = [cans[rng.integers(len(cans))] if rng.random() < cfg.cylinder_share
+                    else boxes[rng.integers(len(boxes))] for _ in range(int(cfg.n_objects))]
+        return [shape_of(load_mesh(n, cfg.label_angle, cfg.scale)) for n in names]
+
+    spec = place_objects(rng, sc, shapes)
+    return spec, list(names)
+
+
+def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayConfig(),
+                         rng: np.random.Generator | None = None) -> Scan:
+    """Ray-cast the meshes and the desk, add Kinect V2 noise, label every pixel.
+
+    The labels have the layout of :func:`repro.scene.render_scan` (``object_id``,
+    ``surface_id``, ``surface_primitive``, ``object_primitive``), so the experiment code
+    scores these scans like the simulated ones.
+    """
+    o3d = open3d()
+    sc, intr = cfg.scene, cfg.scene.intrinsics
+    if sc.noise.enabled and rng is None:
+        raise ValueError("render_everyday_scan needs an rng when noise is enabled")
+    T_cw = np.linalg.inv(spec.T_world_camera)
+    rays, ray_norm = _rays(intr)
+    h, w = intr.height, intr.width
+    plane = desk_plane_camera(spec.T_world_camera)
+    along = rays @ plane[:3]
+    with np.errstate(divide="ignore"):
+        t_desk = -plane[3] / along
+    xy = (rays @ spec.T_world_camera[:2, :3].T) * t_desk[:, None] + spec.T_world_camera[:2, 3]
+    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= sc.desk_half_size, axis=1)
+    depth = np.where(on_desk, t_desk, np.inf)
+    cos_theta = np.where(on_desk, -along / ray_norm, 0.0)
+
+    meshes = [load_mesh(n, cfg.label_angle, cfg.scale) for n in names]
+    scene = o3d.t.geometry.RaycastingScene()
+    for o, mesh in zip(spec.objects, meshes):
+        T = T_cw @ o.T_world_object
+        v = mesh.vertices @ T[:3, :3].T + T[:3, 3]
+        scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)),
+                            o3d.core.Tensor(mesh.triangles.astype(np.uint32)))
+    unit = rays / ray_norm[:, None]
+    hit = scene.cast_rays(o3d.core.Tensor(np.c_[np.zeros_like(unit), unit].astype(np.float32)))
+    t_hit = hit["t_hit"].numpy().astype(np.float64)
+    gid = hit["geometry_ids"].numpy().astype(np.int64)
+    pid = hit["primitive_ids"].numpy().astype(np.int64)
+    nrm = hit["primitive_normals"].numpy().astype(np.float64)
+    z_hit = t_hit * unit[:, 2]
+    obj_hit = np.isfinite(t_hit) & (z_hit < depth)
+    owner = np.full(h * w, NONE, np.int32)
+    face = np.full(h * w, NONE, np.int32)
+    sprim = np.full(h * w, NONE, np.int8)
+    idx = np.flatnonzero(obj_hit)
+    owner[idx] = gid[idx]
+    depth[idx] = z_hit[idx]
+    cos_theta[idx] = np.abs(np.einsum("ij,ij->i", unit[idx], nrm[idx]))
+    for i, mesh in enumerate(meshes):
+        sel = idx[gid[idx] == i]
+        face[sel] = mesh.face[pid[sel]]
+        sprim[sel] = mesh.surface[pid[sel]]
+    depth[~np.isfinite(depth)] = np.nan
+    theta = np.arccos(np.clip(cos_theta, 0.0, 1.0)).reshape(h, w)
+    points, keep = apply_kinect_noise(depth.reshape(h, w), theta, intr, rng, sc.noise)
+    keep = keep.ravel()
+    obj = np.where(keep & (owner >= 0), owner, NONE).astype(np.int32)
+    surf = np.where((obj >= 0) & (face >= 0), SURFACES_PER_OBJECT * obj + face, NONE).astype(np.int32)
+    sprim = np.where(obj >= 0, sprim, NONE).astype(np.int8)
+    prim_of = np.array([int(o.primitive) for o in spec.objects] + [NONE], np.int8)
+    oprim = prim_of[obj]
+    shade = np.clip(cos_theta, 0, 1)
+    colour = np.where(obj[:, None] >= 0, [0.85, 0.45, 0.2], [0.72, 0.58, 0.42]) * (0.55 + 0.45 * shade)[:, None]
+    rgb = (255 * colour).astype(np.uint8).reshape(h, w, 3)
+    objects = [dict(o.to_dict(), mesh=n) for o, n in zip(spec.objects, names)]
+    meta = {"objects": objects, "desk_plane": plane.tolist(), "noise": dataclasses.asdict(sc.noise),
+            "source": "YCB meshes (data/ycb)"}
+    return Scan(points=points, intrinsics=intr, T_world_camera=spec.T_world_camera,
+                labels={"object_id": obj.reshape(h, w), "surface_id": surf.reshape(h, w),
+                        "surface_primitive": sprim.reshape(h, w), "object_primitive": oprim.reshape(h, w)},
+                rgb=rgb, meta=meta)
+
+
+EVERYDAY_SEED_BASE = 2_000_000
+"""Everyday-object scenes use seeds from here on, apart from every training and test seed."""
+
+
+def simulate_everyday(seed: int, cfg: EverydayConfig = EverydayConfig()) -> Scan:
+    """One everyday-object scan from one seed (the same seed gives the same scan).
+
+    Examples
+    --------
+    >>> scan = simulate_everyday(0, EverydayConfig(n_objects=2))
+    >>> [o["mesh"] for o in scan.meta["objects"]]
+    ['YcbCrackerBox', 'YcbTomatoSoupCan']
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise SceneError(f"seed must be a non-negative integer, got {seed!r}")
+    rng = np.random.default_rng(EVERYDAY_SEED_BASE + int(seed))
+    spec, names = sample_everyday_scene(rng, cfg)
+    scan = render_everyday_scan(spec, names, cfg, rng)
+    scan.meta["seed"] = int(seed)
+    return scan

@@ -1,0 +1,84 @@
+"""Everyday-object scenes (YCB meshes): frames, labels, rendering."""
+
+import math
+
+import numpy as np
+import pytest
+
+from repro.everyday import (YCB_OBJECTS, EverydayConfig, MeshError, canonical_yaw, label_triangles, load_mesh,
+                            simulate_everyday, triangle_normals)
+from repro.primitives import NONE, ObjectPrimitive, SurfacePrimitive
+from repro.scene import SceneError
+from repro.segmentation import segment
+
+
+def test_labels_from_normals():
+    c = math.cos(math.radians(30))
+    n = np.array([[1, 0, 0], [0, 0, -1], [c, 0.5, 0], [0.0, 0.6, 0.8]])
+    face, surf = label_triangles(n, ObjectPrimitive.HEXAHEDRON, 25.0)
+    assert face.tolist() == [0, 5, NONE, NONE]
+    assert surf.tolist() == [SurfacePrimitive.RECTANGLE] * 2 + [NONE] * 2
+    face, surf = label_triangles(n, ObjectPrimitive.CYLINDER, 25.0)
+    assert face.tolist() == [0, 2, 0, NONE]
+    assert surf.tolist() == [SurfacePrimitive.CYLINDRICAL_SURFACE, SurfacePrimitive.DISK,
+                             SurfacePrimitive.CYLINDRICAL_SURFACE, NONE]
+
+
+def test_canonical_yaw_turns_a_box_onto_the_axes():
+    a = math.radians(27.0)
+    R = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    s = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * [0.1, 0.05, 0.02]
+    tri = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                    [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    n, area = triangle_normals(s @ R.T, tri)
+    assert math.degrees(canonical_yaw(n, area)) == pytest.approx(27.0, abs=1e-6)
+
+
+def test_meshes_load_in_their_own_frame():
+    with pytest.raises(MeshError, match="unknown everyday object"):
+        load_mesh("YcbBanana")
+    box = load_mesh("YcbCrackerBox")
+    assert np.allclose(np.sort(box.extents), [0.072, 0.164, 0.213], atol=0.003)
+    assert np.allclose(box.vertices.max(0) + box.vertices.min(0), 0, atol=1e-9)
+    for name, prim in YCB_OBJECTS.items():
+        m = load_mesh(name)
+        n, area = triangle_normals(m.vertices, m.triangles)
+        labelled = area[m.surface >= 0].sum() / area.sum()
+        assert labelled > 0.75, name               # most of every mesh is a labelled face
+        allowed = {SurfacePrimitive.RECTANGLE} if prim == ObjectPrimitive.HEXAHEDRON else \
+            {SurfacePrimitive.DISK, SurfacePrimitive.CYLINDRICAL_SURFACE}
+        assert set(np.unique(m.surface[m.surface >= 0]).tolist()) == allowed
+
+
+def test_everyday_scan_is_reproducible_and_labelled_like_simulated_scans():
+    cfg = EverydayConfig(n_objects=4)
+    a, b = simulate_everyday(3, cfg), simulate_everyday(3, cfg)
+    assert np.array_equal(a.points, b.points, equal_nan=True)
+    lab = a.labels
+    assert set(lab) >= {"object_id", "surface_id", "surface_primitive", "object_primitive"}
+    assert sorted(np.unique(lab["object_id"][lab["object_id"] >= 0]).tolist()) == [0, 1, 2, 3]
+    for i, d in enumerate(a.meta["objects"]):
+        m = lab["object_id"] == i
+        assert np.all(lab["object_primitive"][m] == int(YCB_OBJECTS[d["mesh"]]))
+        assert d["primitive"] == YCB_OBJECTS[d["mesh"]].label
+        sp = lab["surface_primitive"][m]
+        assert (sp >= 0).mean() > 0.5
+    off = lab["object_id"] < 0
+    assert np.all(lab["surface_primitive"][off] == NONE) and np.all(lab["surface_id"][off] == NONE)
+    seg = segment(a)
+    assert seg.n_objects == 4
+    assert np.isfinite(a.points).all(axis=-1).mean() > 0.5
+
+
+def test_everyday_config_rejects_impossible_values():
+    for kw in ({"n_objects": -1}, {"cylinder_share": 1.5}, {"label_angle": 60}, {"scale": 0}):
+        with pytest.raises(SceneError):
+            EverydayConfig(**kw)
+    with pytest.raises(SceneError, match="seed"):
+        simulate_everyday(-1)
+
+
+def test_scale_scales_the_mesh():
+    a, b = load_mesh("YcbFoamBrick"), load_mesh("YcbFoamBrick", 25.0, 1.5)
+    assert np.allclose(b.extents, 1.5 * a.extents)
+    assert np.array_equal(a.surface, b.surface)

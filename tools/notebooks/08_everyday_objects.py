@@ -1,0 +1,187 @@
+# %%
+# Parameters (full profile; papermill overrides them for the smoke profile).
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+n_scenes = 15            # everyday-object scenes per size (10 objects each)
+scales = [1.0, 1.5]      # mesh sizes: real, and scaled up into the paper's size range
+n_train_scenes = 300     # the networks of chapters 3 and 6 (loaded from the cache)
+n_val_scenes = 60
+epochs = 10
+n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
+
+# %% [markdown]
+# # 8. Beyond the paper: everyday objects
+#
+# Every scene so far held exact primitives: flat boxes, perfect cylinders and spheres.
+# The paper's test objects were real ones, recorded with a Kinect V2 (Sec. 4.1), and the
+# objects people will point this method at are real too: boxes with bevelled edges and
+# bulging faces, cans with rims and lids. This chapter asks how the method and its
+# baselines cope with such shapes **without retraining anything**.
+#
+# **Data.** Four meshes of scanned real objects from the YCB object set (Calli et al.
+# 2015, CC BY 4.0; files and attribution in `data/ycb/`): the cracker box, the foam
+# brick and the potted-meat can, scored as hexahedra, and the tomato-soup can, scored
+# as a cylinder. (The set's mustard bottle is left out: no primitive fits a bottle, so
+# there is no right answer to score. The set has no ball, so there are no spheres here.)
+# `repro.everyday` places ten of them on the desk as the simulated scenes place
+# primitives (no contact, no occlusion, all in view; half of them lying on a side), with
+# the same camera, desk and Kinect V2 noise model, and casts the rays with Open3D's
+# `RaycastingScene`. At their real sizes the brick (5 × 7.5 × 5 cm) and the soup can
+# (6.8 cm across) are **smaller than anything in training** (the paper's 10 × 5 × 10 to
+# 25 × 17 × 31 cm), so every scene set is drawn twice: with the real sizes and with every
+# mesh scaled by 1.5, which puts all four near or inside the paper's range (the cracker
+# box then slightly above it). Real shapes at real sizes, and real shapes at the sizes
+# the network was trained on, tell the two effects apart.
+#
+# **Ground truth.** Each mesh is turned into its own frame (centred, its side faces
+# along the axes); a triangle whose normal lies within 25° of an axis direction is a face
+# of the box (a rectangle), or for the can the top or bottom (a disk) or the side (a
+# cylindrical surface, normal within 25° of perpendicular to the axis). The triangles in
+# between (rounded edges, rims) get no surface primitive: a segment made mostly of them
+# is not scored, as segments without ground truth are not scored in chapter 6.
+#
+# **Methods and scoring** are those of chapter 6, unchanged: the chapter-3 network,
+# our RANSAC and CGAL's Efficient RANSAC on every segment; the proposed fusion, the
+# curvature method, end-to-end 3D ShapeNets and CGAL on every object. These scenes were
+# used for nothing else: not for training, not for choosing a threshold.
+
+# %%
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from IPython.display import display
+from tqdm.auto import tqdm
+
+from repro import network, paths, plots
+from repro.baselines import curvature, end_to_end
+from repro.dataset import train_seeds
+from repro.everyday import YCB_OBJECTS, EverydayConfig, simulate_everyday
+from repro.experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
+                              success_table, surface_predictions)
+from repro.segmentation import segment
+from repro.training import DataConfig, train_or_load
+
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
+net, _, _ = train_or_load(data, network.TrainConfig(epochs=epochs))
+e2e, _, _ = end_to_end.train_or_load(data, network.TrainConfig(epochs=epochs))
+curv = curvature.fit(*curvature.training_features_cached(train_seeds(n_curvature_scenes)))
+sets = {}
+for scale in scales:
+    cfg = EverydayConfig(scale=scale)
+    sets[scale] = [simulate_everyday(s, cfg) for s in tqdm(range(n_scenes), desc=f"everyday scenes x{scale}",
+                                                         mininterval=5.0)]
+display(pd.DataFrame({f"x{x}": pd.Series([o["mesh"] for s in scans for o in s.meta["objects"]]).value_counts()
+                      for x, scans in sets.items()}).rename_axis("objects"))
+
+# %% [markdown]
+# The first scene of each size (the placement draws differ, so they are not the same
+# scene): the rendered view, the ground-truth surfaces (grey: object pixels without a
+# surface primitive, the rounded edges and rims) and the segmentation.
+
+# %%
+examples = [sets[x][0] for x in scales]
+fig = plots.everyday_examples(examples, [segment(s) for s in examples])
+fig.savefig(out / "everyday_examples.png", dpi=110)
+
+# %% [markdown]
+# ## Surfaces and objects
+#
+# The tables of Figures 7 and 8, on the segments and objects of the everyday scenes, at
+# each size; then the object rates per mesh.
+
+# %%
+methods = ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"]
+surf_rows, obj_rows, mesh_rows, paired = [], [], [], []
+for scale, scans in sets.items():
+    pred = surface_predictions(scans, net, progress=False)
+    t = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], {}).drop(columns="paper_rate")
+    surf_rows.append(t.assign(scale=scale))
+    paired += [dict(paired_comparison(pred, "proposed", m), scale=scale) for m in ("RANSAC", CGAL_METHOD)]
+    objects = object_predictions(scans, net, e2e, curv, progress=False)
+    t = object_success_table(objects, methods, {}).drop(columns="paper_rate")
+    obj_rows.append(t.assign(scale=scale))
+    objects["mesh"] = [o["mesh"] for s in scans for o in s.meta["objects"]]
+    mesh_rows += [{"scale": scale, "mesh": m, "primitive": YCB_OBJECTS[m].label, "n": len(g),
+                   **{f"{k} rate": float((g[k] == g.truth).mean()) for k in methods}}
+                  for m, g in objects.groupby("mesh")]
+first = ["scale", "method", "n", "successes", "rate", "ci_low", "ci_high"]
+surf = pd.concat(surf_rows, ignore_index=True)
+surf = surf[first + [c for c in surf.columns if c not in first]]
+objs = pd.concat(obj_rows, ignore_index=True)
+objs = objs[first + [c for c in objs.columns if c not in first]].dropna(axis=1, how="all")
+by_mesh = pd.DataFrame(mesh_rows)
+# Saved like fig7.csv / fig8.csv: the overall rates (per-class rates are shown above, not
+# saved). CGAL's per-mesh rates are left out of the saved table: its generator is seeded
+# from the clock, and on 20-30 objects a mesh they move by 10 points between runs.
+surf[first].to_csv(out / "everyday_surfaces.csv", index=False)
+objs[first].to_csv(out / "everyday_objects.csv", index=False)
+by_mesh.drop(columns=f"{CGAL_METHOD} rate").to_csv(out / "everyday_by_object.csv", index=False)
+display(surf.round(4))
+display(pd.DataFrame(paired).round(4))
+display(objs.round(4))
+display(by_mesh.round(3))
+
+# %% [markdown]
+# Beside the primitive test scenes of chapter 6 (the tables that chapter wrote in this
+# run, or the committed ones when this notebook runs alone):
+
+# %%
+fig7, fig8 = (pd.read_csv(out / f if (out / f).is_file() else paths.results_dir() / f) for f in ("fig7.csv", "fig8.csv"))
+for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
+    tables = {"primitive test scenes (chapter 6)": ref}
+    tables.update({f"everyday objects, size x{x}": ours[ours.scale == x] for x in scales})
+    fig = plots.rates_side_by_side(tables, f"{name.capitalize()}: exact primitives against everyday objects")
+    fig.savefig(out / f"everyday_{name}.png", dpi=120)
+
+# %% [markdown]
+# ## What this shows
+#
+# Numbers of the recorded run (`results/everyday_*.csv`; 15 scenes per size, 150 objects
+# and about 300 scored segments each, so a rate's 95 % interval is about ±3–4 points; an
+# earlier draw of 15 scenes during development gave rates within about 3 points of these).
+#
+# * **Surfaces: real shapes cost every method, and the network least.** On exact
+#   primitives (chapter 6) the network names 99.6 % of the segments right and our RANSAC
+#   97.8 %; on the everyday meshes **89.6 % against 83.7 %** at the real sizes and
+#   **90.2 % against 80.7 %** at 1.5 times them. The paired counts (the second table:
+#   where one method is right and the other wrong) are 32 to 14 (exact McNemar
+#   p = 0.01) and 43 to 11 (p < 0.001) in the network's favour. RANSAC loses most on the
+#   cans' tops and bottoms (disk rate 61 % and 47 %): a real lid has a rim and a raised
+#   edge, and RANSAC then explains it better by a sphere or a cylinder, or its outline test
+#   misreads the rim. CGAL's Efficient RANSAC drops further (72.0 % / 80.1 %; its rows move
+#   by a few points between runs, as in chapter 6).
+# * **The gap to RANSAC grows, but not to the paper's.** 5.9 and 9.5 points here,
+#   against 1.8 on the exact primitives and 27.9 in the paper. Real shapes, like the
+#   doubled noise of chapter 6, move the comparison in the paper's direction; neither
+#   comes close to its size. The paper's real recordings differ from these scenes in
+#   more than shape (sensor artefacts, materials, clutter on a real desk), and we have no
+#   labelled recordings to tell which of them matters.
+# * **Objects: here the end-to-end network is ahead of the proposed method.** End-to-end
+#   3D ShapeNets names 98.7 % / 99.3 % of the objects right, the proposed fusion
+#   86.7 % / 91.3 %. Most of the proposed method's misses are the potted-meat can (55 % /
+#   39 % right, the per-mesh table): its short sides are strongly rounded, the network
+#   calls those patches cylindrical surfaces, and the fusion sums them into a cylinder.
+#   At the real size the small foam brick is the other one (76 %; 100 % at 1.5 times). The
+#   end-to-end network sees the whole object, whose outline stays box-like. For these
+#   objects this is the opposite of the paper's finding that surfaces generalise better
+#   than whole objects; the set is small (four meshes, one of them rounded), so we read it
+#   as a warning about rounded boxes and small objects rather than a verdict.
+# * **The curvature method collapses** (12.7 % / 40.7 %): its class centres were learnt
+#   on the exact primitives of the training scenes, 10 to 31 cm across, and the small
+#   everyday objects, with their creases and bevels, are more curved than any training
+#   box or cylinder, so it names most of them spheres (it has no notion of size apart
+#   from curvature). Scaling the meshes up helps it most.
+# * **Size matters as well as shape.** Scaling the meshes up into the trained size range
+#   helps the object-level methods (proposed 86.7 → 91.3 %, curvature 12.7 → 40.7 %);
+#   the network's surface rate barely moves (89.6 → 90.2 %) while RANSAC's falls
+#   (83.7 → 80.7 %), mostly on the can lids (disks 61 → 47 %; we have not traced why the
+#   larger lids are harder for it).
+#
+# Left for later: grasping these meshes with the JACO2 of chapter 7 (their convex
+# decompositions for physics ship with the YCB files, not yet with this project), and
+# a mustard bottle, which no primitive fits, as a test of what the method answers when
+# there is no right primitive.
