@@ -121,3 +121,24 @@ def test_cgal_rows_of_small_samples_allow_their_sampling_scatter():
     assert len(regress.compare_tables(far, ref)) == 2                        # 17 points: drift
     moved = ref.assign(successes=[126, 118], rate=[0.84, 118 / 150])
     assert len(regress.compare_tables(moved, ref)) == 2                      # the seeded method may not
+
+
+def test_everyday_tables_allow_a_cpu_change_and_still_catch_drift(tmp_path):
+    # chapter 8's per-mesh rows: 2 of 72 soup cans moved between two machines (2.8 points)
+    ref = pd.DataFrame({"scale": [1.5, 1.0], "mesh": ["YcbTomatoSoupCan", "YcbPottedMeatCan"], "n": [72, 20],
+                        "proposed rate": [1.0, 0.55]})
+    cpu = ref.assign(**{"proposed rate": [70 / 72, 0.55]})
+    assert regress.compare_tables(cpu, ref, varying=True) == []
+    assert len(regress.compare_tables(cpu, ref)) == 1                    # the normal tolerance would flag it
+    drift = ref.assign(**{"proposed rate": [0.93, 0.40]})               # 5 of 72 and 3 of 20: real drift
+    assert len(regress.compare_tables(drift, ref, varying=True)) == 2
+    for d in ("ref", "new"):
+        _write(tmp_path / d, "everyday_by_object.csv", ref if d == "ref" else cpu)
+        _write(tmp_path / d, "fig7.csv", fig())
+    assert regress.compare_dirs(tmp_path / "new", tmp_path / "ref") == []
+    _write(tmp_path / "new", "fig7.csv", fig(rate=0.95 - 2.8 / 100))    # fig7 keeps the 2-point tolerance
+    assert any(p.startswith("fig7.csv: row 0, 'rate'") for p in regress.compare_dirs(tmp_path / "new", tmp_path / "ref"))
+
+
+def test_per_trial_listings_are_not_compared():
+    assert {"grasp_trials.csv", "everyday_grasp_trials.csv"} <= regress.SKIP_FILES

@@ -19,15 +19,18 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   from the clock, and two full runs gave 480 and 491 of 522 segments (and 126 and 118 of
   150 everyday objects); 5 points (counts 5 %) for the
   out-of-distribution ablation rows (:data:`VARYING_ROWS`), which amplify any change
-  of the trained network.
+  of the trained network;
+* chapter 8's scoring tables (:data:`VARYING_FILES`: networks on shapes never trained
+  on) within 5 points or two items of the row's sample, whichever is more.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
 CGAL's unseedable generator (training uses fixed seeds and thread counts; the support
 plane comes from a seeded RANSAC of our own, so Open3D's threaded RANSAC no longer leaks
 its run-to-run last digits into the training data), so counts agree exactly or to within
 one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
-different network; that moves a rate by a point at most in our runs, so 2 points flags
-real drift without flagging a CPU change. Timing tables are not compared
+different network; that moved the in-distribution rates by about a point at most in our
+runs (1.1 points: the 60-scene N = 30 network), so 2 points flags real drift without
+flagging a CPU change. Timing tables are not compared
 (:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor per-trial listings whose aggregates are.
 """
 
@@ -42,8 +45,8 @@ import pandas as pd
 
 from . import paths
 
-SKIP_FILES = {"benchmarks.csv", "grasp_trials.csv"}
-"""Timings (machine-dependent) and the per-trial listing (its aggregates are compared)."""
+SKIP_FILES = {"benchmarks.csv", "grasp_trials.csv", "everyday_grasp_trials.csv"}
+"""Timings (machine-dependent) and the per-trial listings (their aggregates are compared)."""
 SKIP_COLUMNS = {"wall_time"}
 UNIT_FLOORS = (("_deg", 0.5), ("_m", 0.001), ("(cm)", 0.1), ("pixels", 2.0))
 """Smallest difference that counts for a measurement, by the unit its column name ends in
@@ -65,6 +68,16 @@ network, and these rows would show it most: compared within 5 points (counts 5 %
 CGAL's rows. (The end-to-end and small-protocol networks were on this list too while
 the plane moved; they reproduce exactly now and keep the normal tolerance.)"""
 
+
+VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv")
+"""Chapter 8's scoring tables: the networks meet shapes they were never trained on, and
+these tables move most when a CPU with other vector units trains slightly different
+networks. Measured: the same code run on two machines (this session's has AVX-512 bf16
+and AMX, the one that made the earlier results/ another kind) trained networks whose
+validation accuracy differed by 0.1 point; chapter 8's rates then differed by up to
+1.6 points on 307 segments, 1.3 points on 150 objects and 2.8 points (2 of 72 soup cans)
+per mesh, while every other table stayed within the normal tolerance. Compared within
+5 points or two items of the row's sample, whichever is more (counts within 5 %)."""
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
 """Column names with these words hold shares in [0, 1], compared within 2 points."""
@@ -148,8 +161,17 @@ def _unseeded_tolerance(ref: pd.DataFrame, i: int, size: float, cell) -> dict:
     return {"rate_tol": tol, "count_share": share}
 
 
-def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list[str]:
-    """Differences out of tolerance between two tables (empty list: they agree)."""
+def _varying_tolerance(size: float) -> dict:
+    """Tolerance of a cell of a :data:`VARYING_FILES` table: 5 points or two items of the
+    row's sample (``size``, 0 when unknown), whichever is more; counts within 5 %."""
+    return {"rate_tol": max(0.05, 2.0 / size + 1e-9) if size else 0.05, "count_share": 0.05}
+
+
+def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "", varying: bool = False) -> list[str]:
+    """Differences out of tolerance between two tables (empty list: they agree).
+
+    ``varying``: the table is one of :data:`VARYING_FILES` (wider tolerance, see there).
+    """
     problems = []
     if list(new.columns) != list(ref.columns):
         return [f"{name}: columns differ: {list(new.columns)} vs reference {list(ref.columns)}"]
@@ -167,9 +189,14 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "") -> list
         kind = column_kind(col, ref[col])
         floor = next((f for suffix, f in UNIT_FLOORS if str(col).endswith(suffix) or suffix in str(col)), 1e-3)
         for i, (a, b) in enumerate(zip(new[col], ref[col])):
-            loose = _unseeded_tolerance(ref, i, sizes[i], b) if unseeded[i] or unseeded_col else {}
-            if kind == "rate" and sizes[i] and not (unseeded[i] or unseeded_col):
+            if unseeded[i] or unseeded_col:
+                loose = _unseeded_tolerance(ref, i, sizes[i], b)
+            elif varying:
+                loose = _varying_tolerance(sizes[i])
+            elif kind == "rate" and sizes[i]:
                 loose = {"rate_tol": max(0.02, 1.0 / sizes[i] + 1e-9)}     # one item of a small sample
+            else:
+                loose = {}
             if not close(a, b, "auto" if kind == "text" else kind, floor, **loose):
                 problems.append(f"{name}: row {i}, {col!r}: {a!r} vs reference {b!r}")
     return problems
@@ -199,7 +226,7 @@ def compare_dirs(new_dir, ref_dir=None) -> list[str]:
         if not g.is_file():
             problems.append(f"{f.name}: not regenerated (missing in {new_dir})")
             continue
-        problems += compare_tables(pd.read_csv(g), pd.read_csv(f), f.name)
+        problems += compare_tables(pd.read_csv(g), pd.read_csv(f), f.name, varying=f.name in VARYING_FILES)
     return problems
 
 
