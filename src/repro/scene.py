@@ -487,6 +487,34 @@ _SURFACE_LUT[ObjectPrimitive.CYLINDER, 1:3] = SurfacePrimitive.DISK
 _SURFACE_LUT[ObjectPrimitive.SPHERE, 0] = SurfacePrimitive.SPHERICAL_CAP
 
 
+def desk_depth(T_world_camera: np.ndarray, intr: Intrinsics, desk_half_size: float):
+    """The exact desk z-buffer every renderer starts from, pixel by pixel (flattened).
+
+    Returns
+    -------
+    rays, ray_norm : numpy.ndarray
+        Pixel rays (z = 1) and their lengths (:func:`_rays`).
+    plane : numpy.ndarray
+        The desk plane in the camera frame (:func:`desk_plane_camera`).
+    depth : numpy.ndarray
+        Depth of the desk plane where the ray meets the desk square of half side
+        ``desk_half_size`` in front of the camera, inf elsewhere.
+    cos_theta : numpy.ndarray
+        Cosine of the incidence angle on the desk (0 off the desk).
+    on_desk : numpy.ndarray
+        Which rays meet the desk.
+    """
+    rays, ray_norm = _rays(intr)
+    plane = desk_plane_camera(T_world_camera)
+    along = rays @ plane[:3]
+    with np.errstate(divide="ignore"):
+        t_desk = -plane[3] / along
+    xy = (rays @ T_world_camera[:2, :3].T) * t_desk[:, None] + T_world_camera[:2, 3]
+    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= desk_half_size, axis=1)
+    return (rays, ray_norm, plane, np.where(on_desk, t_desk, np.inf), np.where(on_desk, -along / ray_norm, 0.0),
+            on_desk)
+
+
 @functools.lru_cache(maxsize=4)
 def _rays(intr: Intrinsics):
     rays = pixel_rays(intr).reshape(-1, 3)
@@ -535,17 +563,9 @@ def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.rando
         if own:
             renderer.close()
     T_cw = np.linalg.inv(spec.T_world_camera)
-    rays, ray_norm = _rays(intr)
     h, w = seg.shape
     # Exact z-buffer: the desk plane everywhere, then each object inside its projected box.
-    plane = desk_plane_camera(spec.T_world_camera)
-    along = rays @ plane[:3]
-    with np.errstate(divide="ignore"):
-        t_desk = -plane[3] / along
-    xy = (rays @ spec.T_world_camera[:2, :3].T) * t_desk[:, None] + spec.T_world_camera[:2, 3]
-    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= cfg.desk_half_size, axis=1)
-    depth = np.where(on_desk, t_desk, np.inf)
-    cos_theta = np.where(on_desk, -along / ray_norm, 0.0)
+    rays, ray_norm, plane, depth, cos_theta, on_desk = desk_depth(spec.T_world_camera, intr, cfg.desk_half_size)
     face = np.full(h * w, -1, np.int32)
     owner = np.full(h * w, -1, np.int32)
     for i, o in enumerate(spec.objects):
