@@ -82,3 +82,18 @@ def test_scale_scales_the_mesh():
     a, b = load_mesh("YcbFoamBrick"), load_mesh("YcbFoamBrick", 25.0, 1.5)
     assert np.allclose(b.extents, 1.5 * a.extents)
     assert np.array_equal(a.surface, b.surface)
+
+
+def test_mustard_bottle_is_loaded_unlabelled_and_file_frames_map_onto_the_mesh():
+    from repro.everyday import GRASP_OBJECTS, MESH_FILE, mesh_file
+    from repro.io import open3d, quiet_c_output
+
+    bottle = load_mesh("YcbMustardBottle")
+    assert bottle.primitive is None and GRASP_OBJECTS["YcbMustardBottle"] is None
+    assert (bottle.surface == -1).all() and (bottle.face == -1).all()
+    for name, scale in (("YcbPottedMeatCan", 1.0), ("YcbTomatoSoupCan", 1.5), ("YcbMustardBottle", 1.0)):
+        m = load_mesh(name, scale=scale)
+        with quiet_c_output():
+            v = np.asarray(open3d().io.read_triangle_mesh(str(mesh_file(name, MESH_FILE))).vertices)
+        assert np.allclose(m.scale * v @ m.file_rotation.T + m.file_offset, m.vertices, atol=1e-9)
+        assert np.allclose((m.vertices.max(0) + m.vertices.min(0)) / 2, 0, atol=1e-12)

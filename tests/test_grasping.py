@@ -175,3 +175,81 @@ def test_trials_in_two_worker_processes_give_the_one_worker_table():
     assert set(f1) == set(f2) and ("sphere", 7) in f2 and len(f2[("sphere", 7)]) > 0
     with pytest.raises(ValueError, match="workers"):
         G.run_experiment(1, cfg=cfg, workers=0)
+
+
+@pytest.mark.parametrize("name", ["YcbCrackerBox", "YcbTomatoSoupCan", "YcbMustardBottle"])
+def test_mesh_collision_shape_sits_where_the_visual_mesh_is(world, name):
+    from repro.everyday import load_mesh, resting_spec
+    from repro.io import open3d
+
+    mesh = load_mesh(name)
+    lie = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    c, s = np.cos(0.7), np.sin(0.7)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ lie
+    spec = resting_spec(mesh, R, (0.02, -0.01))
+    body = world.place(spec, mesh)
+    v = mesh.vertices @ R.T + spec.T_world_object[:3, 3]
+    # vertical rays over the object's footprint: the top of the convex decomposition
+    # (pybullet) against the top of the visual mesh (Open3D); a wrong file frame would
+    # put them centimetres apart
+    lo, hi = v.min(0)[:2], v.max(0)[:2]
+    xy = np.stack(np.meshgrid(*(np.linspace(a + 0.15 * (b - a), b - 0.15 * (b - a), 9) for a, b in zip(lo, hi))),
+                  -1).reshape(-1, 2)
+    top = np.c_[xy, np.full(len(xy), 0.5)]
+    bullet = world.client.rayTestBatch(top.tolist(), np.c_[xy, np.full(len(xy), -0.1)].tolist())
+    o3d = open3d()
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(mesh.triangles.astype(np.uint32)))
+    rays = np.c_[top, np.tile([0.0, 0.0, -1.0], (len(xy), 1))].astype(np.float32)
+    t_vis = scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
+    hit_vis, hit_bullet = np.isfinite(t_vis), np.array([h[0] == body for h in bullet])
+    assert (hit_vis & hit_bullet).sum() >= 0.4 * len(xy) and (hit_vis != hit_bullet).mean() <= 0.1
+    dz = np.abs((0.5 - t_vis) - np.array([h[3][2] for h in bullet]))[hit_vis & hit_bullet]
+    assert np.median(dz) < 0.005 and np.percentile(dz, 90) < 0.015
+
+
+def test_mesh_trial_is_reproducible_and_never_wrong_for_the_bottle():
+    import torch
+
+    from repro.network import ShapeNets3D
+
+    torch.manual_seed(0)
+    net = ShapeNets3D().eval()                                 # untrained: any answer, but always the same
+    with G.World(G.TrialConfig()) as w:
+        a = G.run_mesh_trial(2000, "YcbMustardBottle", net, world=w).row()
+    b = G.run_mesh_trial(2000, "YcbMustardBottle", net).row()   # a fresh world
+    assert list(a)[:3] == ["mesh", "seed", "primitive"] and a["mesh"] == "YcbMustardBottle"
+    assert a["primitive"] == "any" and a["failure"] != "wrong primitive"
+    for k in ("success", "failure", "predicted", "extents", "surface"):
+        assert a[k] == b[k]
+    assert a["width"] == pytest.approx(b["width"], nan_ok=True)              # NaN when nothing was planned
+    assert a["lifted"] == pytest.approx(b["lifted"], abs=1e-6)
+
+
+def test_mesh_trials_refuse_true_shape_perception_and_unknown_meshes():
+    from repro.everyday import MeshError
+
+    with pytest.raises(ValueError, match="perception='network'"):
+        G.run_mesh_trial(0, "YcbCrackerBox", cfg=G.TrialConfig(perception="ground_truth"))
+    with pytest.raises(MeshError, match="unknown everyday object"):
+        G.run_mesh_trial(0, "YcbBanana")
+
+
+def test_mesh_grasp_table_counts_per_mesh_with_the_primitive_reference():
+    import pandas as pd
+
+    trials = pd.DataFrame({"mesh": ["YcbA", "YcbA", "YcbB", "YcbB", "YcbB"],
+                           "primitive": ["cylinder", "cylinder", "any", "any", "any"],
+                           "success": [True, False, True, True, False],
+                           "failure": ["", "slip during the lift", "", "", "no object found"],
+                           "predicted": ["cylinder", "hexahedron", "hexahedron", "sphere", ""]})
+    ref = G.fig11_table(pd.DataFrame({"primitive": ["cylinder", "cylinder", "cylinder", "cylinder"],
+                                      "success": [True, True, True, False]}))
+    t = G.mesh_grasp_table(trials, reference=ref)
+    assert t["mesh"].tolist() == ["YcbA", "YcbB"] and t.trials.tolist() == [2, 3]
+    assert t.successes.tolist() == [1, 2] and t.rate.tolist() == [0.5, 2 / 3]
+    assert t.predicted_hexahedron.tolist() == [1, 1] and t.predicted_nothing.tolist() == [0, 1]
+    assert t.primitive_rate[0] == 0.75 and np.isnan(t.primitive_rate[1])
+    f = G.failure_table(trials, by="mesh")
+    assert list(f.columns) == ["YcbA", "YcbB"]
+    assert f.loc["slip during the lift", "YcbA"] == 1 and f.loc["no object found", "YcbB"] == 1

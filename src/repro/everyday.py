@@ -26,6 +26,13 @@ surface score, as segments without ground truth are in :mod:`repro.experiment`.
 
 Rays are cast with Open3D's ``RaycastingScene`` (Embree); the desk is the exact plane,
 as in :func:`repro.scene.render_scan`.
+
+Grasping
+--------
+:func:`repro.sim.grasping.run_mesh_trial` puts one mesh (:data:`GRASP_OBJECTS`, the
+mustard bottle among them) on chapter 7's desk: pybullet collides its convex
+decomposition (``collision_vhacd.obj``, placed with :attr:`Mesh.file_rotation` and
+:attr:`Mesh.file_offset`), and the scan is cast against the visual mesh.
 """
 
 from __future__ import annotations
@@ -40,8 +47,8 @@ from . import paths
 from .camera import apply_kinect_noise
 from .io import Scan, open3d, quiet_c_output
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
-from .scene import (SURFACES_PER_OBJECT, ObjectSpec, SceneConfig, SceneError, SceneSpec, _pose, _rays,
-                    desk_plane_camera, place_objects)
+from .scene import (SURFACES_PER_OBJECT, ObjectSpec, SceneConfig, SceneError, SceneSpec, _pose, desk_depth,
+                    place_objects)
 
 YCB_OBJECTS = {
     "YcbCrackerBox": ObjectPrimitive.HEXAHEDRON,
@@ -49,12 +56,19 @@ YCB_OBJECTS = {
     "YcbPottedMeatCan": ObjectPrimitive.HEXAHEDRON,
     "YcbTomatoSoupCan": ObjectPrimitive.CYLINDER,
 }
-"""The meshes in ``data/ycb/`` and the object primitive each one is scored against.
+"""The meshes the scenes are drawn from and the object primitive each one is scored against.
 
 (The YCB mustard bottle, a bottle that no primitive fits exactly, is not among them; the
 set has no sphere-like object either, so these scenes hold no spheres.)"""
 
+GRASP_OBJECTS = {**YCB_OBJECTS, "YcbMustardBottle": None}
+"""Every mesh in ``data/ycb/``: the scored ones and the mustard bottle (no primitive is
+right for it, None), all of which chapter 8 also grasps in pybullet."""
+
 MESH_FILE = "textured_simple_reoriented.obj"
+COLLISION_FILE = "collision_vhacd.obj"
+"""Per object: the visual mesh (rays are cast against it) and its convex decomposition
+(V-HACD, in the same file frame: pybullet's collision shape)."""
 
 
 class MeshError(ValueError):
@@ -110,7 +124,8 @@ class Mesh:
     """A mesh in its own frame: ``vertices`` (V x 3, metres), ``triangles`` (T x 3)."""
 
     name: str
-    primitive: ObjectPrimitive
+    primitive: ObjectPrimitive | None
+    """The primitive the object is scored against; None for the mustard bottle."""
     vertices: np.ndarray
     triangles: np.ndarray
     face: np.ndarray
@@ -118,6 +133,11 @@ class Mesh:
     1 top, 2 bottom), -1 where none."""
     surface: np.ndarray
     """Surface primitive of every triangle, -1 where none."""
+    scale: float = 1.0
+    file_rotation: np.ndarray = dataclasses.field(default_factory=lambda: np.eye(3))
+    file_offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    """The files' vertices ``v`` are ``scale * file_rotation @ v + file_offset`` here (the
+    collision mesh, not loaded here, is placed with the same transform)."""
 
     @property
     def extents(self) -> np.ndarray:
@@ -176,33 +196,51 @@ def label_triangles(normals: np.ndarray, primitive: ObjectPrimitive, angle: floa
 
 @functools.lru_cache(maxsize=16)
 def load_mesh(name: str, angle: float = 25.0, scale: float = 1.0) -> Mesh:
-    """One of :data:`YCB_OBJECTS` from ``data/ycb/<name>/``, in its own frame, labelled, scaled.
+    """One of :data:`GRASP_OBJECTS` from ``data/ycb/<name>/``, in its own frame, labelled, scaled.
+
+    The mustard bottle is turned like a box but left unlabelled (no surface primitive).
 
     Raises
     ------
     MeshError
         Unknown name, missing or unreadable file.
     """
-    if name not in YCB_OBJECTS:
-        raise MeshError(f"unknown everyday object {name!r}; known: {', '.join(YCB_OBJECTS)}")
-    f = paths.data_dir() / "ycb" / name / MESH_FILE
-    if not f.is_file():
-        raise MeshError(f"mesh file {f} is missing (data/ycb/ ships with the repository)")
+    f = mesh_file(name)
     o3d = open3d()
     with quiet_c_output():                 # the OBJ names a material file that is not shipped
         m = o3d.io.read_triangle_mesh(str(f))
     v, t = np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
     if len(v) < 4 or len(t) < 4:
         raise MeshError(f"{f} holds no usable mesh ({len(v)} vertices, {len(t)} triangles)")
-    prim = YCB_OBJECTS[name]
-    if prim == ObjectPrimitive.HEXAHEDRON:  # turn the side faces onto the axes
+    prim = GRASP_OBJECTS[name]
+    R = np.eye(3)
+    if prim != ObjectPrimitive.CYLINDER:   # turn the side faces onto the axes
         a = -canonical_yaw(*triangle_normals(v, t))
         R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-        v = v @ R.T
-    v = scale * (v - (v.max(0) + v.min(0)) / 2)
-    normals, _ = triangle_normals(v, t)
-    face, surf = label_triangles(normals, prim, angle)
-    return Mesh(name, prim, v, t, face, surf)
+    v = v @ R.T
+    centre = (v.max(0) + v.min(0)) / 2
+    v = scale * (v - centre)
+    if prim is None:
+        face = surf = np.full(len(t), NONE, np.int8)
+    else:
+        face, surf = label_triangles(triangle_normals(v, t)[0], prim, angle)
+    return Mesh(name, prim, v, t, face, surf, float(scale), R, -scale * centre)
+
+
+def mesh_file(name: str, which: str = MESH_FILE):
+    """Path of ``data/ycb/<name>/<which>`` (``which``: :data:`MESH_FILE` or :data:`COLLISION_FILE`).
+
+    Raises
+    ------
+    MeshError
+        Unknown name or missing file.
+    """
+    if name not in GRASP_OBJECTS:
+        raise MeshError(f"unknown everyday object {name!r}; known: {', '.join(GRASP_OBJECTS)}")
+    f = paths.data_dir() / "ycb" / name / which
+    if not f.is_file():
+        raise MeshError(f"mesh file {f} is missing (data/ycb/ ships with the repository)")
+    return f
 
 
 _LIE = {  # rotations that put another axis of the mesh up
@@ -211,13 +249,22 @@ _LIE = {  # rotations that put another axis of the mesh up
 }
 
 
-def _rest_pose(rng: np.random.Generator, mesh: Mesh, cfg: EverydayConfig) -> np.ndarray:
+def rest_pose(rng: np.random.Generator, mesh: Mesh, lying_share: float) -> np.ndarray:
+    """A random yaw; with probability ``lying_share`` the mesh first lies on a side
+    (a can on its side, anything else on one of two side faces)."""
     a = rng.uniform(0, 2 * math.pi)
     yaw = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    if rng.random() < cfg.lying_share:
+    if rng.random() < lying_share:
         lie = _LIE["x up"] if mesh.primitive == ObjectPrimitive.CYLINDER else _LIE[("x up", "y up")[rng.integers(2)]]
         return yaw @ lie
     return yaw
+
+
+def resting_spec(mesh: Mesh, R: np.ndarray, xy) -> ObjectSpec:
+    """The mesh turned by ``R`` with its lowest vertex on the desk at ``xy``, as its
+    bounding box (scored primitive; a box for the unscored bottle)."""
+    z = -(mesh.vertices @ R.T)[:, 2].min()
+    return ObjectSpec(mesh.primitive or ObjectPrimitive.HEXAHEDRON, mesh.extents, _pose(R, [xy[0], xy[1], z]))
 
 
 def sample_everyday_scene(rng: np.random.Generator, cfg: EverydayConfig = EverydayConfig()):
@@ -235,11 +282,10 @@ def sample_everyday_scene(rng: np.random.Generator, cfg: EverydayConfig = Everyd
 
     def shape_of(mesh):
         def shape(rng, xy):
-            R = _rest_pose(rng, mesh, cfg)
+            R = rest_pose(rng, mesh, cfg.lying_share)
             if np.any(np.abs(xy) > sc.desk_half_size - mesh.extents.max()):
                 return None
-            z = -(mesh.vertices @ R.T)[:, 2].min()      # lowest vertex on the desk
-            return ObjectSpec(mesh.primitive, mesh.extents, _pose(R, [xy[0], xy[1], z]))
+            return resting_spec(mesh, R, xy)
         return shape
 
     def shapes(rng):
@@ -264,16 +310,8 @@ def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayC
     if sc.noise.enabled and rng is None:
         raise ValueError("render_everyday_scan needs an rng when noise is enabled")
     T_cw = np.linalg.inv(spec.T_world_camera)
-    rays, ray_norm = _rays(intr)
     h, w = intr.height, intr.width
-    plane = desk_plane_camera(spec.T_world_camera)
-    along = rays @ plane[:3]
-    with np.errstate(divide="ignore"):
-        t_desk = -plane[3] / along
-    xy = (rays @ spec.T_world_camera[:2, :3].T) * t_desk[:, None] + spec.T_world_camera[:2, 3]
-    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= sc.desk_half_size, axis=1)
-    depth = np.where(on_desk, t_desk, np.inf)
-    cos_theta = np.where(on_desk, -along / ray_norm, 0.0)
+    rays, ray_norm, plane, depth, cos_theta, _ = desk_depth(spec.T_world_camera, intr, sc.desk_half_size)
 
     meshes = [load_mesh(n, cfg.label_angle, cfg.scale) for n in names]
     scene = o3d.t.geometry.RaycastingScene()
@@ -308,12 +346,13 @@ def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayC
     obj = np.where(keep & (owner >= 0), owner, NONE).astype(np.int32)
     surf = np.where((obj >= 0) & (face >= 0), SURFACES_PER_OBJECT * obj + face, NONE).astype(np.int32)
     sprim = np.where(obj >= 0, sprim, NONE).astype(np.int8)
-    prim_of = np.array([int(o.primitive) for o in spec.objects] + [NONE], np.int8)
+    prim_of = np.array([NONE if m.primitive is None else int(m.primitive) for m in meshes] + [NONE], np.int8)
     oprim = prim_of[obj]
     shade = np.clip(cos_theta, 0, 1)
     colour = np.where(obj[:, None] >= 0, [0.85, 0.45, 0.2], [0.72, 0.58, 0.42]) * (0.55 + 0.45 * shade)[:, None]
     rgb = (255 * colour).astype(np.uint8).reshape(h, w, 3)
-    objects = [dict(o.to_dict(), mesh=n) for o, n in zip(spec.objects, names)]
+    objects = [dict(o.to_dict(), mesh=n, primitive=m.primitive.label if m.primitive is not None else "none")
+               for o, n, m in zip(spec.objects, names, meshes)]
     meta = {"objects": objects, "desk_plane": plane.tolist(), "noise": dataclasses.asdict(sc.noise),
             "source": "YCB meshes (data/ycb)"}
     return Scan(points=points, intrinsics=intr, T_world_camera=spec.T_world_camera,

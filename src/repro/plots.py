@@ -395,11 +395,15 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
     return fig
 
 
-def trial_frames(frames, title: str = "", figsize_per=(3.2, 2.5)):
-    """One grasp trial as an image sequence: ``frames`` is a list of ``(caption, rgb)``."""
+def trial_frames(frames, title: str = "", figsize_per=(3.2, 2.5), ncols: int | None = None):
+    """One grasp trial as an image sequence: ``frames`` is a list of ``(caption, rgb)``,
+    drawn in rows of ``ncols`` (default: all in one row)."""
     n = max(len(frames), 1)
-    fig, axes = plt.subplots(1, n, figsize=(figsize_per[0] * n, figsize_per[1]), constrained_layout=True)
-    axes = np.atleast_1d(axes)
+    cols = min(n, ncols or n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(figsize_per[0] * cols, figsize_per[1] * rows),
+                             constrained_layout=True)
+    axes = np.atleast_1d(axes).ravel()
     for ax, (caption, img) in zip(axes, frames):
         ax.imshow(img)
         ax.set_title(caption, fontsize=9)
@@ -470,5 +474,27 @@ def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=len(names), fontsize=8, frameon=False)
+    ax.grid(alpha=0.3, axis="y")
+    return fig
+
+
+def mesh_grasps(table, title="Grasping everyday objects (YCB meshes, pybullet, JACO2)", figsize=(7, 4)):
+    """Grasp success per mesh (95 % Wilson intervals); a black tick marks the rate of the
+    primitive the mesh is scored as in chapter 7's Figure 11 (``primitive_rate``)."""
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    x = np.arange(len(table))
+    r = 100 * table.rate.to_numpy()
+    err = np.clip(np.vstack([r - 100 * table.ci_low.to_numpy(), 100 * table.ci_high.to_numpy() - r]), 0, None)
+    ax.bar(x, r, 0.6, yerr=err, capsize=4, color="#dd8452", label="everyday object")
+    if "primitive_rate" in table:
+        ref = 100 * table.primitive_rate.to_numpy()
+        ax.scatter(x, ref, marker="_", s=900, color="k", zorder=3, label="its primitive in Figure 11 (chapter 7)")
+    for i, (v, top) in enumerate(zip(r, 100 * table.ci_high.to_numpy())):
+        ax.text(i, top + 1, f"{v:.0f}", ha="center", fontsize=8)
+    ax.set_xticks(x, [f"{m.removeprefix('Ycb')}\n({p})" for m, p in zip(table["mesh"], table.primitive)], fontsize=8)
+    ax.set_ylim(0, 110)
+    ax.set_ylabel("grasp success [%]")
+    ax.set_title(title)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=8, frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig

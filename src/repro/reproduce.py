@@ -31,7 +31,8 @@ SMOKE = {
                                     "n_curvature_scenes": 4, "n_ablation_train_scenes": 2, "n_ablation_val_scenes": 1,
                                     "ablation_epochs": 1, "ablation_grid_sizes": [20], "ablation_train_sizes": [2]},
     "07_grasping_experiment": {"n_per_primitive": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "08_everyday_objects": {"n_scenes": 1, "scales": [1.0], "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1, "n_curvature_scenes": 4},
+    "08_everyday_objects": {"n_scenes": 1, "scales": [1.0], "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1, "n_curvature_scenes": 4,
+                            "n_grasp_trials": 1},
     "90_performance": {"n_bench": 3, "n_grasp_trials": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
 }
 """Per-notebook parameter overrides of the ``smoke`` profile (a minute or two in all)."""

@@ -8,6 +8,7 @@ n_train_scenes = 300     # the networks of chapters 3 and 6 (loaded from the cac
 n_val_scenes = 60
 epochs = 10
 n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
+n_grasp_trials = 10      # grasp trials per YCB mesh (five meshes, the mustard bottle among them)
 
 # %% [markdown]
 # # 8. Beyond the paper: everyday objects
@@ -21,8 +22,9 @@ n_curvature_scenes = 300 # training scenes the curvature baseline learns its cla
 # **Data.** Four meshes of scanned real objects from the YCB object set (Calli et al.
 # 2015, CC BY 4.0; files and attribution in `data/ycb/`): the cracker box, the foam
 # brick and the potted-meat can, scored as hexahedra, and the tomato-soup can, scored
-# as a cylinder. (The set's mustard bottle is left out: no primitive fits a bottle, so
-# there is no right answer to score. The set has no ball, so there are no spheres here.)
+# as a cylinder. (The set's mustard bottle is left out of these scenes: no primitive fits
+# a bottle, so there is no right answer to score; it comes back in the grasping section
+# at the end. The set has no ball, so there are no spheres here.)
 # `repro.everyday` places ten of them on the desk as the simulated scenes place
 # primitives (no contact, no occlusion, all in view; half of them lying on a side), with
 # the same camera, desk and Kinect V2 noise model, and casts the rays with Open3D's
@@ -181,7 +183,47 @@ for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
 #   (83.7 → 80.7 %), mostly on the can lids (disks 61 → 47 %; we have not traced why the
 #   larger lids are harder for it).
 #
-# Left for later: grasping these meshes with the JACO2 of chapter 7 (their convex
-# decompositions for physics ship with the YCB files, not yet with this project), and
-# a mustard bottle, which no primitive fits, as a test of what the method answers when
-# there is no right primitive.
+# ## Grasping them
+#
+# The last step of the method is the grasp. Chapter 7's experiment, unchanged (the same
+# JACO2, SR300-like sensor, grasp rules, planner, lift and success test), now with one
+# YCB mesh on the desk per trial instead of a primitive: its convex decomposition
+# (V-HACD, shipped with the YCB files) collides, its visual mesh is what the sensor
+# sees. Each of the four scored meshes and the **mustard bottle** — which no primitive
+# fits, so any primitive whose grasp lifts it counts — is grasped in
+# `n_grasp_trials` seeded trials (seeds 2000 on): real size, random yaw, lying on a side
+# half of the time, settled under physics for a second before the scan. Mass (200 g) and
+# friction are chapter 7's, so the comparison isolates the shapes. All five fit the
+# 12 cm hand at their real sizes, so no draw is rejected.
+
+# %%
+from repro.everyday import GRASP_OBJECTS
+from repro.sim import grasping
+
+fig11 = pd.read_csv(out / "fig11.csv" if (out / "fig11.csv").is_file() else paths.results_dir() / "fig11.csv")
+keep = [(m, grasping.MESH_TRIAL_SEED_BASE) for m in GRASP_OBJECTS]
+grasp_trials, grasp_frames = grasping.run_experiment(n_grasp_trials, net, objects=list(GRASP_OBJECTS),
+                                                     seed0=grasping.MESH_TRIAL_SEED_BASE, keep_frames=keep)
+grasps = grasping.mesh_grasp_table(grasp_trials, reference=fig11)
+grasps.to_csv(out / "everyday_grasps.csv", index=False)
+grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
+display(grasps.round(3))
+display(grasping.failure_table(grasp_trials, by="mesh"))
+fig = plots.mesh_grasps(grasps)
+fig.savefig(out / "everyday_grasps.png", dpi=120)
+
+# %% [markdown]
+# The first trial of every mesh, on the desk and at the end of the hold (the grasp the
+# rules chose is named above each picture):
+
+# %%
+shots = []
+for m in GRASP_OBJECTS:
+    frames = dict(grasp_frames[(m, grasping.MESH_TRIAL_SEED_BASE)])
+    row = grasp_trials[(grasp_trials["mesh"] == m) & (grasp_trials.seed == grasping.MESH_TRIAL_SEED_BASE)].iloc[0]
+    name = m.removeprefix("Ycb")
+    shots.append((f"{name}: {row.predicted or 'nothing found'}", frames["on the desk"]))
+    last = [f for f in frames if f.startswith("after")] or ["on the desk"]
+    shots.append((f"{'lifted' if row.success else row.failure}", frames[last[0]]))
+fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and after the hold", ncols=6)
+fig.savefig(out / "everyday_grasp_frames.png", dpi=100)

@@ -144,11 +144,13 @@ class TrialResult:
     candidates_tried: int
     rejections: str = ""
     frames: list = dataclasses.field(default_factory=list)
+    mesh: str = ""
+    """The YCB mesh grasped (:func:`run_mesh_trial`); empty for a primitive."""
 
     def row(self) -> dict:
-        """A flat row for a results table."""
+        """A flat row for a results table (a ``mesh`` column first for mesh trials)."""
         g = self.grasp or {}
-        return {"seed": self.seed, "primitive": self.primitive, "success": self.success, "failure": self.failure,
+        return {**({"mesh": self.mesh} if self.mesh else {}), "seed": self.seed, "primitive": self.primitive, "success": self.success, "failure": self.failure,
                 "predicted": self.predicted, "extents": " ".join(f"{x:.3f}" for x in self.extents),
                 "rule": g.get("rule", ""), "surface": g.get("surface", ""), "width": g.get("width", math.nan),
                 "lifted": self.lifted, "candidates_tried": self.candidates_tried, "rejections": self.rejections,
@@ -179,11 +181,17 @@ def sample_object(rng: np.random.Generator, primitive: ObjectPrimitive, cfg: Tri
     else:
         raise SceneError(f"no {ObjectPrimitive(primitive).label} of the size range fits an opening of {limit} m "
                          f"in {tries} draws")
-    r, a = cfg.position_jitter * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+    x, y = desk_position(rng, cfg)
     T = np.eye(4)
     T[:3, :3] = R
-    T[:3, 3] = [r * math.cos(a), r * math.sin(a), resting_height(primitive, extents, R)]
+    T[:3, 3] = [x, y, resting_height(primitive, extents, R)]
     return ObjectSpec(ObjectPrimitive(primitive), np.asarray(extents, float), T)
+
+
+def desk_position(rng: np.random.Generator, cfg: TrialConfig = TrialConfig()) -> tuple:
+    """An object centre on the desk, uniform within ``position_jitter`` of the origin."""
+    r, a = cfg.position_jitter * math.sqrt(rng.random()), rng.uniform(0, 2 * math.pi)
+    return r * math.cos(a), r * math.sin(a)
 
 
 class World:
@@ -206,6 +214,7 @@ class World:
         self.arm = Jaco2(c, cfg.arm)
         self.object = None
         self.spec = None
+        self._mesh_shapes: dict = {}        # mesh name and scale -> (collision, visual) shape ids, made once
 
     def close(self) -> None:
         """Disconnect the client."""
@@ -219,15 +228,21 @@ class World:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def place(self, spec: ObjectSpec) -> int:
-        """Put ``spec`` on the desk (replacing the previous object); the arm goes home."""
+    def place(self, spec: ObjectSpec, mesh=None) -> int:
+        """Put ``spec`` on the desk (replacing the previous object); the arm goes home.
+
+        With ``mesh`` (a :class:`repro.everyday.Mesh`) the object is that YCB mesh in the
+        pose of ``spec``: its convex decomposition collides, its visual mesh is drawn.
+        """
         c, p = self.client, self._p
         if self.object is not None:
             c.removeBody(self.object)
         e = np.asarray(spec.extents)
         rgba = [0.85, 0.2, 0.2, 1] if spec.primitive == ObjectPrimitive.HEXAHEDRON else (
             [0.2, 0.75, 0.3, 1] if spec.primitive == ObjectPrimitive.CYLINDER else [0.2, 0.4, 0.9, 1])
-        if spec.primitive == ObjectPrimitive.HEXAHEDRON:
+        if mesh is not None:
+            col, vis = self._mesh_shape(mesh)
+        elif spec.primitive == ObjectPrimitive.HEXAHEDRON:
             col = c.createCollisionShape(p.GEOM_BOX, halfExtents=(e / 2).tolist())
             vis = c.createVisualShape(p.GEOM_BOX, halfExtents=(e / 2).tolist(), rgbaColor=rgba)
         elif spec.primitive == ObjectPrimitive.CYLINDER:
@@ -245,10 +260,36 @@ class World:
         self.arm.reset(HOME)
         return self.object
 
+    def _mesh_shape(self, mesh):
+        """Collision and visual shape of a YCB mesh in its own frame (made on first use)."""
+        key = (mesh.name, mesh.scale)
+        if key not in self._mesh_shapes:
+            from ..everyday import COLLISION_FILE, MESH_FILE, mesh_file
+
+            c, p = self.client, self._p
+            frame = dict(meshScale=[mesh.scale] * 3)
+            turn = Rotation.from_matrix(mesh.file_rotation).as_quat().tolist()
+            col = c.createCollisionShape(p.GEOM_MESH, fileName=str(mesh_file(mesh.name, COLLISION_FILE)),
+                                         collisionFramePosition=mesh.file_offset.tolist(),
+                                         collisionFrameOrientation=turn, **frame)
+            vis = c.createVisualShape(p.GEOM_MESH, fileName=str(mesh_file(mesh.name, MESH_FILE)),
+                                      visualFramePosition=mesh.file_offset.tolist(), visualFrameOrientation=turn,
+                                      rgbaColor=[0.85, 0.45, 0.2, 1], **frame)
+            self._mesh_shapes[key] = col, vis
+        return self._mesh_shapes[key]
+
     def step(self, n: int) -> None:
         """Advance the physics ``n`` steps."""
         for _ in range(n):
             self.client.stepSimulation()
+
+    def object_pose(self) -> np.ndarray:
+        """The object's pose now (4 x 4, world frame)."""
+        pos, quat = self.client.getBasePositionAndOrientation(self.object)
+        T = np.eye(4)
+        T[:3, :3] = Rotation.from_quat(quat).as_matrix()
+        T[:3, 3] = pos
+        return T
 
     def object_bottom(self) -> float:
         """Height of the object's lowest point above the desk (from its bounding box)."""
@@ -423,8 +464,6 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
     spec : ObjectSpec, optional
         Put this object on the desk instead of drawing one (the seed still draws the noise).
     """
-    from ..pipeline import PipelineConfig, approximate, default_model
-
     t0 = time.perf_counter()
     prim = ObjectPrimitive[primitive.upper()] if isinstance(primitive, str) else ObjectPrimitive(primitive)
     rng = np.random.default_rng([int(seed), int(prim)])
@@ -432,22 +471,67 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
         spec = sample_object(rng, prim, cfg)
     elif spec.primitive != prim:
         raise ValueError(f"spec is a {spec.primitive.label}, the trial asks for a {prim.label}")
+    return _trial(seed, spec, prim.label, rng, net, cfg, world, frames, t0)
+
+
+MESH_TRIAL_SEED_BASE = 2000
+"""Chapter 8's grasp trials of the YCB meshes use seeds 2000, 2001, ..."""
+
+
+def run_mesh_trial(seed: int, name: str, net=None, cfg: TrialConfig = TrialConfig(), world: World | None = None,
+                   frames: bool = False, lying_share: float | None = None) -> TrialResult:
+    """One seeded grasp trial of a YCB mesh (chapter 8) instead of a primitive.
+
+    The mesh (real size) rests on the desk with a random yaw, lying on a side with
+    probability ``lying_share`` (default: :class:`repro.everyday.EverydayConfig`'s), near
+    the origin as in :func:`sample_object`; it settles under physics (1 s), and the scan
+    is cast against the visual mesh in its settled pose. The trial then goes on as
+    :func:`run_trial`'s. ``primitive`` in the result is the primitive the object is
+    scored against, ``"any"`` for the mustard bottle (no primitive is wrong for it, so
+    its failures are never "wrong primitive").
+    """
+    from ..everyday import GRASP_OBJECTS, EverydayConfig, load_mesh, resting_spec, rest_pose
+
+    if cfg.perception != "network":
+        raise ValueError("a mesh trial needs perception='network': a mesh has no true primitive to grasp by")
+    t0 = time.perf_counter()
+    mesh = load_mesh(name)                              # MeshError for an unknown name
+    rng = np.random.default_rng([int(seed), 100 + list(GRASP_OBJECTS).index(name)])
+    lying = EverydayConfig().lying_share if lying_share is None else float(lying_share)
+    spec = resting_spec(mesh, rest_pose(rng, mesh, lying), desk_position(rng, cfg))
+    return _trial(seed, spec, mesh.primitive.label if mesh.primitive is not None else "any", rng, net, cfg,
+                  world, frames, t0, mesh)
+
+
+def _trial(seed, spec, truth, rng, net, cfg, world, frames, t0, mesh=None) -> TrialResult:
+    """The part of a trial after the object is drawn (see :func:`run_trial`)."""
+    from ..pipeline import PipelineConfig, approximate, default_model
+
     own = world is None
     world = world or World(cfg)
     shots: list | None = [] if frames else None
     try:
-        world.place(spec)
-        world.step(60)                                   # let the object settle
+        world.place(spec, mesh)
+        settle = 60 if mesh is None else 240
+        world.step(settle)                               # let the object settle
+        if mesh is not None:                             # a mesh may tip or roll a little: scan it as it rests
+            spec = dataclasses.replace(spec, T_world_object=world.object_pose())
         T_wc = look_at(cfg.eye, cfg.target)
         predicted, candidates = "", []
         if cfg.perception == "ground_truth":
             fit = true_fit(spec)
-            predicted = prim.label
+            predicted = truth
             candidates = grasp_rules.grasps(fit, np.array([0, 0, 1.0, 0.0]), np.array([cfg.eye], float),
                                             grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
 
         else:
-            scan = render_scan(SceneSpec(T_wc, (spec,)), cfg.scene_config(), rng)
+            if mesh is None:
+                scan = render_scan(SceneSpec(T_wc, (spec,)), cfg.scene_config(), rng)
+            else:
+                from ..everyday import EverydayConfig, render_everyday_scan
+
+                scan = render_everyday_scan(SceneSpec(T_wc, (spec,)), [mesh.name],
+                                            EverydayConfig(scene=cfg.scene_config()), rng)
             net = net if net is not None else default_model()
             pcfg = PipelineConfig(grasp=grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
             try:
@@ -468,16 +552,17 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
             failure, plan, tried = "no object found", None, 0
         else:
             plan, failure, tried = plan_grasp(world, candidates, fit, cfg)
-        lifted, sim_t = 0.0, 60 * cfg.dt
+        lifted, sim_t = 0.0, settle * cfg.dt
         if plan is not None:
             failure, lifted, t_exec = execute(world, plan, cfg, shots)
             sim_t += t_exec
-        if failure and predicted and predicted != prim.label:
+        if failure and predicted and truth != "any" and predicted != truth:
             failure = "wrong primitive"
         g = plan.grasp.to_dict() if plan is not None else None
-        return TrialResult(int(seed), prim.label, not failure, failure, predicted, [float(x) for x in spec.extents],
+        return TrialResult(int(seed), truth, not failure, failure, predicted, [float(x) for x in spec.extents],
                            g, float(lifted), float(sim_t), time.perf_counter() - t0, tried,
-                           "; ".join(f"{k}: {v}" for k, v in world.rejections.items()), shots or [])
+                           "; ".join(f"{k}: {v}" for k, v in world.rejections.items()), shots or [],
+                           mesh.name if mesh is not None else "")
     finally:
         if own:
             world.close()
@@ -506,10 +591,11 @@ def _start_worker(net, cfg: TrialConfig) -> None:
 
 
 def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
-    """One job ``(primitive, seed, keep)`` of :func:`run_experiment`; snapshots kept only
-    for a requested trial or a failure (the only ones the experiment may show)."""
-    prim, seed, keep = job
-    r = run_trial(seed, prim, net, cfg, world, frames=True)
+    """One job ``(primitive or mesh name, seed, keep)`` of :func:`run_experiment`; snapshots
+    kept only for a requested trial or a failure (the only ones the experiment may show)."""
+    what, seed, keep = job
+    trial = run_trial if what in PRIMITIVES else run_mesh_trial
+    r = trial(seed, what, net, cfg, world, frames=True)
     if not (keep or r.failure):
         r.frames = []
     return r
@@ -527,10 +613,12 @@ def default_workers() -> int:
 
 
 def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = TRIAL_SEED_BASE,
-                   progress: bool = True, keep_frames=(), workers: int | None = None) -> tuple:
+                   progress: bool = True, keep_frames=(), workers: int | None = None, objects=PRIMITIVES) -> tuple:
     """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
 
-    ``frames`` maps ``(primitive, seed)`` to the snapshots of the trials named in
+    ``objects`` names what is grasped: primitives (:func:`run_trial`, default: all three)
+    or YCB mesh names (:func:`run_mesh_trial`, chapter 8), ``n_per_primitive`` trials each.
+    ``frames`` maps ``(primitive or mesh, seed)`` to the snapshots of the trials named in
     ``keep_frames`` and of the first trial of every failure category.
 
     ``workers`` (default :func:`default_workers`) processes run the trials side by side,
@@ -549,7 +637,7 @@ def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = Trial
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in PRIMITIVES for i in range(n_per_primitive)]
+    jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in objects for i in range(n_per_primitive)]
     bar = dict(total=len(jobs), desc="grasp trials", disable=not progress, mininterval=5)
     if workers == 1 or len(jobs) < 2:
         with World(cfg) as world:
@@ -585,13 +673,39 @@ def fig11_table(trials, paper: dict = PAPER_FIG11):
     return pd.DataFrame(rows)
 
 
-def failure_table(trials):
-    """Failed trials counted per category (rows, :data:`FAILURES` order) and primitive (columns)."""
+def mesh_grasp_table(trials, reference=None):
+    """Per YCB mesh (chapter 8): ``mesh, primitive, trials, successes, rate, ci_low,
+    ci_high``, how often each object primitive was predicted (``predicted_<name>``, and
+    ``predicted_nothing`` when no object was found) and, given ``reference`` (a
+    :func:`fig11_table`), ``primitive_rate``: the rate of the primitive the mesh is scored
+    against in that table (NaN for the mustard bottle)."""
+    import pandas as pd
+
+    from ..evaluation import wilson_interval
+
+    ref = {} if reference is None else dict(zip(reference.primitive, reference.rate))
+    rows = []
+    for mesh, t in trials.groupby("mesh", sort=False):
+        k, n = int(t.success.sum()), len(t)
+        lo, hi = wilson_interval(k, n)
+        prim = t.primitive.iloc[0]
+        rows.append({"mesh": mesh, "primitive": prim, "trials": n, "successes": k, "rate": k / n,
+                     "ci_low": lo, "ci_high": hi,
+                     **{f"predicted_{p}": int((t.predicted == p).sum()) for p in PRIMITIVES},
+                     "predicted_nothing": int((t.predicted == "").sum()),
+                     **({"primitive_rate": ref.get(prim, np.nan)} if reference is not None else {})})
+    return pd.DataFrame(rows)
+
+
+def failure_table(trials, by: str = "primitive"):
+    """Failed trials counted per category (rows, :data:`FAILURES` order) and primitive
+    (columns; ``by="mesh"``: per mesh, in the order the trials ran)."""
     import pandas as pd
 
     failed = trials[~trials.success.astype(bool)]
-    counts = {prim: [int(((failed.primitive == prim) & (failed.failure == f)).sum()) for f in FAILURES]
-              for prim in PRIMITIVES}
+    columns = PRIMITIVES if by == "primitive" else list(dict.fromkeys(trials[by]))
+    counts = {col: [int(((failed[by] == col) & (failed.failure == f)).sum()) for f in FAILURES]
+              for col in columns}
     return pd.DataFrame(counts, index=pd.Index(FAILURES, name="failure"))
 
 
@@ -623,8 +737,9 @@ def run_setting(setting: str, n_per_primitive: int, net, cfg: TrialConfig, seed0
 def failure_examples(trials, frames, kinds=None, per_kind: int = 1) -> list:
     """``(title, frames)`` of up to ``per_kind`` failed trials of each failure kind in ``kinds`` (default: all)."""
     out, shown = [], {}
+    by = "mesh" if "mesh" in trials else "primitive"
     for (prim, seed), shots in frames.items():
-        row = trials[(trials.primitive == prim) & (trials.seed == seed)]
+        row = trials[(trials[by] == prim) & (trials.seed == seed)]
         if row.empty or bool(row.success.iloc[0]):
             continue
         r = row.iloc[0]
