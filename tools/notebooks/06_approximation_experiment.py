@@ -110,8 +110,8 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # data were real Kinect V2 recordings, which make that test fragile; that fits its much
 # larger gap, but we cannot check it without labelled real recordings. (Chapter 8 checks
 # the shapes at least: on scanned meshes of real objects, with bevelled edges and rims,
-# the network loses about ten points, RANSAC fourteen to seventeen, and the gap grows
-# to 6–10 points, still far from 27.9.) The proposed
+# the network loses about eleven points, RANSAC fourteen to seventeen, and the gap grows
+# to 5–8 points, still far from 27.9.) The proposed
 # method is still ahead on our data (recorded run: 99.6 % against 97.8 %); the two 95 %
 # intervals overlap, and the paired count on the same segments (the table above: where
 # one method is right and the other wrong) says how much the lead is worth. The size of
@@ -126,8 +126,8 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # model explains about as well.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (92.1 % in the recorded run, 92.3 % in another run of the same code, 93.2 % and 93.9 %
-# in runs of earlier code: its generator is seeded from the clock, so this moves by a
+# (92.4 % in the recorded run, 92.1 %, 92.3 % and 93.2 % in other runs of the same
+# code, 93.2 % and 93.9 % in runs of earlier code: its generator is seeded from the clock, so this moves by a
 # point or two). Its mistakes are spread over
 # rectangles, disks and cylindrical surfaces (see the per-class rates). We think this is
 # because it is built to split large scans into many shapes: on one segment it may
@@ -289,10 +289,10 @@ ablations.to_csv(out / "ablations.csv", index=False)
 #   segments, and only about half of them get the right surface primitive: the pieces of
 #   a cylindrical side and the slivers along a box's edges are not what the network
 #   learnt (it was trained on step-2 segments), and the object primitive drops to about
-#   70 %. The paper's two-step design is what makes the surface classifier work.
+#   71 %. The paper's two-step design is what makes the surface classifier work.
 # * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, surfaces split
 #   (780 segments instead of 542), and the chapter-3 network, trained at the normal
-#   noise, falls to about 64 % of the surfaces and 82 % of the objects. Switching the
+#   noise, falls to about 64 % of the surfaces and 81 % of the objects. Switching the
 #   noise *off* costs little (98.3 % of the surfaces, every object): without the
 #   grazing-angle and edge dropouts, thin rims along depth edges survive as small
 #   segments of their own (577 segments), and those rims are where the network, trained
@@ -302,18 +302,18 @@ ablations.to_csv(out / "ablations.csv", index=False)
 #   network meeting a noise it was not trained on, so the two rows after the grid sizes
 #   train the small-protocol network (60 scenes, 5 epochs) once at the normal and once
 #   at the doubled noise and score both on the doubled-noise test scenes: trained at the
-#   normal noise it gets 58.5 %, trained at the doubled noise **90.0 %, now 7.1 points
+#   normal noise it gets 58.5 %, trained at the doubled noise **88.8 %, now 5.9 points
 #   ahead of RANSAC** (82.9 %). RANSAC, too, may be adapted to the noise: with its inlier
 #   distance doubled to 8 mm (last column) it gets 83.3 %, so the lead stays. Noisier
 #   data do widen the gap in the proposed method's favour — from about 2 points to about
-#   7 — provided the network is trained on them, but doubled Kinect noise alone is still
+#   6 — provided the network is trained on them, but doubled Kinect noise alone is still
 #   far from the paper's 27.9 points.
-# * **Grid size.** At the smaller protocol the three grid sizes are close: 92.4 % of the
-#   surfaces at N = 20, 95.4 % at the paper's N = 30, 95.0 % at N = 40 (a third layer
+# * **Grid size.** At the smaller protocol the three grid sizes are close: 92.1 % of the
+#   surfaces at N = 20, 94.3 % at the paper's N = 30, 94.5 % at N = 40 (a third layer
 #   output of 8³ and a 30-million-weight first dense layer, the slowest to train in five
 #   epochs). With 542 segments one standard error is about one point, so N = 30 and 40
 #   are alike and N = 20 is a little behind. (Each network is scored on the grid it was
 #   trained on, padding included: an earlier version of this chapter scored N = 20 and 40
 #   with the padding of N = 30 and reported them five to six points lower.)
 # * **Training-set size.** 15 scenes are far too few (about 74 %); 60 scenes reach about
-#   95 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.
+#   94 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.

@@ -145,26 +145,32 @@ for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
 # Numbers of the recorded run (`results/everyday_*.csv`; 15 scenes per size, 150 objects
 # and about 300 scored segments each, so a rate's 95 % interval is about ±3–4 points; an
 # earlier draw of 15 scenes during development gave rates within about 3 points of these).
+# Other runs of the same code, whose networks differ in the last digits (another CPU, or
+# bfloat16 training on this one; see the README), gave rates up to 1.5 points away
+# (proposed surfaces 87.9–89.6 % and 89.3–90.2 %, end-to-end objects 97.3–98.7 % and
+# 98.0–99.3 %, and 2 items either way on a mesh): differences of that size here say
+# nothing about the method.
 #
 # * **Surfaces: real shapes cost every method, and the network least.** On exact
 #   primitives (chapter 6) the network names 99.6 % of the segments right and our RANSAC
-#   97.8 %; on the everyday meshes **89.6 % against 83.7 %** at the real sizes and
-#   **90.2 % against 80.7 %** at 1.5 times them. The paired counts (the second table:
-#   where one method is right and the other wrong) are 32 to 14 (exact McNemar
-#   p = 0.01) and 43 to 11 (p < 0.001) in the network's favour. RANSAC loses most on the
+#   97.8 %; on the everyday meshes **88.3 % against 83.7 %** at the real sizes and
+#   **88.7 % against 80.7 %** at 1.5 times them. The paired counts (the second table:
+#   where one method is right and the other wrong) are 30 to 16 (exact McNemar
+#   p = 0.054: at the real sizes the lead is not significant at 5 %) and 40 to 13
+#   (p < 0.001) in the network's favour. RANSAC loses most on the
 #   cans' tops and bottoms (disk rate 61 % and 47 %): a real lid has a rim and a raised
 #   edge, and RANSAC then explains it better by a sphere or a cylinder, or its outline test
-#   misreads the rim. CGAL's Efficient RANSAC drops further (72.0 % / 80.1 %; its rows move
-#   by a few points between runs, as in chapter 6).
-# * **The gap to RANSAC grows, but not to the paper's.** 5.9 and 9.5 points here,
+#   misreads the rim. CGAL's Efficient RANSAC drops further (74.3 % / 83.0 %; its rows
+#   move by a few points between runs, as in chapter 6).
+# * **The gap to RANSAC grows, but not to the paper's.** 4.6 and 8.0 points here,
 #   against 1.8 on the exact primitives and 27.9 in the paper. Real shapes, like the
 #   doubled noise of chapter 6, move the comparison in the paper's direction; neither
 #   comes close to its size. The paper's real recordings differ from these scenes in
 #   more than shape (sensor artefacts, materials, clutter on a real desk), and we have no
 #   labelled recordings to tell which of them matters.
 # * **Objects: here the end-to-end network is ahead of the proposed method.** End-to-end
-#   3D ShapeNets names 98.7 % / 99.3 % of the objects right, the proposed fusion
-#   86.7 % / 91.3 %. Most of the proposed method's misses are the potted-meat can (55 % /
+#   3D ShapeNets names 97.3 % / 98.0 % of the objects right, the proposed fusion
+#   85.3 % / 90.7 %. Most of the proposed method's misses are the potted-meat can (45 % /
 #   39 % right, the per-mesh table): its short sides are strongly rounded, the network
 #   calls those patches cylindrical surfaces, and the fusion sums them into a cylinder.
 #   At the real size the small foam brick is the other one (76 %; 100 % at 1.5 times). The
@@ -178,8 +184,8 @@ for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
 #   box or cylinder, so it names most of them spheres (it has no notion of size apart
 #   from curvature). Scaling the meshes up helps it most.
 # * **Size matters as well as shape.** Scaling the meshes up into the trained size range
-#   helps the object-level methods (proposed 86.7 → 91.3 %, curvature 12.7 → 40.7 %);
-#   the network's surface rate barely moves (89.6 → 90.2 %) while RANSAC's falls
+#   helps the object-level methods (proposed 85.3 → 90.7 %, curvature 12.7 → 40.7 %);
+#   the network's surface rate barely moves (88.3 → 88.7 %) while RANSAC's falls
 #   (83.7 → 80.7 %), mostly on the can lids (disks 61 → 47 %; we have not traced why the
 #   larger lids are harder for it).
 #
@@ -227,3 +233,38 @@ for m in GRASP_OBJECTS:
     shots.append((f"{'lifted' if row.success else row.failure}", frames[last[0]]))
 fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and after the hold", ncols=6)
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
+
+
+# %% [markdown]
+# **What the grasps show** (the recorded run, `results/everyday_grasps.csv`; 10 trials an
+# object, so one trial is 10 points and an interval spans about ±25 points).
+#
+# * **The boxes that fit the rules are held.** The cracker box was lifted in 8 of 10
+#   trials and the potted-meat can in 9 (chapter 7's primitive boxes: 30 of 30). The
+#   potted-meat can was called a cylinder in 4 trials and still lifted in 3 of them: the
+#   top grasp across its "disk" closes across the can's short side, which fits the hand.
+#   The cracker box failed once by being called a cylinder and once because no grasp of
+#   its fitted box fitted the opening.
+# * **Small objects meet the hand's geometry.** The foam brick (5.4 cm high, 5.1 cm
+#   across the grasp) was lifted in only 3 trials: in 5 the fingers closed without
+#   touching it, in 2 it slipped out during the lift. The soup can, 6.8 cm across, was
+#   lifted in 5 trials; in the other 5, all with the can lying on its side (it was lifted
+#   lying twice), every candidate grasp either brought the hand onto the desk or put the
+#   pre-grasp pose out of reach. These
+#   objects are below the paper's size range, and narrower than anything chapter 7 grasps
+#   (its grasps close on 9.9 to 11.2 cm, the hand nearly open), so chapter 7 never
+#   exercised the hand on them. We have not traced the brick's missed contacts; the
+#   fingers, closed, leave a gap of 2.3 to 4.5 cm along their length, so the hand's stroke
+#   alone does not explain them.
+# * **The bottle shows what a wrong primitive costs.** The mustard bottle was approximated
+#   as a cylinder in all 10 trials, and every grasp the cylinder rules give was wider than
+#   the hand's usable opening (11.5 cm): the fitted cylinder is a short one, its axis
+#   through the bottle's thin side (5.8–6.1 cm long in the three trials we looked into),
+#   its diameter spanning the bottle's outline (11.6–17.3 cm), and the rules close across
+#   the diameter. A box around the bottle (9.6 × 5.8 × 19.2 cm) would have offered a grasp
+#   across 5.8 or 9.6 cm in every pose it was drawn in, both inside the opening. The
+#   method has no fallback once the object primitive is chosen; for shapes that no
+#   primitive fits this is its weak point.
+#
+# These meshes were never used to train or tune anything, so nothing above was adjusted
+# to them; chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.
