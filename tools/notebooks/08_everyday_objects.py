@@ -253,9 +253,14 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   pre-grasp pose out of reach. These
 #   objects are below the paper's size range, and narrower than anything chapter 7 grasps
 #   (its grasps close on 9.9 to 11.2 cm, the hand nearly open), so chapter 7 never
-#   exercised the hand on them. We have not traced the brick's missed contacts; the
-#   fingers, closed, leave a gap of 2.3 to 4.5 cm along their length, so the hand's stroke
-#   alone does not explain them.
+#   exercised the hand on them. In the brick's missed contacts (seeds 2000 and 2002
+#   looked into) the grip-depth rule put the tool 2.7 cm above the desk (half the brick's
+#   height), and the fingertips, curling inwards as they close, met the desk and stalled
+#   at 0.2–0.3 rad of their 1.3 rad, 8–11 mm short of the brick: our desk check tests
+#   the open hand only. A check of the closing sweep, or a shallower grip on low objects,
+#   is the obvious remedy; we have not made it, because these objects are test data and a
+#   change chosen on them would be tuned to them (it should be chosen on small simulated
+#   boxes and then tested here).
 # * **The bottle shows what a wrong primitive costs.** The mustard bottle was approximated
 #   as a cylinder in all 10 trials, and every grasp the cylinder rules give was wider than
 #   the hand's usable opening (11.5 cm): the fitted cylinder is a short one, its axis
