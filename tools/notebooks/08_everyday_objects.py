@@ -219,8 +219,8 @@ fig = plots.mesh_grasps(grasps)
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
 # %% [markdown]
-# The first trial of every mesh, on the desk and at the end of the hold (the grasp the
-# rules chose is named above each picture):
+# The first trial of every mesh, on the desk and at the last stage it reached (the
+# primitive the method chose, and the outcome, above each picture):
 
 # %%
 shots = []
@@ -229,9 +229,9 @@ for m in GRASP_OBJECTS:
     row = grasp_trials[(grasp_trials["mesh"] == m) & (grasp_trials.seed == grasping.MESH_TRIAL_SEED_BASE)].iloc[0]
     name = m.removeprefix("Ycb")
     shots.append((f"{name}: {row.predicted or 'nothing found'}", frames["on the desk"]))
-    last = [f for f in frames if f.startswith("after")] or ["on the desk"]
-    shots.append((f"{'lifted' if row.success else row.failure}", frames[last[0]]))
-fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and after the hold", ncols=6)
+    last = list(frames)[-1]                      # the last stage the trial reached
+    shots.append((f"{'lifted' if row.success else row.failure} ({last})", frames[last]))
+fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and its last stage", ncols=6)
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
 
