@@ -87,10 +87,46 @@ def test_cli_approximate_bad_input(small_net, tmp_path, capsys):
     assert main(["approximate", str(bad), "--model", str(model), "--out", str(out)]) == 2
     assert "not a readable .npz" in capsys.readouterr().err
     assert out.read_text() == '{"objects": "good results"}'  # a failed run leaves the old file alone
-    assert main(["approximate", str(bad), "--model", str(tmp_path / "none.pt"), "--out", str(out)]) == 2
+    good = tmp_path / "good.npz"
+    assert main(["simulate", "--seed", "3", "--objects", "2", "--out", str(good)]) == 0
+    assert main(["approximate", str(good), "--model", str(tmp_path / "none.pt"), "--out", str(out)]) == 2
     assert "no such model file" in capsys.readouterr().err
 
 
 def test_pipeline_config_checked():
     with pytest.raises(ValueError, match="unknown fusion"):
         PipelineConfig(fusion="vote")
+
+
+def test_cli_never_trains_silently_and_checks_the_input_first(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("REPRO_BUILD", str(tmp_path / "empty-build"))
+    scan_file = tmp_path / "s.npz"
+    assert main(["simulate", "--seed", "9", "--objects", "2", "--out", str(scan_file)]) == 0
+    capsys.readouterr()
+    assert main(["approximate", str(scan_file), "--out", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert "repro train" in err and "minutes" in err and err.count("\n") == 1
+    assert not (tmp_path / "empty-build" / "models").exists()          # nothing was trained
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"junk")
+    assert main(["approximate", str(bad), "--out", str(tmp_path / "r.json")]) == 2
+    assert "not a readable .npz" in capsys.readouterr().err            # the input, not the model
+
+
+def test_cli_names_millimetres_and_truncated_files(small_net, tmp_path, capsys):
+    _, model = small_net
+    scan = simulate(5, SceneConfig(n_objects=2))
+    pts = scan.points.reshape(-1, 3)
+    pts = pts[np.all(np.isfinite(pts), axis=1)].astype(np.float64)
+    mm = tmp_path / "mm.ply"
+    o3d.io.write_point_cloud(str(mm), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts * 1000)))
+    for cmd in (["approximate", str(mm), "--model", str(model)], ["segment", str(mm)]):
+        assert main([*cmd, "--out", str(tmp_path / "o")]) == 2
+        assert "millimetres" in capsys.readouterr().err
+    ok = tmp_path / "ok.ply"
+    o3d.io.write_point_cloud(str(ok), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts)))
+    cut = tmp_path / "cut.ply"
+    cut.write_bytes(ok.read_bytes()[:400])                             # the header and a few points
+    assert main(["approximate", str(cut), "--model", str(model), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "truncated" in err and "Traceback" not in err

@@ -50,18 +50,24 @@ def _train(args) -> int:
     from .training import DataConfig, train_or_load
 
     data = DataConfig(n_train_scenes=args.train_scenes, n_val_scenes=args.val_scenes)
-    net, history, _ = train_or_load(data, TrainConfig(epochs=args.epochs), retrain=args.retrain)
+    from .training import model_file
+
+    train_cfg = TrainConfig(epochs=args.epochs)
+    net, history, _ = train_or_load(data, train_cfg, retrain=args.retrain)
     last = history.iloc[-1] if len(history) else {}
-    print(f"model ready: validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f}")
+    print(f"model ready: {model_file(data, train_cfg)} "
+          f"(validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f})")
     return 0
 
 
 def _approximate(args) -> int:
-    from . import network
-    from .pipeline import PipelineConfig, approximate_file, default_model, write_json
+    from . import io, network
+    from .pipeline import PipelineConfig, approximate, default_model, write_json
 
+    cfg = PipelineConfig(fusion=args.fusion)
+    scan = io.load_scan(Path(args.scan))          # the input is checked before any model is loaded
     net = network.load(args.model) if args.model else default_model()
-    result = approximate_file(Path(args.scan), net, PipelineConfig(fusion=args.fusion))
+    result = approximate(scan, net, cfg)
     for note in result.segmentation.warnings:
         print(f"repro approximate: warning: {note}", file=sys.stderr)
     write_json(result, Path(args.out))
@@ -119,7 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
     g.set_defaults(func=_segment)
 
-    t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network")
+    t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network "
+                                     "(minutes, the first time)")
     t.add_argument("--train-scenes", type=int, default=300)
     t.add_argument("--val-scenes", type=int, default=60)
     t.add_argument("--epochs", type=int, default=10)

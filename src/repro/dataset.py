@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io, paths
+from . import cache as _cache      # (load_or_simulate's argument `cache` would shadow the name)
+from . import io
 from .primitives import ObjectPrimitive, SurfacePrimitive
 from .scene import Renderer, SceneConfig, config_to_dict, simulate
 
@@ -33,10 +34,14 @@ def train_seeds(n: int, start: int = 0) -> list[int]:
     return list(range(start, start + n))
 
 
+def scans_key(cfg: SceneConfig = SceneConfig()) -> _cache.Key:
+    """Cache key of the scans made with ``cfg`` (stage ``"scans"`` of :mod:`repro.cache`)."""
+    return _cache.key("scans", config_to_dict(cfg))
+
+
 def scan_cache_dir(cfg: SceneConfig = SceneConfig()) -> Path:
-    """Cache folder of scans made with ``cfg`` (keyed by a hash of the configuration and scanner code)."""
-    code = ("repro.scene", "repro.camera", "repro.raycast")
-    return paths.build_dir() / "scans" / paths.config_hash(config_to_dict(cfg), code)
+    """Cache folder of the scans made with ``cfg`` (one ``<seed>.npz`` each)."""
+    return _cache.path(scans_key(cfg), item="0").parent
 
 
 def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True, progress: bool = True):
@@ -51,22 +56,18 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
     progress : bool
         Show a progress bar.
     """
-    from tqdm import tqdm   # plain text bar: it shows in the built book as well
+    from .progress import bar
 
     seeds = list(seeds)
-    folder = scan_cache_dir(cfg)
+    k = scans_key(cfg)
     with Renderer() as renderer:
-        for seed in tqdm(seeds, desc="scans", disable=not progress, mininterval=2.0):
-            f = folder / f"{seed}.npz"
-            if cache and f.is_file():
-                try:
-                    yield io.load_scan(f)
-                    continue
-                except io.ScanFormatError:
-                    f.unlink()          # a damaged cache entry is rebuilt
-            scan = simulate(seed, cfg, renderer=renderer)
-            if cache:
-                io.save_npz(scan, f)
+        for seed in bar(seeds, desc="scans", enabled=progress):
+            f = _cache.path(k, item=str(int(seed)))
+            scan = _cache.read_or_discard(f, io.load_scan) if cache else None
+            if scan is None:
+                scan = simulate(seed, cfg, renderer=renderer)
+                if cache:
+                    io.save_npz(scan, f)
             yield scan
 
 

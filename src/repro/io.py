@@ -22,11 +22,11 @@ import dataclasses
 import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .cache import write_atomic
 from .camera import Intrinsics
 
 LABEL_KEYS = ("object_id", "surface_id", "surface_primitive", "object_primitive")
@@ -129,19 +129,6 @@ def open3d():
     return o3d
 
 
-def _atomic_write(path: Path, write) -> None:
-    """Write through a temporary file in the same folder, so a failure leaves no half file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def save_npz(scan: Scan, path) -> Path:
     """Write ``scan`` in the ``.npz`` layout above (compressed, atomically)."""
     path = Path(path)
@@ -163,7 +150,7 @@ def save_npz(scan: Scan, path) -> Path:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
 
-    _atomic_write(path, write)
+    write_atomic(path, write)
     return path
 
 
@@ -181,36 +168,153 @@ def _load_npz(path: Path) -> Scan:
                 labels={k: data[k] for k in LABEL_KEYS if k in data}, rgb=data.get("rgb"), meta=meta)
 
 
-def _pcd_header_size(path: Path) -> tuple[int, int] | None:
-    """WIDTH and HEIGHT of a PCD file's header (None when absent)."""
-    w = h = None
+_PLY_TYPES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2, "uint16": 2,
+              "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4, "double": 8, "float64": 8}
+
+
+def _read_header(path: Path, end: bytes, max_lines: int = 200) -> tuple[list[list[str]], int]:
+    """Header lines (split into words) up to and including the line starting with ``end``, and its byte size."""
+    lines, size = [], 0
     with open(path, "rb") as f:
-        for _ in range(20):
-            line = f.readline().decode("ascii", "replace").split()
-            if not line:
-                continue
-            if line[0] == "WIDTH":
-                w = int(line[1])
-            elif line[0] == "HEIGHT":
-                h = int(line[1])
-            elif line[0] == "DATA":
+        for _ in range(max_lines):
+            raw = f.readline()
+            if not raw:
                 break
-    return (w, h) if w and h else None
+            size += len(raw)
+            words = raw.decode("ascii", "replace").split()
+            lines.append(words)
+            if words and words[0].encode() == end:
+                return lines, size
+    raise ScanFormatError(f"{path}: no complete {path.suffix.upper()[1:]} header (no {end.decode()!r} line)")
+
+
+def _pcd_layout(path: Path) -> dict:
+    """WIDTH, HEIGHT, POINTS, DATA kind, bytes per point and header size of a PCD file."""
+    lines, header = _read_header(path, b"DATA")
+    h = {w[0]: w[1:] for w in lines if w and not w[0].startswith("#")}
+    try:
+        width, height = int(h.get("WIDTH", ["0"])[0]), int(h.get("HEIGHT", ["1"])[0])
+        points = int(h.get("POINTS", [str(width * height)])[0])
+        row = sum(int(s) * int(c) for s, c in zip(h["SIZE"], h.get("COUNT", ["1"] * len(h["SIZE"]))))
+    except (KeyError, ValueError, IndexError) as e:
+        raise ScanFormatError(f"{path}: malformed PCD header ({type(e).__name__}: {e})") from e
+    return {"width": width, "height": height, "points": points, "data": h["DATA"][0], "row": row, "header": header}
+
+
+def _ply_layout(path: Path) -> dict:
+    """Vertex count, format, bytes per vertex (binary) and header size of a PLY file."""
+    lines, header = _read_header(path, b"end_header")
+    if not lines or lines[0] != ["ply"]:
+        raise ScanFormatError(f"{path}: not a PLY file (no 'ply' magic line)")
+    fmt, n, row, first, element = None, None, 0, None, None
+    for w in lines[1:]:
+        if w[:1] == ["format"]:
+            fmt = w[1]
+        elif w[:1] == ["element"]:
+            element = w[1]
+            first = first or element
+            if element == "vertex":
+                n = int(w[2])
+        elif w[:1] == ["property"] and element == "vertex":
+            if w[1] == "list":
+                row = None                  # variable length: no size check
+            elif row is not None:
+                row += _PLY_TYPES.get(w[1], 0)
+    if n is None:
+        raise ScanFormatError(f"{path}: the PLY header declares no vertex element")
+    return {"points": n, "format": fmt, "row": row if first == "vertex" else None, "header": header}
+
+
+def _check_lines(path: Path, lay: dict) -> int:
+    """An ASCII file's point count, after checking it has a data line for each declared point."""
+    with open(path, "rb") as f:
+        f.seek(lay["header"])
+        have = sum(1 for line in f if line.strip())
+    if have < lay["points"]:
+        raise ScanFormatError(f"{path}: truncated: the header declares {lay['points']} points, "
+                              f"the file holds {have} data lines")
+    return lay["points"]
+
+
+def _check_complete(path: Path) -> int:
+    """The point count a PCD or PLY header declares, after checking the file holds that much data.
+
+    Raises
+    ------
+    ScanFormatError
+        ``truncated`` when the header promises more data than the file holds.
+    """
+    size = path.stat().st_size
+    if path.suffix.lower() == ".pcd":
+        lay = _pcd_layout(path)
+        have = size - lay["header"]
+        if lay["data"] == "binary":
+            need = lay["points"] * lay["row"]
+        elif lay["data"] == "binary_compressed":
+            with open(path, "rb") as f:
+                f.seek(lay["header"])
+                sizes = np.frombuffer(f.read(8), np.uint32)
+            need = 8 + int(sizes[0]) if len(sizes) == 2 else 8
+        else:                                   # ascii: one line a point
+            return _check_lines(path, lay)
+    else:
+        lay = _ply_layout(path)
+        have = size - lay["header"]
+        if lay["format"] == "ascii":
+            return _check_lines(path, lay)
+        need = lay["points"] * lay["row"] if lay["row"] else 0
+    if have < need:
+        raise ScanFormatError(f"{path}: truncated: the header declares {lay['points']} points ({need} bytes), "
+                              f"the file holds {max(have, 0)} bytes of data")
+    return lay["points"]
 
 
 def _load_open3d(path: Path) -> Scan:
     o3d = open3d()
-    pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
+    declared = _check_complete(path)
+    with quiet_c_output():                      # Open3D prints its own warnings; we raise ours
+        pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
     pts = np.asarray(pcd.points, dtype=np.float64)
     if pts.size == 0:
         raise ScanFormatError(f"{path}: Open3D read no points (empty or unsupported file)")
+    if len(pts) != declared:
+        raise ScanFormatError(f"{path}: truncated or damaged: the header declares {declared} points, "
+                              f"{len(pts)} could be read")
     rgb = (np.asarray(pcd.colors) * 255).round().astype(np.uint8) if pcd.has_colors() else None
-    size = _pcd_header_size(path) if path.suffix.lower() == ".pcd" else None
-    if size and size[1] > 1 and size[0] * size[1] == len(pts):
-        w, h = size
-        pts = pts.reshape(h, w, 3)
-        rgb = rgb.reshape(h, w, 3) if rgb is not None else None
+    if path.suffix.lower() == ".pcd":
+        lay = _pcd_layout(path)
+        w, h = lay["width"], lay["height"]
+        if h > 1 and w * h == len(pts):
+            pts = pts.reshape(h, w, 3)
+            rgb = rgb.reshape(h, w, 3) if rgb is not None else None
     return Scan(points=pts, rgb=rgb, meta={"source": str(path)})
+
+
+MAX_RANGE_M = 50.0
+"""Points further than this from the camera (metres) mean a scan in other units."""
+
+
+def units_problem(points: np.ndarray) -> str | None:
+    """A one-line diagnosis when ``points`` cannot be in metres (``None`` when they can).
+
+    Depth sensors for table tops see a few metres at most; a scan whose typical point
+    lies hundreds of units away was written in millimetres (or centimetres).
+
+    Examples
+    --------
+    >>> units_problem(np.array([[0.1, 0.0, 0.9], [0.0, 0.1, 1.1]]))
+    >>> print(units_problem(np.array([[100.0, 0.0, 900.0], [0.0, 100.0, 1100.0]])))
+    points lie 906 units from the camera (median): is the scan in millimetres? repro expects metres (divide the coordinates by 1000)
+    """
+    p = np.asarray(points, np.float64).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)][::17]           # a sample is plenty
+    if not len(p):
+        return None
+    r = float(np.median(np.linalg.norm(p, axis=1)))
+    if r > MAX_RANGE_M:
+        return (f"points lie {r:.0f} units from the camera (median): is the scan in millimetres? "
+                "repro expects metres (divide the coordinates by 1000)")
+    return None
 
 
 def load_scan(path) -> Scan:
@@ -221,7 +325,8 @@ def load_scan(path) -> Scan:
     Raises
     ------
     ScanFormatError
-        When the file is missing, corrupt, empty or of an unknown type.
+        When the file is missing, corrupt, truncated, empty, of an unknown type, or
+        evidently not in metres.
 
     Examples
     --------
@@ -242,4 +347,7 @@ def load_scan(path) -> Scan:
         raise ScanFormatError(f"{path}: unknown scan type {suffix!r}; expected .npz, .pcd or .ply")
     if not scan.valid.any():
         raise ScanFormatError(f"{path}: the scan holds no valid (finite) point")
+    problem = units_problem(scan.points)
+    if problem:
+        raise ScanFormatError(f"{path}: {problem}")
     return scan

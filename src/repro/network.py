@@ -108,6 +108,13 @@ def use_bf16(setting: str = "auto") -> bool:
                 or getattr(cpu, "_is_amx_tile_supported", lambda: False)())
 
 
+def resolved_config(cfg: TrainConfig) -> dict:
+    """``cfg`` as a dict with ``bf16`` resolved for this CPU (``"on"`` or ``"off"``): the cache key's form."""
+    d = dataclasses.asdict(cfg)
+    d["bf16"] = "on" if use_bf16(cfg.bf16) else "off"
+    return d
+
+
 def _batches(n: int, size: int, rng: np.random.Generator | None):
     order = rng.permutation(n) if rng is not None else np.arange(n)
     for i in range(0, n, size):
@@ -129,7 +136,7 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
     net : ShapeNets3D (in eval mode)
     history : list of dict, one per epoch (loss, accuracy, val_loss, val_accuracy, seconds)
     """
-    from tqdm import tqdm
+    from .progress import bar as progress_bar
 
     grids = np.asarray(grids)
     labels = np.asarray(labels, np.int64)
@@ -148,7 +155,7 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
         if cfg.balance_classes else None
     bf16 = use_bf16(cfg.bf16)
     history = []
-    bar = tqdm(total=steps, desc="training", disable=not progress, mininterval=20.0)
+    bar = progress_bar(desc="training", total=steps, enabled=progress, mininterval=20.0)
     for epoch in range(cfg.epochs):
         net.train()
         t0 = time.perf_counter()
@@ -204,16 +211,10 @@ def predict_proba(net: ShapeNets3D, grids: np.ndarray, batch_size: int = 256, bf
 
 def save(net: ShapeNets3D, path, meta: dict | None = None) -> Path:
     """Save weights (and ``meta``) atomically to ``path`` (a ``.pt`` file)."""
-    from .io import _atomic_write
+    from .cache import write_atomic
 
-    path = Path(path)
     payload = {"state_dict": net.state_dict(), "n": net.n, "n_classes": net.n_classes, "meta": meta or {}}
-
-    def write(tmp):
-        torch.save(payload, tmp)
-
-    _atomic_write(path, write)
-    return path
+    return write_atomic(Path(path), lambda tmp: torch.save(payload, tmp))
 
 
 def load(path) -> ShapeNets3D:

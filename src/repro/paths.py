@@ -6,8 +6,6 @@ never from the working directory. ``REPRO_BUILD`` overrides the build folder.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import os
 from pathlib import Path
 
@@ -28,17 +26,3 @@ def results_dir() -> Path:
 def data_dir() -> Path:
     """Real data shipped with the project (scans, meshes) with attribution."""
     return ROOT / "data"
-
-
-def config_hash(obj, code=()) -> str:
-    """Short stable hash of a JSON-serializable configuration (cache keys).
-
-    ``code`` names modules (e.g. ``("repro.scene",)``) whose source text joins the hash,
-    so a cache made by older code is never mistaken for a current one.
-    """
-    import importlib
-
-    h = hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode())
-    for name in code:
-        h.update(Path(importlib.import_module(name).__file__).read_bytes())
-    return h.hexdigest()[:12]

@@ -17,7 +17,8 @@ import numpy as np
 
 from . import fusion, grasp, network
 from .fitting import Fit, FitError, fit_primitive
-from .io import Scan, _atomic_write, load_scan
+from .cache import write_atomic
+from .io import Scan, load_scan
 from .primitives import ObjectPrimitive, SurfacePrimitive
 from .segmentation import SegmentationConfig, SegmentationWarning, segment
 from .voxel import VoxelConfig
@@ -80,10 +81,33 @@ class Approximation:
                 "timings_ms": {k: round(1e3 * v, 2) for k, v in self.timings.items()}}
 
 
-def default_model():
-    """The network of chapter 3 (trained and cached by ``repro train`` or notebook 03)."""
-    from .training import train_or_load
+class NoTrainedModel(FileNotFoundError):
+    """No trained surface network is cached and training was not asked for."""
 
+
+TRAIN_MINUTES = "about 9 minutes on 2 cores"
+"""How long ``repro train`` takes from nothing (chapter 3's run: scans, segments, 10 epochs)."""
+
+
+def default_model(train: bool = False):
+    """The network of chapter 3, as cached by ``repro train`` (or notebook 03).
+
+    Parameters
+    ----------
+    train : bool
+        Train it now when it is not cached (minutes). By default a missing network is an
+        error, so nothing trains without being asked to.
+
+    Raises
+    ------
+    NoTrainedModel
+        No cached network and ``train`` is false.
+    """
+    from .training import model_file, train_or_load
+
+    if not train and not model_file().is_file():
+        raise NoTrainedModel(f"no trained network in {model_file().parent}: run `repro train` first "
+                             f"({TRAIN_MINUTES}), or pass --model FILE")
     net, _, _ = train_or_load(progress=True)
     return net
 
@@ -96,13 +120,16 @@ def approximate(scan: Scan, net=None, cfg: PipelineConfig = PipelineConfig()) ->
     scan : Scan
         Organized or unorganized, simulated or real (any support height and tilt).
     net : ShapeNets3D, optional
-        The surface classifier (default: :func:`default_model`).
+        The surface classifier (default: the cached one of :func:`default_model`; none
+        is trained here).
     cfg : PipelineConfig
 
     Raises
     ------
     repro.segmentation.SegmentationError
         No valid point or no support plane.
+    NoTrainedModel
+        ``net`` is not given and no trained network is cached.
     """
     net = net if net is not None else default_model()
     with _one_blas_thread():
@@ -184,7 +211,7 @@ def write_json(result: Approximation, path) -> Path:
     def write(tmp):
         Path(tmp).write_text(json.dumps(result.to_dict(), indent=1))
 
-    _atomic_write(path, write)
+    write_atomic(path, write)
     return path
 
 

@@ -50,7 +50,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .io import Scan, open3d
+from .io import Scan, open3d, units_problem
 
 
 MIN_REPORTED_CLUSTER = 10
@@ -733,6 +733,9 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
         valid = np.isfinite(flat.sum(axis=1))      # NaN or inf in any coordinate
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
+    problem = units_problem(flat[valid])
+    if problem:
+        raise SegmentationError(problem)
     notes: list[str] = []
     clock = _Clock(timings)
     plane = fit_support_plane(flat[valid], cfg)
@@ -800,7 +803,7 @@ def save_segmentation(seg: Segmentation, path) -> None:
     """Write ``object_label`` and ``segment_label`` (and the step-1 labels, plane) as ``.npz``."""
     from pathlib import Path
 
-    from .io import _atomic_write
+    from .cache import write_atomic
 
     arrays = {"object_label": seg.object_label.astype(np.int32), "segment_label": seg.segment_label.astype(np.int32),
               "step1_label": seg.step1_label.astype(np.int32)}
@@ -811,4 +814,4 @@ def save_segmentation(seg: Segmentation, path) -> None:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
 
-    _atomic_write(Path(path), write)
+    write_atomic(Path(path), write)

@@ -4,8 +4,8 @@ Each segment found by :func:`repro.segmentation.segment` is labelled with the ma
 ground-truth surface primitive of its points and voxelized (:mod:`repro.voxel`).
 Training scenes use seeds from 0, validation scenes from :data:`VAL_SEED_BASE`, both
 below :data:`repro.dataset.TEST_SEED_BASE`, so no test scene is ever seen in training.
-Data sets and weights are cached under ``build/`` by a hash of their configuration and
-of the code that makes them.
+Data sets and weights are cached under ``build/`` (:mod:`repro.cache`, stages
+``"segments"`` and ``"surface-network"``).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from io import StringIO
 import numpy as np
 import pandas as pd
 
-from . import network, paths
-from .dataset import TEST_SEED_BASE, load_or_simulate
+from . import cache, network
+from .dataset import TEST_SEED_BASE, load_or_simulate, scans_key
 from .scene import SceneConfig, config_to_dict
 from .segmentation import SegmentationConfig, SegmentationWarning, segment
 from .voxel import VoxelConfig, voxelize
@@ -83,39 +83,34 @@ def scan_segments(scan, seg_cfg: SegmentationConfig = SegmentationConfig(), vox_
     return grids, table, seg
 
 
+def split_key(seeds, cfg: DataConfig) -> cache.Key:
+    """Cache key of the segment data set of the scenes ``seeds`` (stage ``"segments"``)."""
+    config = {"seeds": [int(s) for s in seeds], "min_points": cfg.min_points,
+              "segmentation": dataclasses.asdict(cfg.segmentation), "voxel": dataclasses.asdict(cfg.voxel)}
+    return cache.key("segments", config, [scans_key(cfg.scene)])
+
+
 def build_split(seeds, cfg: DataConfig, progress: bool = True):
     """Voxel grids, labels and a per-segment table of the scenes with ``seeds`` (cached)."""
-    from tqdm import tqdm
+    from .progress import bar
 
-    key = paths.config_hash({"seeds": [int(s) for s in seeds], **cfg.to_dict()},
-                            ("repro.scene", "repro.camera", "repro.segmentation", "repro.voxel", "repro.training"))
-    f = paths.build_dir() / "datasets" / f"segments-{key}.npz"
-    if f.is_file():
-        try:
-            with np.load(f, allow_pickle=False) as z:
-                return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))
-        except Exception:
-            f.unlink()
-    grids, tables = [], []
-    for scan in tqdm(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="segments",
-                     disable=not progress, mininterval=5.0):
-        g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
-        t["scene"] = scan.meta["seed"]
-        keep = t.label.to_numpy() >= 0
-        grids.append(g[keep])
-        tables.append(t[keep])
-    grids = np.concatenate(grids)
-    table = pd.concat(tables, ignore_index=True)
-    labels = table.label.to_numpy(np.int64)
-    f.parent.mkdir(parents=True, exist_ok=True)
-    from .io import _atomic_write
+    seeds = [int(s) for s in seeds]
 
-    def write(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, grids=grids, labels=labels, table=np.array(table.to_json()))
+    def make():
+        grids, tables = [], []
+        for scan in bar(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="segments",
+                         enabled=progress, mininterval=5.0):
+            g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
+            t["scene"] = scan.meta["seed"]
+            keep = t.label.to_numpy() >= 0
+            grids.append(g[keep])
+            tables.append(t[keep])
+        table = pd.concat(tables, ignore_index=True)
+        return {"grids": np.concatenate(grids), "labels": table.label.to_numpy(np.int64),
+                "table": np.array(table.to_json())}
 
-    _atomic_write(f, write)
-    return grids, labels, table
+    z = cache.load_or_make(split_key(seeds, cfg), make, cache.save_arrays, cache.load_arrays)
+    return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))
 
 
 def train_seed_list(cfg: DataConfig) -> list[int]:
@@ -128,6 +123,17 @@ def val_seed_list(cfg: DataConfig) -> list[int]:
     return [VAL_SEED_BASE + i for i in range(cfg.n_val_scenes)]
 
 
+def network_key(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig()) -> cache.Key:
+    """Cache key of the surface network trained on ``data`` with ``train_cfg`` (stage ``"surface-network"``)."""
+    return cache.key("surface-network", {"train": network.resolved_config(train_cfg)},
+                     [split_key(train_seed_list(data), data), split_key(val_seed_list(data), data)])
+
+
+def model_file(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig()):
+    """Where :func:`train_or_load` keeps the network for ``data`` and ``train_cfg`` (it may not exist yet)."""
+    return cache.path(network_key(data, train_cfg), ".pt")
+
+
 def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig(),
                   progress: bool = True, retrain: bool = False):
     """The trained network for ``data`` and ``train_cfg``: from the cache, or trained now.
@@ -138,18 +144,16 @@ def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfi
     history : pandas.DataFrame (one row per epoch)
     val : tuple (grids, labels, table) of the validation split
     """
-    key = paths.config_hash({"data": data.to_dict(), "train": dataclasses.asdict(train_cfg)},
-                            ("repro.network", "repro.voxel", "repro.segmentation", "repro.scene", "repro.training"))
-    f = paths.build_dir() / "models" / f"shapenets3d-{key}.pt"
     val = build_split(val_seed_list(data), data, progress)
-    if f.is_file() and not retrain:
-        try:
-            net = network.load(f)
-            return net, pd.DataFrame(net.meta.get("history", [])), val
-        except ValueError:
-            f.unlink()
-    grids, labels, _ = build_split(train_seed_list(data), data, progress)
-    net, history = network.train(grids, labels, train_cfg, val=val[:2] if len(val[0]) else None, progress=progress)
-    network.save(net, f, meta={"history": history, "data": data.to_dict(), "train": dataclasses.asdict(train_cfg),
-                               "n_train_segments": int(len(grids))})
-    return net, pd.DataFrame(history), val
+
+    def make():
+        grids, labels, _ = build_split(train_seed_list(data), data, progress)
+        net, history = network.train(grids, labels, train_cfg, val=val[:2] if len(val[0]) else None,
+                                     progress=progress)
+        net.meta = {"history": history, "data": data.to_dict(), "train": network.resolved_config(train_cfg),
+                    "n_train_segments": int(len(grids))}
+        return net
+
+    net = cache.load_or_make(network_key(data, train_cfg), make, lambda n, tmp: network.save(n, tmp, n.meta),
+                             network.load, suffix=".pt", rebuild=retrain)
+    return net, pd.DataFrame(net.meta.get("history", [])), val

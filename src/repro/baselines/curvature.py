@@ -101,33 +101,25 @@ def training_features_cached(seeds, seg_cfg: SegmentationConfig = SegmentationCo
                              progress: bool = True):
     """:func:`training_features` of the training scenes ``seeds``, cached under ``build/``.
 
-    Keyed by the seeds, both configurations and the source of the modules that make the
-    scans, the segments and the features, so a stale cache is never read. (Chapters 6 and
-    8 both fit the curvature baseline on the same 300 training scenes.)
+    Stage ``"curvature-features"`` of :mod:`repro.cache`, keyed by the seeds, the
+    segmentation settings and the scans' key. (Chapters 6 and 8 both fit the curvature
+    baseline on the same 300 training scenes.)
     """
-    from .. import paths
-    from ..dataset import load_or_simulate
-    from ..scene import SceneConfig, config_to_dict
+    from .. import cache
+    from ..dataset import load_or_simulate, scans_key
+    from ..scene import SceneConfig
 
     scene = scene or SceneConfig()
     seeds = [int(s) for s in seeds]
-    key = paths.config_hash({"seeds": seeds, "segmentation": dataclasses.asdict(seg_cfg),
-                             "scene": config_to_dict(scene)},
-                            ("repro.scene", "repro.camera", "repro.raycast", "repro.segmentation",
-                             "repro.baselines.curvature"))
-    f = paths.build_dir() / "datasets" / f"curvature-{key}.npz"
-    if f.is_file():
-        try:
-            with np.load(f, allow_pickle=False) as z:
-                return z["X"], z["y"]
-        except Exception:
-            f.unlink()
-    X, y = training_features(load_or_simulate(seeds, scene, progress=progress), seg_cfg)
-    f.parent.mkdir(parents=True, exist_ok=True)
-    tmp = f.with_name(f.stem + ".tmp.npz")
-    np.savez(tmp, X=X, y=y)
-    tmp.replace(f)
-    return X, y
+    k = cache.key("curvature-features", {"seeds": seeds, "segmentation": dataclasses.asdict(seg_cfg)},
+                  [scans_key(scene)])
+
+    def make():
+        X, y = training_features(load_or_simulate(seeds, scene, progress=progress), seg_cfg)
+        return {"X": X, "y": y}
+
+    z = cache.load_or_make(k, make, cache.save_arrays, cache.load_arrays)
+    return z["X"], z["y"]
 
 
 def fit(X: np.ndarray, y: np.ndarray) -> CurvatureClassifier:

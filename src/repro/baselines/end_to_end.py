@@ -14,8 +14,8 @@ import warnings
 
 import numpy as np
 
-from .. import network, paths
-from ..dataset import load_or_simulate
+from .. import cache, network
+from ..dataset import load_or_simulate, scans_key
 from ..segmentation import SegmentationWarning, segment
 from ..training import DataConfig, train_seed_list, val_seed_list
 from ..voxel import voxelize
@@ -47,36 +47,40 @@ def object_truth(scan, seg, labels) -> np.ndarray:
     return np.array(out, int)
 
 
+def objects_key(seeds, cfg: DataConfig) -> cache.Key:
+    """Cache key of the object data set of the scenes ``seeds`` (stage ``"objects"``)."""
+    config = {"seeds": [int(s) for s in seeds], "min_points": cfg.min_points,
+              "segmentation": dataclasses.asdict(cfg.segmentation), "voxel": dataclasses.asdict(cfg.voxel)}
+    return cache.key("objects", config, [scans_key(cfg.scene)])
+
+
 def build(seeds, cfg: DataConfig, progress: bool = True):
     """Object grids and labels of the scenes ``seeds`` (cached under build/datasets)."""
-    from tqdm import tqdm
+    from ..progress import bar
 
-    key = paths.config_hash({"seeds": [int(s) for s in seeds], "kind": "objects", **cfg.to_dict()},
-                            ("repro.scene", "repro.camera", "repro.segmentation", "repro.voxel",
-                             "repro.baselines.end_to_end"))
-    f = paths.build_dir() / "datasets" / f"objects-{key}.npz"
-    if f.is_file():
-        with np.load(f) as z:
-            return z["grids"], z["labels"]
-    G, Y = [], []
-    for scan in tqdm(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="objects",
-                     disable=not progress, mininterval=5.0):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SegmentationWarning)
-            seg = segment(scan, cfg.segmentation)
-        labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
-        y = object_truth(scan, seg, labels)
-        G.append(g[y >= 0])
-        Y.append(y[y >= 0])
-    G, Y = np.concatenate(G), np.concatenate(Y)
-    from ..io import _atomic_write
+    seeds = [int(s) for s in seeds]
 
-    def write(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, grids=G, labels=Y)
+    def make():
+        G, Y = [], []
+        for scan in bar(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="objects",
+                         enabled=progress, mininterval=5.0):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", SegmentationWarning)
+                seg = segment(scan, cfg.segmentation)
+            labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
+            y = object_truth(scan, seg, labels)
+            G.append(g[y >= 0])
+            Y.append(y[y >= 0])
+        return {"grids": np.concatenate(G), "labels": np.concatenate(Y)}
 
-    _atomic_write(f, write)
-    return G, Y
+    z = cache.load_or_make(objects_key(seeds, cfg), make, cache.save_arrays, cache.load_arrays)
+    return z["grids"], z["labels"]
+
+
+def network_key(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig()) -> cache.Key:
+    """Cache key of the end-to-end network (stage ``"end-to-end-network"``)."""
+    return cache.key("end-to-end-network", {"train": network.resolved_config(train_cfg)},
+                     [objects_key(train_seed_list(data), data), objects_key(val_seed_list(data), data)])
 
 
 def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig(),
@@ -84,18 +88,18 @@ def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfi
     """The end-to-end network (3 classes) for ``data``: cached, or trained now. Returns ``(net, history, val)``."""
     import pandas as pd
 
-    key = paths.config_hash({"data": data.to_dict(), "train": dataclasses.asdict(train_cfg), "kind": "end-to-end"},
-                            ("repro.network", "repro.voxel", "repro.segmentation", "repro.scene",
-                             "repro.baselines.end_to_end"))
-    f = paths.build_dir() / "models" / f"end2end-{key}.pt"
     val = build(val_seed_list(data), data, progress)
-    if f.is_file():
-        net = network.load(f)
-        return net, pd.DataFrame(net.meta.get("history", [])), val
-    G, Y = build(train_seed_list(data), data, progress)
-    net, history = network.train(G, Y, train_cfg, val=val if len(val[0]) else None, progress=progress, n_classes=3)
-    network.save(net, f, meta={"history": history, "n_train_objects": int(len(G))})
-    return net, pd.DataFrame(history), val
+
+    def make():
+        G, Y = build(train_seed_list(data), data, progress)
+        net, history = network.train(G, Y, train_cfg, val=val if len(val[0]) else None, progress=progress,
+                                     n_classes=3)
+        net.meta = {"history": history, "n_train_objects": int(len(G))}
+        return net
+
+    net = cache.load_or_make(network_key(data, train_cfg), make, lambda n, tmp: network.save(n, tmp, n.meta),
+                             network.load, suffix=".pt")
+    return net, pd.DataFrame(net.meta.get("history", [])), val
 
 
 def classify(net, scan, seg, vox_cfg) -> dict:

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..io import _atomic_write, quiet_c_output
+from ..cache import write_atomic
+from ..io import quiet_c_output
 from ..paths import build_dir
 
 ARM_JOINTS = (1, 2, 3, 4, 5, 6)
@@ -90,7 +91,7 @@ def jaco_urdf() -> Path:
     text = patch_urdf((root / "robots" / "kinova_description" / "robots" / "kinova.urdf").read_text(), root)
     out = build_dir() / "robots" / "jaco2_actuated_fingers.urdf"
     if not out.is_file() or out.read_text() != text:
-        _atomic_write(out, lambda tmp: Path(tmp).write_text(text))
+        write_atomic(out, lambda tmp: Path(tmp).write_text(text))
     return out
 
 
