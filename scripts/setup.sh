@@ -35,10 +35,19 @@ if [ ! -x .venv/bin/python ]; then
   echo "setup: creating .venv with $py"
   "$py" -m venv .venv
 fi
-echo "setup: installing environment.txt into .venv (first time: a few minutes)"
-.venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip
-.venv/bin/python -m pip install -q --disable-pip-version-check -r environment.txt
-.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e .
+# pip warns once per package about the machine's unused local index folders ("Location
+# ... is ignored"); those lines are dropped, everything else (errors included) shows.
+quiet_pip() {
+  .venv/bin/python -m pip "$@" -q --disable-pip-version-check 2>&1 \
+    | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+}
+echo "setup: upgrading pip in .venv"
+quiet_pip install --upgrade pip
+echo "setup: installing the pinned packages of environment.txt (first time: a few minutes)"
+quiet_pip install -r environment.txt
+echo "setup: installing the project itself (editable: src/repro)"
+quiet_pip install --no-deps -e .
+echo "setup: registering the Jupyter kernel 'python3' of .venv"
 .venv/bin/python -m ipykernel install --sys-prefix --name python3 >/dev/null
 echo "$want" > "$stamp"
 echo "setup: environment ready"

@@ -1,6 +1,7 @@
 """Every notebook runs through papermill in the smoke profile; the book builds offline."""
 
 
+import jupytext
 import nbformat
 import pytest
 
@@ -25,8 +26,46 @@ def test_committed_without_outputs_and_with_parameters_cell(nb):
     book = nbformat.read(nb, as_version=4)
     code = [c for c in book.cells if c.cell_type == "code"]
     assert "parameters" in code[0].metadata.get("tags", [])
+    assert "hide-cell" in code[0].metadata.get("tags", [])        # folded in the book
     assert "profile" in code[0].source and "output_dir" in code[0].source
     assert all(not c.outputs and c.execution_count is None for c in code)
+    first = book.cells[0]
+    assert first.cell_type == "markdown" and first.source.startswith("# ")   # a chapter opens with its title
+
+
+@pytest.mark.parametrize("nb", reproduce.notebooks(), ids=lambda p: p.stem)
+def test_notebook_is_in_sync_with_its_jupytext_source(nb):
+    """notebooks/NN.py (py:percent) is the source; the .ipynb beside it must say the same."""
+    src = nb.with_suffix(".py")
+    assert src.is_file(), f"{src.name} missing: the notebooks' sources are py:percent files"
+    a, b = jupytext.read(src), nbformat.read(nb, as_version=4)
+
+    def cells(book):
+        return [(c.cell_type, c.source.strip(), sorted(c.metadata.get("tags", []))) for c in book.cells]
+
+    assert cells(a) == cells(b), f"run: jupytext --sync {src.relative_to(reproduce.paths.ROOT)}"
+
+
+@pytest.mark.parametrize("nb", reproduce.notebooks(), ids=lambda p: p.stem)
+def test_every_profile_sets_only_known_parameters(nb):
+    values, profiles = reproduce.parameters(nb)
+    assert "smoke" in profiles and {"profile", "output_dir"} <= set(values)
+    assert reproduce.profile_overrides(nb, "full") == {}
+
+
+def test_misspelt_override_or_profile_is_refused(tmp_path):
+    book = nbformat.v4.new_notebook()
+    cell = nbformat.v4.new_code_cell('profile = "full"\nn_scenes = 30\nPROFILES = {"smoke": {"n_scene": 2}}')
+    cell.metadata["tags"] = ["parameters"]
+    book.cells.append(cell)
+    f = tmp_path / "00_x.ipynb"
+    nbformat.write(book, f)
+    with pytest.raises(ValueError, match="unknown parameters \\['n_scene'\\]"):
+        reproduce.profile_overrides(f, "smoke")
+    with pytest.raises(ValueError, match="no profile 'fast'"):
+        reproduce.profile_overrides(reproduce.notebooks()[0], "fast")
+    with pytest.raises(ValueError, match="no notebook named"):
+        reproduce.chosen_notebooks(["01_scan"])
 
 
 def test_every_notebook_ran_without_error(executed):

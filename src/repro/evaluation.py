@@ -166,14 +166,14 @@ def evaluate_segmentation(scans, cfg=None, progress: bool = False):
     """
     import warnings
 
-    from tqdm import tqdm
+    from .progress import bar
 
     from .primitives import SurfacePrimitive
     from .segmentation import SegmentationConfig, SegmentationWarning, segment
 
     cfg = cfg or SegmentationConfig()
     rows = {"step1": ([], [], []), "step2": ([], [], [])}
-    for i, scan in enumerate(tqdm(scans, desc="segmentation", disable=not progress, mininterval=2.0)):
+    for i, scan in enumerate(bar(scans, desc="segmentation", enabled=progress)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SegmentationWarning)
             seg = segment(scan, cfg)

@@ -52,10 +52,10 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     :class:`~repro.baselines.ransac.RansacConfig` s (e.g. :data:`RANSAC_VARIANTS`), each
     run on the same segments with its own generator seeded like the baseline's.
     """
-    from tqdm import tqdm
+    from .progress import bar
 
     rows = []
-    for k, scan in enumerate(tqdm(scans, desc="surface methods", disable=not progress, mininterval=5.0)):
+    for k, scan in enumerate(bar(scans, desc="surface methods", enabled=progress, mininterval=5.0)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SegmentationWarning)
             seg = segment(scan, seg_cfg)
@@ -130,7 +130,7 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
     All three methods use the same segmentation (support removal and object split); an
     object a method gives no answer for counts as a failure.
     """
-    from tqdm import tqdm
+    from .progress import bar
 
     from .baselines import curvature, end_to_end
     from .pipeline import approximate
@@ -138,7 +138,7 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
     from .voxel import VoxelConfig
 
     rows = []
-    for scan in tqdm(scans, desc="object methods", disable=not progress, mininterval=5.0):
+    for scan in bar(scans, desc="object methods", enabled=progress, mininterval=5.0):
         res = approximate(scan, net)
         seg = res.segmentation
         proposed = {o.object_label: o.primitive.label for o in res.objects}

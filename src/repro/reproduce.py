@@ -1,7 +1,9 @@
 """Run every notebook in order through papermill, promote results, build the book.
 
 ``python -m repro.reproduce`` (what ``scripts/reproduce.sh`` calls) runs the full
-profile; the tests call :func:`run_notebooks` with ``profile="smoke"``.
+profile; the tests call :func:`run_notebooks` with ``profile="smoke"``. A profile is
+declared in each notebook's parameters cell (its ``PROFILES`` dict), beside the values
+it changes, and checked against them before anything runs.
 
 Results are written by the notebooks into a fresh staging folder and copied into
 ``results/`` only when *every* notebook succeeded, so a failed run never overwrites
@@ -11,6 +13,7 @@ good results.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import subprocess
 import sys
@@ -19,28 +22,71 @@ from pathlib import Path
 
 from . import paths
 
-SMOKE = {
-    "01_scans": {"n_scenes": 2, "n_objects": 4},
-    "02_segmentation": {"n_test_scenes": 2, "n_tune_scenes": 1, "sweep_t_d": [0.015], "sweep_t_n": [35],
-                        "sweep_merge_ratio": [0.6], "sweep_boundary_angle": [20],
-                        "sweep_lone_knn": [8]},
-    "03_network": {"n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "04_approximation": {"n_test_scenes": 2, "figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "05_grasp_rules": {"figure_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "06_approximation_experiment": {"n_test_scenes": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1,
-                                    "n_curvature_scenes": 4, "n_ablation_train_scenes": 2, "n_ablation_val_scenes": 1,
-                                    "ablation_epochs": 1, "ablation_grid_sizes": [20], "ablation_train_sizes": [2]},
-    "07_grasping_experiment": {"n_per_primitive": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-    "08_everyday_objects": {"n_scenes": 1, "scales": [1.0], "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1, "n_curvature_scenes": 4,
-                            "n_grasp_trials": 1},
-    "90_performance": {"n_bench": 3, "n_grasp_trials": 1, "n_train_scenes": 4, "n_val_scenes": 2, "epochs": 1},
-}
-"""Per-notebook parameter overrides of the ``smoke`` profile (a minute or two in all)."""
+def parameters(nb_path: Path) -> tuple[dict, dict]:
+    """The parameters cell of a notebook: ``(defaults, profiles)``.
+
+    ``defaults`` maps each parameter to its full-profile value; ``profiles`` is the
+    cell's ``PROFILES`` dict (profile name -> the values that profile changes).
+
+    Raises
+    ------
+    ValueError
+        No parameters cell, a non-literal value, or a profile that sets a parameter the
+        cell does not define (a misspelt name would otherwise run silently at full size).
+    """
+    import ast
+
+    import nbformat
+
+    nb = nbformat.read(nb_path, as_version=4)
+    cells = [c for c in nb.cells if c.cell_type == "code" and "parameters" in c.metadata.get("tags", [])]
+    if not cells:
+        raise ValueError(f"{nb_path.name}: no cell tagged 'parameters'")
+    values = {}
+    for node in ast.parse(cells[0].source).body:
+        if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
+            try:
+                values[node.targets[0].id] = ast.literal_eval(node.value)
+            except ValueError as e:
+                raise ValueError(f"{nb_path.name}: parameter {node.targets[0].id} is not a literal") from e
+    profiles = values.pop("PROFILES", {})
+    for name, changes in profiles.items():
+        unknown = sorted(set(changes) - set(values))
+        if unknown:
+            raise ValueError(f"{nb_path.name}: profile {name!r} sets unknown parameters {unknown} "
+                             f"(the parameters are {sorted(values)})")
+    return values, profiles
+
+
+def profile_overrides(nb_path: Path, profile: str) -> dict:
+    """What ``profile`` changes in the notebook (nothing for ``"full"``), checked by :func:`parameters`."""
+    _, profiles = parameters(nb_path)
+    if profile == "full":
+        return {}
+    if profile not in profiles:
+        raise ValueError(f"{nb_path.name}: no profile {profile!r} (it has: full, {', '.join(sorted(profiles))})")
+    return dict(profiles[profile])
 
 
 def notebooks() -> list[Path]:
     """The book's notebooks, in reading order."""
     return sorted((paths.ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+def chosen_notebooks(only=None, profile: str = "full") -> dict[str, dict]:
+    """``{notebook stem: parameter overrides}`` of the notebooks to run, in reading order.
+
+    Raises
+    ------
+    ValueError
+        An unknown notebook name in ``only``, a profile some notebook lacks, or a profile
+        that sets a parameter its notebook does not have.
+    """
+    chosen = [nb for nb in notebooks() if not only or nb.stem in only]
+    missing = sorted(set(only or ()) - {nb.stem for nb in chosen})
+    if missing:
+        raise ValueError(f"no notebook named {missing} (they are: {[nb.stem for nb in notebooks()]})")
+    return {nb.stem: profile_overrides(nb, profile) for nb in chosen}
 
 
 def run_notebooks(out_dir: Path, results_dir: Path, profile: str = "full", only=None,
@@ -54,26 +100,32 @@ def run_notebooks(out_dir: Path, results_dir: Path, profile: str = "full", only=
     """
     import papermill as pm
 
-    if profile not in ("full", "smoke"):
-        raise ValueError(f"profile must be 'full' or 'smoke', got {profile!r}")
+    from .progress import QUIET_ENV
+
+    overrides = chosen_notebooks(only, profile)          # every check before any run
     out_dir, results_dir = Path(out_dir), Path(results_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     results_dir.mkdir(parents=True, exist_ok=True)
     times = {}
-    for nb in notebooks():
-        if only and nb.stem not in only:
-            continue
-        params = {"output_dir": str(results_dir), "profile": profile}
-        if profile == "smoke":
-            params.update(SMOKE.get(nb.stem, {}))
-        if progress:
-            print(f"[{profile}] {nb.name} ...", flush=True)
-        t = time.perf_counter()
-        pm.execute_notebook(str(nb), str(out_dir / nb.name), parameters=params, cwd=str(nb.parent),
-                            kernel_name="python3", progress_bar=False)
-        times[nb.stem] = time.perf_counter() - t
-        if progress:
-            print(f"[{profile}] {nb.name} done in {times[nb.stem]:.0f} s", flush=True)
+    before = os.environ.get(QUIET_ENV)
+    os.environ[QUIET_ENV] = "1"          # the kernels inherit it: no progress bars in the book
+    try:
+        for stem, changes in overrides.items():
+            nb = paths.ROOT / "notebooks" / f"{stem}.ipynb"
+            params = {"output_dir": str(results_dir), "profile": profile, **changes}
+            if progress:
+                print(f"[{profile}] {nb.name} ...", flush=True)
+            t = time.perf_counter()
+            pm.execute_notebook(str(nb), str(out_dir / nb.name), parameters=params, cwd=str(nb.parent),
+                                kernel_name="python3", progress_bar=False)
+            times[stem] = time.perf_counter() - t
+            if progress:
+                print(f"[{profile}] {nb.name} done in {times[stem]:.0f} s", flush=True)
+    finally:
+        if before is None:
+            os.environ.pop(QUIET_ENV, None)
+        else:
+            os.environ[QUIET_ENV] = before
     return times
 
 
@@ -123,12 +175,17 @@ def promote(staging: Path, results: Path) -> list[str]:
 def main(argv=None) -> int:
     """Full reproduction: notebooks (full profile) -> results/ -> book."""
     ap = argparse.ArgumentParser(prog="python -m repro.reproduce", description=__doc__.splitlines()[0])
-    ap.add_argument("--profile", choices=("full", "smoke"), default="full")
+    ap.add_argument("--profile", default="full", help="full (default) or a profile of the notebooks' PROFILES, e.g. smoke")
     ap.add_argument("--only", nargs="*", help="notebook stems to run (default: all)")
     ap.add_argument("--no-book", action="store_true", help="skip the book build")
     ap.add_argument("--results-dir", default=None,
                     help="promote the full profile's results here instead of results/ (CI's figure regression)")
     args = ap.parse_args(argv)
+    try:
+        chosen_notebooks(args.only, args.profile)          # an unknown name or profile: nothing runs
+    except ValueError as e:
+        print(f"reproduce: {e}", file=sys.stderr)
+        return 2
     build = paths.build_dir()
     staging = build / "results-staging"
     executed = build / "executed"

@@ -628,7 +628,7 @@ def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = Trial
     table to the last digit), apart from the measured ``wall_time``.
     """
     import pandas as pd
-    from tqdm.auto import tqdm
+    from ..progress import bar
 
     from ..pipeline import default_model
 
@@ -638,16 +638,16 @@ def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = Trial
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in objects for i in range(n_per_primitive)]
-    bar = dict(total=len(jobs), desc="grasp trials", disable=not progress, mininterval=5)
+    shown = dict(total=len(jobs), desc="grasp trials", enabled=progress, mininterval=5)
     if workers == 1 or len(jobs) < 2:
         with World(cfg) as world:
-            results = [_trial_keeping_frames(job, net, cfg, world) for job in tqdm(jobs, **bar)]
+            results = [_trial_keeping_frames(job, net, cfg, world) for job in bar(jobs, **shown)]
     else:
         import multiprocessing as mp
 
         # spawn, not fork: torch and pybullet in the parent are not fork-safe
         with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start_worker, (net, cfg)) as pool:
-            results = list(tqdm(pool.imap(_worker_trial, jobs), **bar))
+            results = list(bar(pool.imap(_worker_trial, jobs), **shown))
     rows, frames, seen_failures = [], {}, set()
     for (prim, seed, keep), r in zip(jobs, results):
         if keep or (r.failure and r.failure not in seen_failures):

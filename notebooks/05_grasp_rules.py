@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 5. Grasp parameters by the paper's rules (Figure 3, Figure 9 c)
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 figure_scenes = 3        # test scenes drawn as Figure 9 (c)
@@ -7,10 +26,16 @@ max_opening = 0.115      # the JACO2 hand: 12.0 cm measured in chapter 7, less 5
 n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "figure_scenes": 1,
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+    },
+}
 
 # %% [markdown]
-# # 5. Grasp parameters by the paper's rules (Figure 3, Figure 9 c)
-#
 # The paper (Sec. 2.3) derives the grasp from the fitted primitive by three rules, with no
 # learning and no object model:
 #

@@ -1,15 +1,40 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 7. The grasping experiment (Figures 10, 11 and 12)
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_per_primitive = 30     # the paper's 30 scenes per object primitive
 n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_per_primitive": 1,
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+    },
+}
 
 # %% [markdown]
-# # 7. The grasping experiment (Figures 10, 11 and 12)
-#
 # The paper closes with a simulated grasping experiment (Sec. 4.3): a Kinova JACO2 arm on
 # a desk, an Intel SR300 depth sensor, MoveIt for the motions, Gazebo for the physics,
 # one object on the desk per scene and 30 scenes per object primitive. It reports grasp

@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 8. Beyond the paper: everyday objects
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_scenes = 15            # everyday-object scenes per size (10 objects each)
@@ -9,10 +28,19 @@ n_val_scenes = 60
 epochs = 10
 n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
 n_grasp_trials = 10      # grasp trials per YCB mesh (five meshes, the mustard bottle among them)
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_scenes": 1,
+        "scales": [1.0],
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+        "n_curvature_scenes": 4,
+        "n_grasp_trials": 1,
+    },
+}
 
 # %% [markdown]
-# # 8. Beyond the paper: everyday objects
-#
 # Every scene so far held exact primitives: flat boxes, perfect cylinders and spheres.
 # The paper's test objects were real ones, recorded with a Kinect V2 (Sec. 4.1), and the
 # objects people will point this method at are real too: boxes with bevelled edges and
@@ -54,9 +82,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from IPython.display import display
-from tqdm.auto import tqdm
 
 from repro import network, paths, plots
+from repro.progress import bar
 from repro.baselines import curvature, end_to_end
 from repro.dataset import train_seeds
 from repro.everyday import YCB_OBJECTS, EverydayConfig, simulate_everyday
@@ -74,8 +102,8 @@ curv = curvature.fit(*curvature.training_features_cached(train_seeds(n_curvature
 sets = {}
 for scale in scales:
     cfg = EverydayConfig(scale=scale)
-    sets[scale] = [simulate_everyday(s, cfg) for s in tqdm(range(n_scenes), desc=f"everyday scenes x{scale}",
-                                                         mininterval=5.0)]
+    sets[scale] = [simulate_everyday(s, cfg) for s in bar(range(n_scenes), desc=f"everyday scenes x{scale}",
+                                                        mininterval=5.0)]
 display(pd.DataFrame({f"x{x}": pd.Series([o["mesh"] for s in scans for o in s.meta["objects"]]).value_counts()
                       for x, scans in sets.items()}).rename_axis("objects"))
 
@@ -233,7 +261,6 @@ for m in GRASP_OBJECTS:
     shots.append((f"{'lifted' if row.success else row.failure} ({last})", frames[last]))
 fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and its last stage", ncols=6)
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
-
 
 # %% [markdown]
 # **What the grasps show** (the recorded run, `results/everyday_grasps.csv`; 10 trials an

@@ -1,14 +1,38 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 3. The 3D-DNN: classifying surface segments
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_train_scenes = 300     # simulated training scenes (seeds 0..n-1)
 n_val_scenes = 60        # validation scenes (seeds 50000..)
 epochs = 10
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+    },
+}
 
 # %% [markdown]
-# # 3. The 3D-DNN: classifying surface segments
-#
 # The paper's central claim (Sec. 2.2, 3.3) is that a surface is easier to recognise than
 # a whole object. Each surface segment from chapter 2 becomes a 30 × 30 × 30 occupancy
 # grid, and a 3D ShapeNets-style network (Wu et al. 2015) gives its likelihood of being a

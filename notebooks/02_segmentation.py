@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 2. Segmentation: desk, objects, surfaces (Figure 5)
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # scored scenes (the paper-sized test set: 30 scenes of 10 objects)
@@ -9,10 +28,19 @@ sweep_t_n = [15, 20, 25, 30, 35, 40, 45]
 sweep_merge_ratio = [0.2, 0.4, 0.6, 0.8, 0.95]
 sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 sweep_lone_knn = [0, 4, 8, 12, 16]
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_test_scenes": 2,
+        "n_tune_scenes": 1,
+        "sweep_t_d": [0.015],
+        "sweep_t_n": [35],
+        "sweep_merge_ratio": [0.6],
+        "sweep_boundary_angle": [20],
+        "sweep_lone_knn": [8],
+    },
+}
 
 # %% [markdown]
-# # 2. Segmentation: desk, objects, surfaces (Figure 5)
-#
 # Everything downstream eats segments: the network classifies one surface segment at a
 # time, so a surface cut in two or glued to its neighbour is a likely misclassification.
 # The paper (Sec. 3.2) segments in two steps; before them the desk has to go and the

@@ -1,14 +1,37 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 1. The data: simulated Kinect V2 desk scans
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_scenes = 30          # scenes for the statistics (the paper's test set has 30 of 10 objects)
 n_objects = 10         # objects per scene (paper: 10)
 example_seed = 7       # the scene shown below (a training seed, never a test seed)
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_scenes": 2,
+        "n_objects": 4,
+    },
+}
 
 # %% [markdown]
-# # 1. The data: simulated Kinect V2 desk scans
-#
 # The paper's experiments (Sec. 4.1) use single depth views from a Microsoft Kinect V2 of
 # objects standing on a desk: 30 tests of 10 objects each, every object a hexahedron,
 # cylinder or sphere between 10 × 5 × 10 and 25 × 17 × 31 cm (width × height × depth),

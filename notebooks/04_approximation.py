@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 4. Object primitives: fusion and fitting (Figure 9 a, b)
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # the paper-sized test set: 30 scenes of 10 objects
@@ -7,10 +26,17 @@ figure_scenes = 3        # scenes drawn as Figure 9
 n_train_scenes = 300     # the network of chapter 3 (same configuration: loaded from the cache)
 n_val_scenes = 60
 epochs = 10
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_test_scenes": 2,
+        "figure_scenes": 1,
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+    },
+}
 
 # %% [markdown]
-# # 4. Object primitives: fusion and fitting (Figure 9 a, b)
-#
 # With every surface segment scored by the network (chapter 3), each object gets its
 # primitive and its shape:
 #

@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Performance
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
@@ -7,10 +26,17 @@ n_grasp_trials = 30      # grasp trials per object primitive (chapter 7)
 n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 10
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_bench": 3,
+        "n_grasp_trials": 1,
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+    },
+}
 
 # %% [markdown]
-# # Performance
-#
 # Every speed target of the project is checked here, by measurement on the machine that
 # builds the book (never by a timed unit test). Each row gives the figure and its target.
 

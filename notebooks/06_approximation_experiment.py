@@ -1,5 +1,24 @@
-# %%
-# Parameters (full profile; papermill overrides them for the smoke profile).
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 6. The approximation experiment: Figures 7 and 8
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile (the paper-sized run). papermill overrides them; the
+# smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # the paper's test set: 30 scenes of 10 objects
@@ -14,10 +33,22 @@ n_ablation_val_scenes = 20
 ablation_epochs = 5
 ablation_grid_sizes = [20, 30, 40]
 ablation_train_sizes = [15, 60]
+PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
+    "smoke": {
+        "n_test_scenes": 1,
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+        "n_curvature_scenes": 4,
+        "n_ablation_train_scenes": 2,
+        "n_ablation_val_scenes": 1,
+        "ablation_epochs": 1,
+        "ablation_grid_sizes": [20],
+        "ablation_train_sizes": [2],
+    },
+}
 
 # %% [markdown]
-# # 6. The approximation experiment: Figures 7 and 8
-#
 # The paper's headline comparison (Sec. 4.2). **Figure 7**: how often a surface segment
 # gets the right surface primitive, the proposed 3D-DNN against a RANSAC model-fitting
 # baseline (paper: 85.6 % against 57.7 %).
