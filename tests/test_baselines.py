@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from repro.baselines.ransac import classify_segment, outline_is_rectangle
-from repro.experiment import success_table
+from repro.approximation_experiment import success_table
 from repro.primitives import SurfacePrimitive as SP
 
 
@@ -84,6 +84,7 @@ def test_end_to_end_object_grids_and_classify():
 
     from repro import network
     from repro.baselines import end_to_end
+    from repro.eval.matching import majority_truth
     from repro.scene import SceneConfig, simulate
     from repro.segmentation import SegmentationWarning, segment
     from repro.voxel import VoxelConfig
@@ -94,7 +95,7 @@ def test_end_to_end_object_grids_and_classify():
         seg = segment(scan)
     labels, grids = end_to_end.object_grids(scan, seg, VoxelConfig())
     assert len(labels) == 3 and grids.shape == (3, 30, 30, 30)
-    truth = end_to_end.object_truth(scan, seg, labels)
+    truth = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
     assert sorted(truth.tolist()) == [0, 1, 2]
     out = end_to_end.classify(network.ShapeNets3D(n_classes=3), scan, seg, VoxelConfig())
     assert set(out) == set(labels.tolist()) and set(out.values()) <= {0, 1, 2}
@@ -132,7 +133,7 @@ def test_ransac_answers_on_degenerate_segments():
 
 
 def test_paired_comparison_counts_discordant_items():
-    from repro.experiment import paired_comparison
+    from repro.approximation_experiment import paired_comparison
 
     pred = pd.DataFrame({"truth": ["a"] * 10, "x": ["a"] * 9 + ["b"], "y": ["a"] * 5 + ["b"] * 5})
     r = paired_comparison(pred, "x", "y")
@@ -143,7 +144,7 @@ def test_paired_comparison_counts_discordant_items():
 
 
 def test_proposed_scores_refuse_a_grid_the_network_does_not_take():
-    from repro.experiment import proposed_scores
+    from repro.approximation_experiment import proposed_scores
     from repro.network import ShapeNets3D
     from repro.voxel import VoxelConfig
 
@@ -152,7 +153,7 @@ def test_proposed_scores_refuse_a_grid_the_network_does_not_take():
 
 
 def test_ransac_variants_are_extra_columns_on_the_same_segments():
-    from repro.experiment import RANSAC_VARIANTS, surface_predictions
+    from repro.approximation_experiment import RANSAC_VARIANTS, surface_predictions
     from repro.network import ShapeNets3D
     from repro.scene import SceneConfig, simulate
 
@@ -167,7 +168,7 @@ def test_ransac_variants_are_extra_columns_on_the_same_segments():
 
 
 def test_plain_ransac_still_names_clean_patches():
-    from repro.experiment import RANSAC_VARIANTS
+    from repro.approximation_experiment import RANSAC_VARIANTS
 
     cfg = RANSAC_VARIANTS["RANSAC, inlier count alone"]
     p, n = patch("cylinder", np.random.default_rng(3))
@@ -176,7 +177,7 @@ def test_plain_ransac_still_names_clean_patches():
 
 def test_curvature_features_cache_gives_the_computed_features(tmp_path, monkeypatch):
     from repro.baselines import curvature
-    from repro.dataset import load_or_simulate
+    from repro.data.scans import load_or_simulate
     from repro.scene import SceneConfig
 
     monkeypatch.setenv("REPRO_BUILD", str(tmp_path))

@@ -13,16 +13,18 @@ import pytest
 
 from repro import cache, network, paths
 from repro.baselines import end_to_end
-from repro.dataset import scans_key
-from repro.training import DataConfig, model_file, network_key, split_key, train_or_load, val_seed_list
+from repro.data.scans import scans_key
+from repro.data.segments import DataConfig, split_key, val_seed_list
+from repro.training import model_file, network_key, train_or_load
 
 CHAIN = """
 import json
 import repro
-from repro import training, dataset
+from repro import training
 from repro.baselines import end_to_end
-print(json.dumps({"file": repro.__file__, "scans": str(dataset.scans_key()),
-                  "segments": str(training.split_key(training.val_seed_list(training.DataConfig()), training.DataConfig())),
+from repro.data import scans, segments
+print(json.dumps({"file": repro.__file__, "scans": str(scans.scans_key()),
+                  "segments": str(segments.split_key(segments.val_seed_list(segments.DataConfig()), segments.DataConfig())),
                   "surface": str(training.network_key()), "end_to_end": str(end_to_end.network_key())}))
 """
 

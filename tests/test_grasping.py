@@ -3,14 +3,15 @@ import pytest
 
 from repro.primitives import ObjectPrimitive
 from repro.scene import ObjectSpec
-from repro.sim import grasping as G
+from repro.sim import experiment, settings, trial
+from repro.sim import world as sim_world
 from repro.sim import planning
 from repro.sim.robot import FINGER_JOINTS, HOME, TIP_JOINTS, Jaco2, measure_opening, new_client
 
 
 @pytest.fixture(scope="module")
 def world():
-    with G.World(G.TrialConfig(perception="ground_truth")) as w:
+    with sim_world.World(settings.TrialConfig(perception="ground_truth")) as w:
         yield w
 
 
@@ -38,7 +39,7 @@ def test_measured_opening_is_the_jaco2_two_finger_gap():
 
 
 def test_ik_reaches_a_top_down_pose_within_limits(world):
-    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
+    R = trial.tool_rotation([0, 0, -1], [0, 1, 0])
     q = world.arm.ik([0.0, 0.05, 0.15], R, seed=HOME, seeds=())
     assert q is not None
     assert np.all(q >= world.arm.lower) and np.all(q <= world.arm.upper)
@@ -49,8 +50,8 @@ def test_ik_reaches_a_top_down_pose_within_limits(world):
 
 
 def test_planner_path_is_collision_free_and_ends_at_the_goal(world):
-    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
-    world.place(box_on_desk((0.08, 0.10, 0.10)))
+    R = trial.tool_rotation([0, 0, -1], [0, 1, 0])
+    world.place(sim_world.PrimitiveObject(box_on_desk((0.08, 0.10, 0.10))))
     goal = world.arm.ik([0.0, 0.0, 0.30], R, seed=HOME)
     path = planning.plan(world.arm, HOME, goal, [world.desk, world.object])
     assert np.allclose(path[0], HOME) and np.allclose(path[-1], goal)
@@ -59,7 +60,7 @@ def test_planner_path_is_collision_free_and_ends_at_the_goal(world):
 
 
 def test_planner_refuses_a_goal_inside_the_desk(world):
-    R = G.tool_rotation([0, 0, -1], [0, 1, 0])
+    R = trial.tool_rotation([0, 0, -1], [0, 1, 0])
     q = world.arm.ik([0.0, 0.0, 0.0], R, seed=HOME)      # tool origin on the desk top: fingertips in it
     assert q is not None
     with pytest.raises(planning.PlanningError, match="goal configuration is in collision"):
@@ -67,38 +68,38 @@ def test_planner_refuses_a_goal_inside_the_desk(world):
 
 
 def test_mid_sized_box_is_grasped_and_lifted(world):
-    cfg = G.TrialConfig(perception="ground_truth")
-    r = G.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.08, 0.10, 0.10)))
+    cfg = settings.TrialConfig(perception="ground_truth")
+    r = trial.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.08, 0.10, 0.10)))
     assert r.success, r.failure
     assert r.lifted >= 0.10
     assert r.grasp["surface"] == "+z face"
 
 
 def test_box_wider_than_the_opening_is_reported_not_attempted(world):
-    cfg = G.TrialConfig(perception="ground_truth")
-    r = G.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.20, 0.22, 0.10)))
+    cfg = settings.TrialConfig(perception="ground_truth")
+    r = trial.run_trial(0, "hexahedron", cfg=cfg, world=world, spec=box_on_desk((0.20, 0.22, 0.10)))
     assert not r.success and r.failure == "wider than the opening"
     assert r.grasp is None and r.candidates_tried == 0
 
 
 def test_same_seed_same_outcome(world):
-    cfg = G.TrialConfig(perception="ground_truth")
-    a = G.run_trial(5, "cylinder", cfg=cfg, world=world).row()
-    b = G.run_trial(5, "cylinder", cfg=cfg).row()                  # a fresh world
+    cfg = settings.TrialConfig(perception="ground_truth")
+    a = trial.run_trial(5, "cylinder", cfg=cfg, world=world).row()
+    b = trial.run_trial(5, "cylinder", cfg=cfg).row()                  # a fresh world
     for k in ("success", "failure", "extents", "surface", "width"):
         assert a[k] == b[k]
     assert a["lifted"] == pytest.approx(b["lifted"], abs=1e-6)
 
 
 def test_sampled_objects_fit_the_hand_and_the_paper_range():
-    cfg = G.TrialConfig()
+    cfg = settings.TrialConfig()
     rng = np.random.default_rng(0)
     for prim in ObjectPrimitive:
         for _ in range(5):
-            spec = G.sample_object(rng, prim, cfg)
-            assert G.narrowest_width(prim, spec.extents) <= cfg.opening - 2 * cfg.clearance
+            spec = trial.sample_object(rng, prim, cfg)
+            assert trial.narrowest_width(prim, spec.extents) <= cfg.opening - 2 * cfg.clearance
             assert spec.extents.min() >= 0.05 - 1e-9
-    share = G.share_that_fits(2000)
+    share = experiment.share_that_fits(2000)
     assert all(0 < v < 0.5 for v in share.values())
 
 
@@ -107,11 +108,11 @@ def test_tables_have_the_contract_columns():
 
     trials = pd.DataFrame({"primitive": ["hexahedron", "hexahedron", "sphere"], "success": [True, False, True],
                            "failure": ["", "slip during the lift", ""]})
-    t = G.fig11_table(trials)
+    t = experiment.fig11_table(trials)
     assert list(t.columns) == ["primitive", "trials", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
     assert t.primitive.tolist() == ["hexahedron", "cylinder", "sphere"]
     assert t.successes.tolist() == [1, 0, 1] and t.trials.tolist() == [2, 0, 1]
-    f = G.failure_table(trials)
+    f = experiment.failure_table(trials)
     assert f.loc["slip during the lift", "hexahedron"] == 1 and f.to_numpy().sum() == 1
 
 
@@ -119,12 +120,12 @@ def test_tables_have_the_contract_columns():
                                        ({"clearance": 0.2}, "clearance"), ({"lift": 0.0}, "lift")])
 def test_impossible_trial_settings_are_refused(kw, match):
     with pytest.raises(ValueError, match=match):
-        G.TrialConfig(**kw)
+        settings.TrialConfig(**kw)
 
 
 def test_spec_of_the_wrong_primitive_is_refused(world):
     with pytest.raises(ValueError, match="asks for a sphere"):
-        G.run_trial(0, "sphere", cfg=G.TrialConfig(perception="ground_truth"), world=world,
+        trial.run_trial(0, "sphere", cfg=settings.TrialConfig(perception="ground_truth"), world=world,
                     spec=box_on_desk((0.08, 0.1, 0.1)))
 
 
@@ -149,9 +150,9 @@ def test_failure_examples_pick_one_failed_trial_per_kind():
                            "success": [False, False, True], "failure": ["slip during the lift"] * 2 + [""],
                            "surface": ["side", "side", "cap"], "extents": ["0.1 0.1 0.2"] * 3})
     frames = {("cylinder", 1): [("a", None)], ("cylinder", 2): [("b", None)], ("sphere", 3): [("c", None)]}
-    ex = G.failure_examples(trials, frames)
+    ex = experiment.failure_examples(trials, frames)
     assert len(ex) == 1 and ex[0][0].startswith("cylinder, seed 1: slip during the lift")
-    assert G.failure_examples(trials, frames, ["wider than the opening"]) == []
+    assert experiment.failure_examples(trials, frames, ["wider than the opening"]) == []
 
 
 def test_grasp_benchmark_sums_the_times_of_trials_already_run():
@@ -167,14 +168,14 @@ def test_grasp_benchmark_sums_the_times_of_trials_already_run():
 
 
 def test_trials_in_two_worker_processes_give_the_one_worker_table():
-    cfg = G.TrialConfig(perception="ground_truth")
-    one, f1 = G.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, keep_frames=[("sphere", 7)])
-    two, f2 = G.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, keep_frames=[("sphere", 7)])
+    cfg = settings.TrialConfig(perception="ground_truth")
+    one, f1 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, keep_frames=[("sphere", 7)])
+    two, f2 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, keep_frames=[("sphere", 7)])
     cols = [c for c in one.columns if c != "wall_time"]
     assert one[cols].astype(str).equals(two[cols].astype(str))
     assert set(f1) == set(f2) and ("sphere", 7) in f2 and len(f2[("sphere", 7)]) > 0
     with pytest.raises(ValueError, match="workers"):
-        G.run_experiment(1, cfg=cfg, workers=0)
+        experiment.run_experiment(1, cfg=cfg, workers=0)
 
 
 @pytest.mark.parametrize("name", ["YcbCrackerBox", "YcbTomatoSoupCan", "YcbMustardBottle"])
@@ -187,7 +188,7 @@ def test_mesh_collision_shape_sits_where_the_visual_mesh_is(world, name):
     c, s = np.cos(0.7), np.sin(0.7)
     R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ lie
     spec = resting_spec(mesh, R, (0.02, -0.01))
-    body = world.place(spec, mesh)
+    body = world.place(sim_world.MeshObject(mesh, spec))
     v = mesh.vertices @ R.T + spec.T_world_object[:3, 3]
     # vertical rays over the object's footprint: the top of the convex decomposition
     # (pybullet) against the top of the visual mesh (Open3D); a wrong file frame would
@@ -215,9 +216,9 @@ def test_mesh_trial_is_reproducible_and_never_wrong_for_the_bottle():
 
     torch.manual_seed(0)
     net = ShapeNets3D().eval()                                 # untrained: any answer, but always the same
-    with G.World(G.TrialConfig()) as w:
-        a = G.run_mesh_trial(2000, "YcbMustardBottle", net, world=w).row()
-    b = G.run_mesh_trial(2000, "YcbMustardBottle", net).row()   # a fresh world
+    with sim_world.World(settings.TrialConfig()) as w:
+        a = trial.run_mesh_trial(2000, "YcbMustardBottle", net, world=w).row()
+    b = trial.run_mesh_trial(2000, "YcbMustardBottle", net).row()   # a fresh world
     assert list(a)[:3] == ["mesh", "seed", "primitive"] and a["mesh"] == "YcbMustardBottle"
     assert a["primitive"] == "any" and a["failure"] != "wrong primitive"
     for k in ("success", "failure", "predicted", "extents", "surface"):
@@ -230,9 +231,9 @@ def test_mesh_trials_refuse_true_shape_perception_and_unknown_meshes():
     from repro.everyday import MeshError
 
     with pytest.raises(ValueError, match="perception='network'"):
-        G.run_mesh_trial(0, "YcbCrackerBox", cfg=G.TrialConfig(perception="ground_truth"))
+        trial.run_mesh_trial(0, "YcbCrackerBox", cfg=settings.TrialConfig(perception="ground_truth"))
     with pytest.raises(MeshError, match="unknown everyday object"):
-        G.run_mesh_trial(0, "YcbBanana")
+        trial.run_mesh_trial(0, "YcbBanana")
 
 
 def test_mesh_grasp_table_counts_per_mesh_with_the_primitive_reference():
@@ -243,13 +244,13 @@ def test_mesh_grasp_table_counts_per_mesh_with_the_primitive_reference():
                            "success": [True, False, True, True, False],
                            "failure": ["", "slip during the lift", "", "", "no object found"],
                            "predicted": ["cylinder", "hexahedron", "hexahedron", "sphere", ""]})
-    ref = G.fig11_table(pd.DataFrame({"primitive": ["cylinder", "cylinder", "cylinder", "cylinder"],
+    ref = experiment.fig11_table(pd.DataFrame({"primitive": ["cylinder", "cylinder", "cylinder", "cylinder"],
                                       "success": [True, True, True, False]}))
-    t = G.mesh_grasp_table(trials, reference=ref)
+    t = experiment.mesh_grasp_table(trials, reference=ref)
     assert t["mesh"].tolist() == ["YcbA", "YcbB"] and t.trials.tolist() == [2, 3]
     assert t.successes.tolist() == [1, 2] and t.rate.tolist() == [0.5, 2 / 3]
     assert t.predicted_hexahedron.tolist() == [1, 1] and t.predicted_nothing.tolist() == [0, 1]
     assert t.primitive_rate[0] == 0.75 and np.isnan(t.primitive_rate[1])
-    f = G.failure_table(trials, by="mesh")
+    f = experiment.failure_table(trials, by="mesh")
     assert list(f.columns) == ["YcbA", "YcbB"]
     assert f.loc["slip during the lift", "YcbA"] == 1 and f.loc["no object found", "YcbB"] == 1

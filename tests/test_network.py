@@ -6,7 +6,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from repro import network
-from repro.training import DataConfig, build_split, label_segments, train_seed_list
+from repro.data.segments import DataConfig, build_split, label_segments, train_seed_list
 from repro.voxel import VoxelConfig, voxelize, voxelize_segments
 
 

@@ -10,7 +10,7 @@ from repro import io, network, paths
 from repro.cli import main
 from repro.pipeline import PipelineConfig, approximate
 from repro.scene import SceneConfig, simulate
-from repro.training import DataConfig, build_split, train_seed_list
+from repro.data.segments import DataConfig, build_split, train_seed_list
 
 
 @pytest.fixture(scope="module")

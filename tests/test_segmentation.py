@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from repro import evaluation as ev
+from repro.eval import segmentation as ev
 from repro import io, paths
 from repro.camera import KinectV2Noise
 from repro.cli import main

@@ -13,16 +13,18 @@ import time
 import numpy as np
 import pandas as pd
 
+from .data.seeds import BENCH_APPROXIMATE, BENCH_SCANS, BENCH_SEGMENTATION
+
 
 def machine() -> str:
     """A short description of the machine the figures come from."""
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = 500_000) -> pd.DataFrame:
+def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = BENCH_SCANS.start) -> pd.DataFrame:
     """Scan generation rate for ``n_objects``-object scenes (render + back-projection + ground truth).
 
-    Target (issue "Executable book foundation"): >= 10 scans/s on 2 cores.
+    Our target: >= 10 scans/s on 2 cores.
     """
     from .scene import Renderer, SceneConfig, render_scan, sample_scene
 
@@ -46,10 +48,10 @@ def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = 500_000) -> pd.Da
     return pd.DataFrame(rows)
 
 
-def bench_segmentation(n: int = 30, seed0: int = 600_000) -> pd.DataFrame:
+def bench_segmentation(n: int = 30, seed0: int = BENCH_SEGMENTATION.start) -> pd.DataFrame:
     """Whole segmentation (plane, normals, objects, step 1, step 2) of 512x424 frames with 10 objects.
 
-    Target (issue "Surface segmentation"): <= 100 ms median on 2 cores. The numba
+    Our target: <= 100 ms median on 2 cores. The numba
     compilation (cached on disk after the first run) is excluded by a warm-up call.
     """
     import warnings
@@ -80,7 +82,7 @@ def bench_segmentation(n: int = 30, seed0: int = 600_000) -> pd.DataFrame:
 def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.DataFrame:
     """Network throughput on random occupancy grids: training samples/s and inference segments/s.
 
-    Targets (issue "3D ShapeNets-style voxel CNN"): inference >= 500 segments/s; the full
+    Our targets: inference >= 500 segments/s; the full
     training profile within 10 minutes (chapter 3 prints its own training time).
     """
     import torch
@@ -110,10 +112,10 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
     return pd.DataFrame(rows)
 
 
-def bench_approximate(n: int = 30, seed0: int = 700_000, net=None) -> pd.DataFrame:
+def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=None) -> pd.DataFrame:
     """``repro.pipeline.approximate`` on 512x424 frames with 10 objects, per stage, model loaded.
 
-    Target (issue "Object primitive by likelihood fusion"): <= 150 ms median on 2 cores.
+    Our target: <= 150 ms median on 2 cores.
     Uses the cached default network of chapter 3 unless ``net`` is given.
     """
     from .pipeline import approximate, default_model
@@ -140,7 +142,7 @@ def bench_approximate(n: int = 30, seed0: int = 700_000, net=None) -> pd.DataFra
 def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataFrame:
     """The grasping experiment of chapter 7: ``3 n_per_primitive`` seeded trials, wall time.
 
-    Target (issue "Grasping experiment in pybullet"): 90 trials within 10 minutes on 2 cores.
+    Our target: 90 trials within 10 minutes on 2 cores.
     Each trial: SR300 scan, the whole pipeline, IK, RRTConnect, physics of approach, grasp,
     lift and hold.
 
@@ -149,9 +151,9 @@ def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataF
     with their measured ``wall_time`` (chapter 7's ``grasp_trials.csv`` of the same run),
     read instead of running the trials a second time. Without it (or when it holds
     another number of trials) the trials are run here, and the elapsed time with
-    :func:`~repro.sim.grasping.default_workers` processes is reported as well.
+    :func:`~repro.sim.experiment.default_workers` processes is reported as well.
     """
-    from .sim.grasping import default_workers, run_experiment
+    from .sim.experiment import default_workers, run_experiment
 
     n_expected = 3 * n_per_primitive
     extra = []

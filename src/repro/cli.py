@@ -13,7 +13,7 @@ from pathlib import Path
 
 def _simulate(args) -> int:
     from . import io
-    from .dataset import config_with
+    from .data.scans import config_with
     from .scene import SceneConfig, simulate
 
     cfg = config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise)
@@ -47,7 +47,8 @@ def _segment(args) -> int:
 
 def _train(args) -> int:
     from .network import TrainConfig
-    from .training import DataConfig, train_or_load
+    from .data.segments import DataConfig
+    from .training import train_or_load
 
     data = DataConfig(n_train_scenes=args.train_scenes, n_val_scenes=args.val_scenes)
     from .training import model_file
@@ -80,16 +81,17 @@ def _grasp(args) -> int:
     import json
 
     from . import network
-    from .sim import grasping
+    from .sim.settings import TrialConfig
+    from .sim.trial import run_trial
 
-    cfg = grasping.TrialConfig(perception="ground_truth" if args.true_shape else "network",
+    cfg = TrialConfig(perception="ground_truth" if args.true_shape else "network",
                                graspable_only=not args.any_size)
     net = None
     if not args.true_shape:
         from .pipeline import default_model
 
         net = network.load(args.model) if args.model else default_model()
-    r = grasping.run_trial(args.seed, args.primitive, net, cfg, frames=bool(args.frames))
+    r = run_trial(args.seed, args.primitive, net, cfg, frames=bool(args.frames))
     if args.frames:
         from . import plots
 

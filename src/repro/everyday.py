@@ -29,7 +29,7 @@ as in :func:`repro.scene.render_scan`.
 
 Grasping
 --------
-:func:`repro.sim.grasping.run_mesh_trial` puts one mesh (:data:`GRASP_OBJECTS`, the
+:func:`repro.sim.trial.run_mesh_trial` puts one mesh (:data:`GRASP_OBJECTS`, the
 mustard bottle among them) on chapter 7's desk: pybullet collides its convex
 decomposition (``collision_vhacd.obj``, placed with :attr:`Mesh.file_rotation` and
 :attr:`Mesh.file_offset`), and the scan is cast against the visual mesh.
@@ -45,6 +45,7 @@ import numpy as np
 
 from . import paths
 from .camera import apply_kinect_noise
+from .data.seeds import EVERYDAY_TEST
 from .io import Scan, open3d, quiet_c_output
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
 from .scene import (SURFACES_PER_OBJECT, ObjectSpec, SceneConfig, SceneError, SceneSpec, _pose, desk_depth,
@@ -361,7 +362,7 @@ def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayC
                 rgb=rgb, meta=meta)
 
 
-EVERYDAY_SEED_BASE = 2_000_000
+EVERYDAY_SEED_BASE = EVERYDAY_TEST.start
 """Everyday-object scenes use seeds from here on, apart from every training and test seed."""
 
 

@@ -29,6 +29,7 @@ from scipy.spatial.transform import Rotation
 from . import raycast
 from .camera import KINECT_V2, Intrinsics, KinectV2Noise, apply_kinect_noise, look_at, pixel_rays
 from .io import quiet_c_output
+from .paper import SIZE_RANGE_M
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
 
 SURFACES_PER_OBJECT = 8
@@ -75,8 +76,8 @@ class SceneConfig:
     """
 
     n_objects: int = 10
-    size_min: tuple = (0.10, 0.05, 0.10)
-    size_max: tuple = (0.25, 0.17, 0.31)
+    size_min: tuple = SIZE_RANGE_M[0]
+    size_max: tuple = SIZE_RANGE_M[1]
     distance: tuple = (0.8, 1.5)
     elevation_deg: tuple = (30.0, 60.0)
     cylinder_lying: float = 0.5

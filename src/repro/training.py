@@ -1,126 +1,17 @@
-"""Training data for the network: voxelized step-2 segments of simulated training scenes.
+"""The surface network of the book: trained on a segment data set, or loaded from the cache.
 
-Each segment found by :func:`repro.segmentation.segment` is labelled with the majority
-ground-truth surface primitive of its points and voxelized (:mod:`repro.voxel`).
-Training scenes use seeds from 0, validation scenes from :data:`VAL_SEED_BASE`, both
-below :data:`repro.dataset.TEST_SEED_BASE`, so no test scene is ever seen in training.
-Data sets and weights are cached under ``build/`` (:mod:`repro.cache`, stages
-``"segments"`` and ``"surface-network"``).
+The data come from :mod:`repro.data.segments`; the network and its training loop from
+:mod:`repro.network`. The trained weights are stage ``"surface-network"`` of
+:mod:`repro.cache`, keyed by the resolved training settings and the keys of the training
+and validation data sets.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
-import warnings
-from io import StringIO
-
-import numpy as np
 import pandas as pd
 
 from . import cache, network
-from .dataset import TEST_SEED_BASE, load_or_simulate, scans_key
-from .scene import SceneConfig, config_to_dict
-from .segmentation import SegmentationConfig, SegmentationWarning, segment
-from .voxel import VoxelConfig, voxelize
-
-VAL_SEED_BASE = 50_000
-"""Validation scenes use seeds ``VAL_SEED_BASE + i``."""
-
-
-@dataclasses.dataclass(frozen=True)
-class DataConfig:
-    """Which scenes and segments make a data set."""
-
-    n_train_scenes: int = 300
-    n_val_scenes: int = 60
-    min_points: int = 30
-    scene: SceneConfig = SceneConfig()
-    segmentation: SegmentationConfig = SegmentationConfig()
-    voxel: VoxelConfig = VoxelConfig()
-
-    def __post_init__(self) -> None:
-        if self.n_train_scenes < 1 or self.n_val_scenes < 0:
-            raise ValueError("need at least one training scene and a non-negative number of validation scenes")
-        if self.n_train_scenes > VAL_SEED_BASE or VAL_SEED_BASE + self.n_val_scenes > TEST_SEED_BASE:
-            raise ValueError("training / validation seeds would overlap each other or the test seeds")
-
-    def to_dict(self) -> dict:
-        """JSON-friendly form (cache keys)."""
-        d = dataclasses.asdict(self)
-        d["scene"] = config_to_dict(self.scene)
-        return json.loads(json.dumps(d, default=str))
-
-
-def label_segments(labels: np.ndarray, surface_primitive: np.ndarray, ids: np.ndarray):
-    """Majority ground-truth surface primitive and its share (purity) for each segment id."""
-    lab, sp = np.asarray(labels).ravel(), np.asarray(surface_primitive).ravel()
-    m = lab >= 0
-    n = int(lab.max()) + 1 if m.any() else 0
-    counts = np.zeros((max(n, 1), 5), np.int64)            # column 4: no ground truth (-1)
-    np.add.at(counts, (lab[m], np.where(sp[m] >= 0, sp[m], 4)), 1)
-    c = counts[ids]
-    major = c.argmax(1)
-    return np.where(major == 4, -1, major), c.max(1) / np.maximum(c.sum(1), 1)
-
-
-def scan_segments(scan, seg_cfg: SegmentationConfig = SegmentationConfig(), vox_cfg: VoxelConfig = VoxelConfig(),
-                  min_points: int = 30):
-    """Segment one simulated scan and return its voxelized segments with labels and a table."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SegmentationWarning)
-        seg = segment(scan, seg_cfg)
-    lab = seg.segment_label.ravel()
-    pts = scan.points.reshape(-1, 3)
-    ids, counts = np.unique(lab[lab >= 0], return_counts=True)
-    ids = ids[counts >= min_points]
-    cls, purity = label_segments(lab, scan.labels["surface_primitive"], ids)
-    obj = np.array([int(seg.object_label.ravel()[np.flatnonzero(lab == i)[0]]) for i in ids], np.int64)
-    grids = np.stack([voxelize(pts[lab == i], vox_cfg) for i in ids]) if len(ids) else \
-        np.zeros((0,) + (vox_cfg.n,) * 3, np.uint8)
-    table = pd.DataFrame({"segment": ids, "object": obj, "points": counts[counts >= min_points],
-                          "label": cls, "purity": purity})
-    return grids, table, seg
-
-
-def split_key(seeds, cfg: DataConfig) -> cache.Key:
-    """Cache key of the segment data set of the scenes ``seeds`` (stage ``"segments"``)."""
-    config = {"seeds": [int(s) for s in seeds], "min_points": cfg.min_points,
-              "segmentation": dataclasses.asdict(cfg.segmentation), "voxel": dataclasses.asdict(cfg.voxel)}
-    return cache.key("segments", config, [scans_key(cfg.scene)])
-
-
-def build_split(seeds, cfg: DataConfig, progress: bool = True):
-    """Voxel grids, labels and a per-segment table of the scenes with ``seeds`` (cached)."""
-    from .progress import bar
-
-    seeds = [int(s) for s in seeds]
-
-    def make():
-        grids, tables = [], []
-        for scan in bar(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="segments",
-                         enabled=progress, mininterval=5.0):
-            g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
-            t["scene"] = scan.meta["seed"]
-            keep = t.label.to_numpy() >= 0
-            grids.append(g[keep])
-            tables.append(t[keep])
-        table = pd.concat(tables, ignore_index=True)
-        return {"grids": np.concatenate(grids), "labels": table.label.to_numpy(np.int64),
-                "table": np.array(table.to_json())}
-
-    z = cache.load_or_make(split_key(seeds, cfg), make, cache.save_arrays, cache.load_arrays)
-    return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))
-
-
-def train_seed_list(cfg: DataConfig) -> list[int]:
-    """Training scene seeds."""
-    return list(range(cfg.n_train_scenes))
-
-
-def val_seed_list(cfg: DataConfig) -> list[int]:
-    """Validation scene seeds."""
-    return [VAL_SEED_BASE + i for i in range(cfg.n_val_scenes)]
+from .data.segments import DataConfig, build_split, split_key, train_seed_list, val_seed_list
 
 
 def network_key(data: DataConfig = DataConfig(), train_cfg: network.TrainConfig = network.TrainConfig()) -> cache.Key:

@@ -17,6 +17,7 @@ import warnings
 
 import numpy as np
 
+from ..eval.matching import majority_truth
 from ..primitives import ObjectPrimitive
 from ..segmentation import SegmentationConfig, SegmentationWarning, segment
 
@@ -71,17 +72,6 @@ class CurvatureClassifier:
         return d.sum(-1).argmin(1)
 
 
-def truth_of_objects(scan, seg, labels) -> np.ndarray:
-    """Ground-truth object primitive of each found object (majority of its pixels, -1 if none)."""
-    op = scan.labels["object_primitive"]
-    out = []
-    for o in labels:
-        v = op[seg.object_label == o]
-        v = v[v >= 0]
-        out.append(np.bincount(v, minlength=3).argmax() if len(v) else -1)
-    return np.array(out, int)
-
-
 def training_features(scans, seg_cfg: SegmentationConfig = SegmentationConfig()):
     """Features and true primitives of every object in ``scans`` (training scenes)."""
     X, y = [], []
@@ -90,7 +80,7 @@ def training_features(scans, seg_cfg: SegmentationConfig = SegmentationConfig())
             warnings.simplefilter("ignore", SegmentationWarning)
             seg = segment(scan, seg_cfg)
         labels, f = object_features(scan, seg)
-        t = truth_of_objects(scan, seg, labels)
+        t = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
         keep = t >= 0
         X.append(f[keep])
         y.append(t[keep])
@@ -106,7 +96,7 @@ def training_features_cached(seeds, seg_cfg: SegmentationConfig = SegmentationCo
     baseline on the same 300 training scenes.)
     """
     from .. import cache
-    from ..dataset import load_or_simulate, scans_key
+    from ..data.scans import load_or_simulate, scans_key
     from ..scene import SceneConfig
 
     scene = scene or SceneConfig()

@@ -15,9 +15,10 @@ import warnings
 import numpy as np
 
 from .. import cache, network
-from ..dataset import load_or_simulate, scans_key
+from ..data.scans import load_or_simulate, scans_key
+from ..data.segments import DataConfig, train_seed_list, val_seed_list
+from ..eval.matching import majority_truth
 from ..segmentation import SegmentationWarning, segment
-from ..training import DataConfig, train_seed_list, val_seed_list
 from ..voxel import voxelize
 
 
@@ -33,18 +34,6 @@ def object_grids(scan, seg, vox_cfg, min_points: int = 30):
             grids.append(voxelize(pts[m], vox_cfg))
     g = np.stack(grids) if grids else np.zeros((0,) + (vox_cfg.n,) * 3, np.uint8)
     return np.array(labels, int), g
-
-
-def object_truth(scan, seg, labels) -> np.ndarray:
-    """Majority ground-truth object primitive of each found object (-1 when none)."""
-    op = scan.labels["object_primitive"].ravel()
-    lab = seg.object_label.ravel()
-    out = []
-    for o in labels:
-        v = op[lab == o]
-        v = v[v >= 0]
-        out.append(int(np.bincount(v, minlength=3).argmax()) if len(v) else -1)
-    return np.array(out, int)
 
 
 def objects_key(seeds, cfg: DataConfig) -> cache.Key:
@@ -68,7 +57,7 @@ def build(seeds, cfg: DataConfig, progress: bool = True):
                 warnings.simplefilter("ignore", SegmentationWarning)
                 seg = segment(scan, cfg.segmentation)
             labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
-            y = object_truth(scan, seg, labels)
+            y = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
             G.append(g[y >= 0])
             Y.append(y[y >= 0])
         return {"grids": np.concatenate(G), "labels": np.concatenate(Y)}

@@ -14,15 +14,13 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from . import evaluation, network
+from . import network, paper
 from .baselines import efficient_ransac, ransac
+from .data.segments import label_segments
+from .eval.matching import estimate_of_each_object
+from .eval.rates import paired_comparison, rate_row  # noqa: F401  (paired_comparison: part of the experiment's API)
 from .primitives import SurfacePrimitive
 from .segmentation import SegmentationConfig, SegmentationWarning, segment
-from .training import label_segments
-
-PAPER_FIG7 = {"proposed": 0.856, "RANSAC": 0.577}
-"""Figure 7 of the paper: surface-primitive success rates."""
-
 
 CGAL_METHOD = "Efficient RANSAC (CGAL)"
 """Column and method name of the CGAL peer in Figures 7 and 8."""
@@ -82,46 +80,26 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     return pd.DataFrame(rows)
 
 
-def paired_comparison(pred: pd.DataFrame, a: str, b: str) -> dict:
-    """Two methods on the same items: who is right where the other is wrong (exact McNemar test).
-
-    ``pred`` has a ``truth`` column and one column per method. Returns the counts
-    ``a_only`` (``a`` right, ``b`` wrong), ``b_only`` and the two-sided p-value of the
-    exact McNemar test (a binomial test of ``a_only`` among the discordant items).
-    """
-    from scipy.stats import binomtest
-
-    ra, rb = pred[a] == pred.truth, pred[b] == pred.truth
-    a_only, b_only = int((ra & ~rb).sum()), int((~ra & rb).sum())
-    p = binomtest(a_only, a_only + b_only, 0.5).pvalue if a_only + b_only else 1.0
-    return {"methods": f"{a} vs {b}", "items": len(pred), "a_only": a_only, "b_only": b_only, "p_value": float(p)}
-
-
-def success_table(pred: pd.DataFrame, methods, paper: dict, classes=None,
+def success_table(pred: pd.DataFrame, methods, reference: dict = paper.FIG7_SURFACE_PRIMITIVE, classes=None,
                   proposed_label: str = "proposed (3D ShapeNets surfaces)") -> pd.DataFrame:
     """``method, n, successes, rate, ci_low, ci_high, paper_rate`` (+ per-class rates) per method.
 
     ``pred`` has a ``truth`` column and one column of predicted class names per method
-    (an empty string: no answer, a failure); ``classes`` are the class names (default:
-    the surface primitives). The proposed method's row is labelled ``proposed_label``.
+    (an empty string: no answer, a failure); ``reference`` holds the paper's rates
+    (:mod:`repro.paper`); ``classes`` are the class names (default: the surface
+    primitives). The proposed method's row is labelled ``proposed_label``.
     """
     names = classes or [s.label for s in SurfacePrimitive]
     rows = []
     for m in methods:
         ok = pred[m] == pred.truth
-        lo, hi = evaluation.wilson_interval(int(ok.sum()), len(pred))
         # per class: the share of that class's items the method got right (no answer = wrong,
         # as in the overall rate); NaN for a class the test set does not hold
         per_class = {f"rate_{n.replace(' ', '_')}": float(ok[pred.truth == n].mean()) if (pred.truth == n).any()
                      else np.nan for n in names}
         rows.append({"method": proposed_label if m == "proposed" else m, "n": len(pred),
-                     "successes": int(ok.sum()), "rate": float(ok.mean()), "ci_low": lo, "ci_high": hi,
-                     "paper_rate": paper.get(m, np.nan), **per_class})
+                     **rate_row(int(ok.sum()), len(pred)), "paper_rate": reference.get(m, np.nan), **per_class})
     return pd.DataFrame(rows)
-
-
-PAPER_FIG8 = {"proposed": 0.947, "end-to-end 3D ShapeNets": 0.880}
-"""Figure 8 of the paper: object-primitive success rates (the curvature method's bar is not given in its text)."""
 
 
 def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool = True) -> pd.DataFrame:
@@ -148,24 +126,20 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
         nrm, olab = seg.normals.reshape(-1, 3), seg.object_label.ravel()
         peer = {o: _label(efficient_ransac.classify_object(pts[olab == o], nrm[olab == o]))
                 for o in range(seg.n_objects)}
-        gt, est = scan.labels["object_id"].ravel(), seg.object_label.ravel()
+        matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
         for i, d in enumerate(scan.meta["objects"]):
-            m = (gt == i) & (est >= 0)
-            found = -1
-            if m.any():
-                lab, cnt = np.unique(est[m], return_counts=True)
-                found = int(lab[np.argmax(cnt)])
+            found = int(matched[i])
             rows.append({"scene": scan.meta.get("seed", -1), "object": i, "truth": d["primitive"],
                          "proposed": proposed.get(found, ""), "curvature": curv.get(found, ""),
                          "end-to-end 3D ShapeNets": e2e.get(found, ""), CGAL_METHOD: peer.get(found, "")})
     return pd.DataFrame(rows)
 
 
-def object_success_table(pred: pd.DataFrame, methods, paper: dict) -> pd.DataFrame:
-    """:func:`success_table` over object primitives (Figure 8)."""
+def object_success_table(pred: pd.DataFrame, methods, reference: dict = paper.FIG8_OBJECT_PRIMITIVE) -> pd.DataFrame:
+    """:func:`success_table` over object primitives (Figure 8; the paper gives no rate for the curvature method)."""
     from .primitives import ObjectPrimitive
 
-    return success_table(pred, methods, paper, [o.label for o in ObjectPrimitive], "proposed (surfaces + fusion)")
+    return success_table(pred, methods, reference, [o.label for o in ObjectPrimitive], "proposed (surfaces + fusion)")
 
 
 def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
@@ -204,13 +178,10 @@ def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig
                 pred = int(np.argmax([d["likelihoods"][s.label] for s in SurfacePrimitive]))
                 s_ok += int(pred == np.bincount(truth).argmax())
         found = {o.object_label: o.primitive for o in res.objects}
-        gt, est = scan.labels["object_id"].ravel(), seg.object_label.ravel()
+        matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
         for i, d in enumerate(scan.meta["objects"]):
-            m = (gt == i) & (est >= 0)
             o_n += 1
-            if m.any():
-                lab_o, cnt = np.unique(est[m], return_counts=True)
-                p = found.get(int(lab_o[np.argmax(cnt)]))
-                o_ok += int(p is not None and p == ObjectPrimitive[d["primitive"].upper()])
+            p = found.get(int(matched[i])) if matched[i] >= 0 else None
+            o_ok += int(p is not None and p == ObjectPrimitive[d["primitive"].upper()])
     return {"segments": s_n, "surface_rate": s_ok / s_n if s_n else np.nan,
             "objects": o_n, "object_rate": o_ok / o_n if o_n else np.nan}

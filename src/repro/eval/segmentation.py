@@ -1,4 +1,4 @@
-"""Scores against ground truth: segmentation quality (and, later, success rates with intervals)."""
+"""Segmentation against ground truth: surfaces found whole, objects separated, segment purity (chapter 2)."""
 
 from __future__ import annotations
 
@@ -6,24 +6,6 @@ import math
 
 import numpy as np
 import pandas as pd
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial rate (``(nan, nan)`` for ``n = 0``).
-
-    Examples
-    --------
-    >>> lo, hi = wilson_interval(9, 10)
-    >>> round(lo, 3), round(hi, 3)
-    (0.596, 0.982)
-    """
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def _overlap(a: np.ndarray, b: np.ndarray):
@@ -166,10 +148,9 @@ def evaluate_segmentation(scans, cfg=None, progress: bool = False):
     """
     import warnings
 
-    from .progress import bar
-
-    from .primitives import SurfacePrimitive
-    from .segmentation import SegmentationConfig, SegmentationWarning, segment
+    from ..primitives import SurfacePrimitive
+    from ..progress import bar
+    from ..segmentation import SegmentationConfig, SegmentationWarning, segment
 
     cfg = cfg or SegmentationConfig()
     rows = {"step1": ([], [], []), "step2": ([], [], [])}
@@ -204,78 +185,11 @@ def segmentation_sweep(scans, parameter: str, values, base=None) -> pd.DataFrame
     """Scores of the segmentation when one threshold of ``base`` takes each of ``values``."""
     import dataclasses
 
-    from .segmentation import SegmentationConfig
+    from ..segmentation import SegmentationConfig
 
     base = base or SegmentationConfig()
     rows = []
     for v in values:
         summary, _ = evaluate_segmentation(scans, dataclasses.replace(base, **{parameter: v}))
         rows.append({"parameter": parameter, "value": v, **summary})
-    return pd.DataFrame(rows)
-
-
-def confusion_matrix(truth, predicted, n_classes: int) -> np.ndarray:
-    """Counts ``cm[true, predicted]``."""
-    cm = np.zeros((n_classes, n_classes), np.int64)
-    np.add.at(cm, (np.asarray(truth, int), np.asarray(predicted, int)), 1)
-    return cm
-
-
-def per_class_rates(cm: np.ndarray, names) -> dict:
-    """Recall of each class (share of its samples predicted right), keyed ``rate_<name>``.
-
-    A class without samples gets NaN, not 0.
-
-    >>> per_class_rates(np.array([[3, 1], [0, 0]]), ["a", "b"])
-    {'rate_a': 0.75, 'rate_b': nan}
-    """
-    cm = np.asarray(cm)
-    total = cm.sum(1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rec = np.where(total > 0, np.diag(cm) / np.maximum(total, 1), np.nan)
-    return {f"rate_{n.replace(' ', '_')}": float(r) for n, r in zip(names, rec)}
-
-
-def match_objects(scan, result) -> pd.DataFrame:
-    """One row per true object of a simulated scan, against the estimate that covers it most.
-
-    Columns: ``true`` and ``predicted`` primitive, ``correct``, ``size_error`` (largest
-    absolute difference of the extents, metres; a box's footprint edges compared in either
-    order), ``center_error`` (metres), ``axis_error_deg`` (cylinders), ``found`` (an
-    estimate exists).
-    """
-    from .primitives import ObjectPrimitive
-    from .scene import ObjectSpec
-
-    gt = scan.labels["object_id"].ravel()
-    est = result.segmentation.object_label.ravel()
-    by_label = {o.object_label: o for o in result.objects}
-    T_cw = np.linalg.inv(scan.T_world_camera)
-    rows = []
-    for i, d in enumerate(scan.meta["objects"]):
-        spec = ObjectSpec.from_dict(d)
-        m = (gt == i) & (est >= 0)
-        row = {"object": i, "true": spec.primitive.label, "predicted": "", "correct": False, "found": False,
-               "size_error": math.nan, "center_error": math.nan, "axis_error_deg": math.nan}
-        if m.any():
-            lab, cnt = np.unique(est[m], return_counts=True)
-            o = by_label.get(int(lab[np.argmax(cnt)]))
-            if o is not None:
-                row.update(found=True, predicted=o.primitive.label, correct=o.primitive == spec.primitive)
-                if o.fit is not None and o.primitive == spec.primitive:
-                    f, e = o.fit.extents, np.asarray(spec.extents)
-                    if spec.primitive == ObjectPrimitive.HEXAHEDRON:
-                        R = spec.T_world_object[:3, :3]
-                        up_axis = int(np.argmax(np.abs(R[2])))
-                        foot = np.sort(np.delete(e, up_axis))
-                        row["size_error"] = float(np.abs(np.r_[np.sort(f[:2]) - foot, f[2] - e[up_axis]]).max())
-                    else:
-                        row["size_error"] = float(np.abs(f - e).max())
-                    c_true = T_cw[:3, :3] @ spec.T_world_object[:3, 3] + T_cw[:3, 3]
-                    row["center_error"] = float(np.linalg.norm(o.fit.center - c_true))
-                    if spec.primitive == ObjectPrimitive.CYLINDER:
-                        a_true = T_cw[:3, :3] @ spec.T_world_object[:3, 2]
-                        cos = abs(float(a_true @ o.fit.rotation[:, 2]))
-                        row["axis_error_deg"] = math.degrees(math.acos(min(1.0, cos)))
-        rows.append(row)
     return pd.DataFrame(rows)

@@ -1,0 +1,188 @@
+"""The grasping experiment (chapters 7 and 8): many seeded trials on a worker pool, and their tables.
+
+The reported trials of primitives use :data:`repro.data.seeds.GRASP_TRIALS` (1000, 1001,
+...; seeds below 1000 were used while the simulation and its settings were developed,
+chapter 7 says which), those of the YCB meshes :data:`repro.data.seeds.MESH_TRIALS`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import paper
+from ..data.seeds import GRASP_TRIALS, MESH_TRIALS
+from ..eval.rates import rate_row
+from ..primitives import ObjectPrimitive
+from ..scene import sample_shape
+from .settings import FAILURES, PRIMITIVES, TrialConfig
+from .trial import TrialResult, narrowest_width, run_mesh_trial, run_trial
+from .world import World
+
+TRIAL_SEED_BASE = GRASP_TRIALS.start
+"""First seed of the reported trials of chapter 7 (1000)."""
+
+MESH_TRIAL_SEED_BASE = MESH_TRIALS.start
+"""First seed of chapter 8's grasp trials of the YCB meshes (2000)."""
+
+
+_WORKER: dict = {}
+"""State of a trial worker process: its own pybullet world, the network and the settings."""
+
+
+def _start_worker(net, cfg: TrialConfig) -> None:
+    import torch
+
+    torch.set_num_threads(1)               # one core per worker: the workers share the machine
+    _WORKER.update(world=World(cfg), net=net, cfg=cfg)
+
+
+def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
+    """One job ``(primitive or mesh name, seed, keep)`` of :func:`run_experiment`; snapshots
+    kept only for a requested trial or a failure (the only ones the experiment may show)."""
+    what, seed, keep = job
+    trial = run_trial if what in PRIMITIVES else run_mesh_trial
+    r = trial(seed, what, net, cfg, world, frames=True)
+    if not (keep or r.failure):
+        r.frames = []
+    return r
+
+
+def _worker_trial(job):
+    return _trial_keeping_frames(job, _WORKER["net"], _WORKER["cfg"], _WORKER["world"])
+
+
+def default_workers() -> int:
+    """Trial worker processes: one per core, at most 2 (the target machine has 2 cores)."""
+    import os
+
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = GRASP_TRIALS.start,
+                   progress: bool = True, keep_frames=(), workers: int | None = None, objects=PRIMITIVES) -> tuple:
+    """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
+
+    ``objects`` names what is grasped: primitives (:func:`run_trial`, default: all three)
+    or YCB mesh names (:func:`run_mesh_trial`, chapter 8), ``n_per_primitive`` trials each.
+    ``frames`` maps ``(primitive or mesh, seed)`` to the snapshots of the trials named in
+    ``keep_frames`` and of the first trial of every failure category.
+
+    ``workers`` (default :func:`default_workers`) processes run the trials side by side,
+    each with its own pybullet world. A trial's outcome depends on its seed alone (the
+    world is reset for every trial), so the table is the same for any number of workers
+    (a test checks it; on the 90 trials of Figure 11 two workers gave the one-worker
+    table to the last digit), apart from the measured ``wall_time``.
+    """
+    import pandas as pd
+    from ..progress import bar
+
+    from ..pipeline import default_model
+
+    if cfg.perception == "network" and net is None:
+        net = default_model()
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in objects for i in range(n_per_primitive)]
+    shown = dict(total=len(jobs), desc="grasp trials", enabled=progress, mininterval=5)
+    if workers == 1 or len(jobs) < 2:
+        with World(cfg) as world:
+            results = [_trial_keeping_frames(job, net, cfg, world) for job in bar(jobs, **shown)]
+    else:
+        import multiprocessing as mp
+
+        # spawn, not fork: torch and pybullet in the parent are not fork-safe
+        with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start_worker, (net, cfg)) as pool:
+            results = list(bar(pool.imap(_worker_trial, jobs), **shown))
+    rows, frames, seen_failures = [], {}, set()
+    for (prim, seed, keep), r in zip(jobs, results):
+        if keep or (r.failure and r.failure not in seen_failures):
+            frames[(prim, seed)] = r.frames
+            seen_failures.add(r.failure)
+        rows.append(r.row())
+    return pd.DataFrame(rows), frames
+
+
+def fig11_table(trials, reference: dict = paper.FIG11_GRASP_SUCCESS):
+    """``primitive, trials, successes, rate, ci_low, ci_high, paper_rate`` per primitive (Figure 11)."""
+    import pandas as pd
+
+    rows = []
+    for prim in PRIMITIVES:
+        t = trials[trials.primitive == prim]
+        k, n = int(t.success.sum()), len(t)
+        rows.append({"primitive": prim, "trials": n, **rate_row(k, n), "paper_rate": reference.get(prim, np.nan)})
+    return pd.DataFrame(rows)
+
+
+def mesh_grasp_table(trials, reference=None):
+    """Per YCB mesh (chapter 8): ``mesh, primitive, trials, successes, rate, ci_low,
+    ci_high``, how often each object primitive was predicted (``predicted_<name>``, and
+    ``predicted_nothing`` when no object was found) and, given ``reference`` (a
+    :func:`fig11_table`), ``primitive_rate``: the rate of the primitive the mesh is scored
+    against in that table (NaN for the mustard bottle)."""
+    import pandas as pd
+
+    ref = {} if reference is None else dict(zip(reference.primitive, reference.rate))
+    rows = []
+    for mesh, t in trials.groupby("mesh", sort=False):
+        k, n = int(t.success.sum()), len(t)
+        prim = t.primitive.iloc[0]
+        rows.append({"mesh": mesh, "primitive": prim, "trials": n, **rate_row(k, n),
+                     **{f"predicted_{p}": int((t.predicted == p).sum()) for p in PRIMITIVES},
+                     "predicted_nothing": int((t.predicted == "").sum()),
+                     **({"primitive_rate": ref.get(prim, np.nan)} if reference is not None else {})})
+    return pd.DataFrame(rows)
+
+
+def failure_table(trials, by: str = "primitive"):
+    """Failed trials counted per category (rows, :data:`FAILURES` order) and primitive
+    (columns; ``by="mesh"``: per mesh, in the order the trials ran)."""
+    import pandas as pd
+
+    failed = trials[~trials.success.astype(bool)]
+    columns = PRIMITIVES if by == "primitive" else list(dict.fromkeys(trials[by]))
+    counts = {col: [int(((failed[by] == col) & (failed.failure == f)).sum()) for f in FAILURES]
+              for col in columns}
+    return pd.DataFrame(counts, index=pd.Index(FAILURES, name="failure"))
+
+
+def share_that_fits(n: int = 20000, cfg: TrialConfig = TrialConfig(), seed: int = 0) -> dict:
+    """Per primitive, the share of the paper's size range whose narrowest rule grasp fits the hand.
+
+    Drawn exactly as :func:`repro.scene.sample_shape` draws the approximation experiment's
+    objects; ``fits`` means ``width <= opening - 2 clearance`` as in :func:`sample_object`.
+    """
+    rng = np.random.default_rng(seed)
+    scfg, limit = cfg.scene_config(), cfg.opening - 2 * cfg.clearance
+    out = {}
+    for prim in PRIMITIVES:
+        p = ObjectPrimitive[prim.upper()]
+        w = [narrowest_width(p, sample_shape(rng, p, scfg)[0]) for _ in range(n)]
+        out[prim] = float(np.mean(np.asarray(w) <= limit))
+    return out
+
+
+def run_setting(setting: str, n_per_primitive: int, net, cfg: TrialConfig, seed0: int = GRASP_TRIALS.start,
+                progress: bool = True):
+    """:func:`run_experiment` for one named setting: ``(Figure 11 table with a setting column, trials, frames)``."""
+    trials, frames = run_experiment(n_per_primitive, net, cfg, seed0=seed0, progress=progress)
+    table = fig11_table(trials)
+    table.insert(1, "setting", setting)
+    return table, trials, frames
+
+
+def failure_examples(trials, frames, kinds=None, per_kind: int = 1) -> list:
+    """``(title, frames)`` of up to ``per_kind`` failed trials of each failure kind in ``kinds`` (default: all)."""
+    out, shown = [], {}
+    by = "mesh" if "mesh" in trials else "primitive"
+    for (prim, seed), shots in frames.items():
+        row = trials[(trials[by] == prim) & (trials.seed == seed)]
+        if row.empty or bool(row.success.iloc[0]):
+            continue
+        r = row.iloc[0]
+        if (kinds is None or r.failure in kinds) and shown.get(r.failure, 0) < per_kind:
+            shown[r.failure] = shown.get(r.failure, 0) + 1
+            what = f"grasp: {r.surface}" if r.surface else f"extents {r.extents} m, not attempted"
+            out.append((f"{prim}, seed {seed}: {r.failure} ({what})", shots))
+    return out
