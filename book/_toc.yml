@@ -10,4 +10,6 @@ chapters:
   - file: notebooks/07_grasping_experiment
   - file: notebooks/08_everyday_objects
   - file: notebooks/90_performance
+  - file: usage
+  - file: reproducibility
   - file: references

@@ -70,7 +70,9 @@ from IPython.display import display
 
 from repro import paths, plots
 from repro.camera import KINECT_V2, KinectV2Noise
-from repro.dataset import load_or_simulate, summarize, surface_statistics, train_seeds
+from repro.data.scans import load_or_simulate
+from repro.data.seeds import train_seeds
+from repro.data.statistics import summarize, surface_statistics
 from repro.scene import SceneConfig, simulate
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"

@@ -86,8 +86,10 @@ import pandas as pd
 from IPython.display import display
 from scipy.spatial.transform import Rotation
 
-from repro import evaluation, io, paths, plots
-from repro.dataset import load_or_simulate, test_seeds, train_seeds
+from repro import io, paths, plots, prose
+from repro.data.scans import load_or_simulate
+from repro.data.seeds import test_seeds, train_seeds
+from repro.eval import segmentation as segscores
 from repro.primitives import ObjectPrimitive
 from repro.scene import Renderer, SceneConfig, render_scan, single_object
 from repro.segmentation import SegmentationConfig, SegmentationWarning, segment
@@ -133,11 +135,11 @@ fig.savefig(out / "fig5_segmentation.png", dpi=110)
 
 # %%
 test_scans = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig()))
-summary, surfaces = evaluation.evaluate_segmentation(test_scans, cfg, progress=True)
+summary, surfaces = segscores.evaluate_segmentation(test_scans, cfg, progress=True)
 table = pd.DataFrame({
     "measure": ["visible surfaces (>= 100 px)", "found as one segment", "over-segmented", "under-segmented",
                 "segments", "pixel-weighted purity", "objects", "objects separated", "object pixels assigned",
-                f"surfaces with >= {evaluation.MIN_INTERIOR} interior px", "of those, found as one segment"],
+                f"surfaces with >= {segscores.MIN_INTERIOR} interior px", "of those, found as one segment"],
     "step 1": [summary["step1_surfaces"], summary["step1_found"], summary["step1_over_segmented"],
                summary["step1_under_segmented"], summary["step1_segments"], summary["step1_pixel_weighted_purity"],
                summary["step1_objects"], summary["step1_objects_separated"], summary["step1_object_pixels_assigned"],
@@ -159,8 +161,8 @@ by_interior = surfaces.groupby(pd.cut(surfaces.interior, [-1, 0, 10, 49, 200, 1e
                                observed=True).found.agg(["size", "mean"])
 display(by_interior.rename(columns={"size": "surfaces", "mean": "found"}).rename_axis("interior pixels").round(3))
 missed = surfaces[~surfaces.found]
-print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_INTERIOR).sum())} of them have "
-      f"fewer than {evaluation.MIN_INTERIOR} interior pixels")
+print(f"{len(missed)} surfaces missed; {int((missed.interior < segscores.MIN_INTERIOR).sum())} of them have "
+      f"fewer than {segscores.MIN_INTERIOR} interior pixels")
 
 # %% [markdown]
 # The surfaces that are hardest to find are faces of boxes seen nearly edge-on. They
@@ -170,9 +172,9 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_IN
 # ray the sensor model (like a real time-of-flight camera) loses most returns, so many of
 # the pixels that remain have no valid neighbour on their row or their column: the grid
 # gives them no normal and no edge. Before the *lone-pixel* step those pixels stayed
-# outside every object, and such faces were the bulk of the misses (the recorded run
-# before it: 94.1 %, 512 of 544 surfaces found, 28 of the 32 misses under 50 interior
-# pixels). Now each lone pixel takes its normal from its 8 nearest object candidates in
+# outside every object, and such faces were the bulk of the misses (the sweep below:
+# without the lone-pixel links {glue:md}`sweep_knn0` of the surfaces are found on the
+# tuning scenes, with them {glue:md}`sweep_knn`). Now each lone pixel takes its normal from its 8 nearest object candidates in
 # 3-D (principal axes, as for an unorganized cloud) and is linked to them, so the scattered
 # returns of an edge-on face hold together; this is our addition, not the paper's (a
 # k-nearest-neighbour graph over all points, as PCL's region growing builds, has no lone
@@ -187,18 +189,24 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < evaluation.MIN_IN
 
 # %%
 tune_scans = list(load_or_simulate(train_seeds(n_tune_scenes, start=100), SceneConfig()))
-sweeps = {name: evaluation.segmentation_sweep(tune_scans, name, values, cfg)
+sweeps = {name: segscores.segmentation_sweep(tune_scans, name, values, cfg)
           for name, values in (("t_d", sweep_t_d), ("t_n", sweep_t_n), ("merge_ratio", sweep_merge_ratio),
                                ("boundary_angle", sweep_boundary_angle), ("lone_knn", sweep_lone_knn))}
 fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps}, figsize=(16, 3.6))
 fig.savefig(out / "segmentation_sweeps.png", dpi=110)
 pd.concat(sweeps.values()).to_csv(out / "segmentation_sweeps.csv", index=False)
+found_at = lambda name, v: sweeps[name].found[sweeps[name].value == v]  # noqa: E731
+prose.glue(sweep_scenes=prose.num(n_tune_scenes),
+           sweep_td=", ".join(f"{prose.pct(found_at('t_d', v).iloc[0])} at {100 * v:g} cm" for v in sweep_t_d),
+           sweep_knn0=prose.pct(found_at("lone_knn", 0).iloc[0]) if 0 in sweep_lone_knn else "—",
+           sweep_knn=prose.pct(found_at("lone_knn", cfg.lone_knn).iloc[0]) if cfg.lone_knn in sweep_lone_knn else "—")
 
 # %% [markdown]
 # Small $t_d$ breaks surfaces at depth noise and leaves the rims of objects as many tiny
 # segments; at $t_d$ = 2 cm, the object split's own distance, every link inside an object
-# may grow a segment. (On 60 training scenes, seeds 100–159: 96.2 % of the surfaces found at
-# 1.5 cm, 97.8 % at 2 and at 2.5 cm; we took the smaller.) Without the lone-pixel links
+# may grow a segment. (On the {glue:md}`sweep_scenes` tuning scenes: {glue:md}`sweep_td`
+# of the surfaces found; we took 1.5 cm, below the object split's distance.) Without the
+# lone-pixel links
 # (`lone_knn` = 0) the edge-on faces fall apart; 8 neighbours and more are alike. $t_n$
 # matters little between 15° and 45°: a small one cuts more step-1 patches, and step 2
 # mends them. The boundary angle is the sharpest control: below 15° the noisy normals of

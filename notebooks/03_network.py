@@ -65,8 +65,10 @@ import numpy as np
 import pandas as pd
 from IPython.display import display
 
-from repro import evaluation, network, paths, plots
-from repro.training import DataConfig, train_or_load
+from repro import network, paper, paths, plots, prose
+from repro.data.segments import DataConfig
+from repro.eval import rates
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
@@ -111,19 +113,20 @@ fig.savefig(out / "network_training.png", dpi=110)
 # %%
 proba = network.predict_proba(net, val_grids)
 pred = proba.argmax(1)
-cm = evaluation.confusion_matrix(val_labels, pred, 4)
+cm = rates.confusion_matrix(val_labels, pred, 4)
 accuracy = float((pred == val_labels).mean())
-lo, hi = evaluation.wilson_interval(int((pred == val_labels).sum()), len(val_labels))
+lo, hi = rates.wilson_interval(int((pred == val_labels).sum()), len(val_labels))
+prose.glue(paper7_proposed=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["proposed"]))
 fig = plots.confusion(cm, network.CLASS_NAMES, f"validation: {100 * accuracy:.1f} % right")
 fig.savefig(out / "network_confusion.png", dpi=110)
 row = {"n": len(val_labels), "accuracy": accuracy, "ci_low": lo, "ci_high": hi,
-       **evaluation.per_class_rates(cm, network.CLASS_NAMES)}
+       **rates.per_class_rates(cm, network.CLASS_NAMES)}
 table = pd.DataFrame([row])
 display(table.round(4))
 table.to_csv(out / "network_validation.csv", index=False)
 
 # %% [markdown]
 # The validation accuracy is measured on *segments*, whatever their quality: a segment
-# that mixes two true surfaces counts under its majority label. The paper's 85.6 %
-# (Figure 7) is measured on the test scenes with the whole pipeline; chapter 6 does the
+# that mixes two true surfaces counts under its majority label. The paper's
+# {glue:md}`paper7_proposed` (Figure 7) is measured on the test scenes with the whole pipeline; chapter 6 does the
 # same with ours.

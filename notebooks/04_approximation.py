@@ -69,11 +69,14 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import HTML, display
 
-from repro import evaluation, fusion, io, network, paths, plots
-from repro.dataset import load_or_simulate, test_seeds
+from repro import fusion, io, network, paper, paths, plots, prose
+from repro.data.scans import load_or_simulate
+from repro.data.seeds import test_seeds
+from repro.data.segments import DataConfig
+from repro.eval import matching, rates
 from repro.pipeline import PipelineConfig, approximate
 from repro.primitives import ObjectPrimitive
-from repro.training import DataConfig, train_or_load
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
@@ -99,27 +102,32 @@ fig.savefig(out / "fig9_approximation.png", dpi=100)
 # Every true object is matched with the estimate that covers most of its pixels.
 
 # %%
-matches = pd.concat([evaluation.match_objects(s, r).assign(scene=i) for i, (s, r) in enumerate(zip(scans, results))],
+matches = pd.concat([matching.match_objects(s, r).assign(scene=i) for i, (s, r) in enumerate(zip(scans, results))],
                     ignore_index=True)
 n, k = len(matches), int(matches.correct.sum())
-lo, hi = evaluation.wilson_interval(k, n)
+lo, hi = rates.wilson_interval(k, n)
 names = [o.label for o in ObjectPrimitive]
-cm = evaluation.confusion_matrix([names.index(t) for t in matches.true],
-                                 [names.index(p) if p else 0 for p in matches.predicted], 3)
+cm = rates.confusion_matrix([names.index(t) for t in matches.true],
+                            [names.index(p) if p else 0 for p in matches.predicted], 3)
 summary = pd.DataFrame([{
-    "objects": n, "correct": k, "rate": k / n, "ci_low": lo, "ci_high": hi, "paper_rate": 0.947,
+    "objects": n, "correct": k, "rate": k / n, "ci_low": lo, "ci_high": hi, "paper_rate": paper.FIG8_OBJECT_PRIMITIVE["proposed"],
     "not_found": int((~matches.found).sum()),
     "median_size_error_m": matches.size_error.median(), "p90_size_error_m": matches.size_error.quantile(0.9),
     "median_center_error_m": matches.center_error.median(),
     "median_cylinder_axis_error_deg": matches.axis_error_deg.median(),
-    **evaluation.per_class_rates(cm, names)}])
+    **rates.per_class_rates(cm, names)}])
 display(summary.T.rename(columns={0: "value"}).round(4))
 summary.to_csv(out / "approximation_scores.csv", index=False)
+prose.glue(approx_rate=prose.pct(k / n), approx_size=f"{1000 * matches.size_error.median():.1f} mm",
+           paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]))
 fig = plots.confusion(cm, names, f"object primitive: {100 * k / n:.1f} % right (paper 94.7 %)")
 fig.savefig(out / "approximation_confusion.png", dpi=110)
 
 # %% [markdown]
-# Targets of the issue: at least 95 % right, median size error at most 1 cm. Our test
+# Our targets were at least 95 % of the objects right (the paper reports
+# {glue:md}`paper8_proposed`) and a median size error of at most 1 cm (small against the
+# hand's 12 cm opening); here {glue:md}`approx_rate` are right and the median size error
+# is {glue:md}`approx_size`. Our test
 # scenes are simulated with the noise model of chapter 1; the paper's were recorded with a
 # real Kinect V2, whose errors (multipath on concave corners, reflective materials, edge
 # artefacts) our model does not have. Chapter 6 puts this number beside the paper's
@@ -141,7 +149,7 @@ rows = []
 for method in fusion.METHODS:
     cfg = PipelineConfig(fusion=method)
     res = [approximate(s, net, cfg) for s in scans]
-    m = pd.concat([evaluation.match_objects(s, r) for s, r in zip(scans, res)])
+    m = pd.concat([matching.match_objects(s, r) for s, r in zip(scans, res)])
     rows.append({"fusion": method, "objects": len(m), "correct": int(m.correct.sum()), "rate": m.correct.mean()})
 fusion_table = pd.DataFrame(rows)
 display(fusion_table.round(4))

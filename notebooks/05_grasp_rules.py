@@ -64,14 +64,16 @@ from IPython.display import display
 from scipy.spatial.transform import Rotation
 
 from repro import network, paths, plots
-from repro.dataset import load_or_simulate, test_seeds
+from repro.data.scans import load_or_simulate
+from repro.data.seeds import test_seeds
+from repro.data.segments import DataConfig
 from repro.fitting import fit_primitive
 from repro.grasp import GraspConfig, grasps
 from repro.pipeline import PipelineConfig, approximate
 from repro.primitives import ObjectPrimitive as OP
 from repro.scene import Renderer, SceneConfig, render_scan, single_object
 from repro.segmentation import segment
-from repro.training import DataConfig, train_or_load
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)

@@ -51,11 +51,11 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # %% [markdown]
 # The paper's headline comparison (Sec. 4.2). **Figure 7**: how often a surface segment
 # gets the right surface primitive, the proposed 3D-DNN against a RANSAC model-fitting
-# baseline (paper: 85.6 % against 57.7 %).
+# baseline (paper: {glue:md}`paper7_proposed` against {glue:md}`paper7_ransac`).
 #
 # **Figure 8**: how often an object gets the right object primitive, the proposed method
-# against a curvature method (the paper's [6]) and end-to-end 3D ShapeNets (paper: 94.7 %
-# against a best baseline of 88.0 %).
+# against a curvature method (the paper's [6]) and end-to-end 3D ShapeNets (paper:
+# {glue:md}`paper8_proposed` against a best baseline of {glue:md}`paper8_e2e`).
 #
 # Beyond the paper, both figures carry a state-of-the-art non-learned peer: **Efficient
 # RANSAC** (Schnabel, Wahl and Klein 2007) as implemented in CGAL. The chapter ends with
@@ -91,20 +91,27 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import display
 
-from repro import evaluation, network, paths, plots
+from repro import network, paper, paths, plots, prose
+from repro.approximation_experiment import (CGAL_METHOD, RANSAC_VARIANTS, paired_comparison, proposed_scores,
+                                            success_table, surface_predictions)
 from repro.baselines.ransac import RansacConfig
 from repro.camera import KinectV2Noise
-from repro.dataset import load_or_simulate, test_seeds
-from repro.experiment import (CGAL_METHOD, PAPER_FIG7, RANSAC_VARIANTS, paired_comparison, proposed_scores,
-                              success_table, surface_predictions)
+from repro.data.scans import load_or_simulate
+from repro.data.seeds import test_seeds
+from repro.data.segments import DataConfig
+from repro.eval import rates
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.scene import SceneConfig
 from repro.segmentation import SegmentationConfig
-from repro.training import DataConfig, train_or_load
+from repro.training import train_or_load
 from repro.voxel import VoxelConfig
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
+prose.glue(paper7_proposed=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["proposed"]),
+           paper7_ransac=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
+           paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]),
+           paper8_e2e=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["end-to-end 3D ShapeNets"]))
 net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                           network.TrainConfig(epochs=epochs))
 scans = list(load_or_simulate(test_seeds(n_test_scenes)))
@@ -112,7 +119,7 @@ pred = surface_predictions(scans, net, ransac_variants=RANSAC_VARIANTS)
 print(f"{len(pred)} segments from {len(scans)} test scenes")
 
 # %%
-fig7 = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], PAPER_FIG7)
+fig7 = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], paper.FIG7_SURFACE_PRIMITIVE)
 display(fig7.round(4))
 fig7[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig7.csv", index=False)
 fig = plots.bars_vs_paper(fig7, "Figure 7: surface primitive success")
@@ -122,32 +129,41 @@ fig.savefig(out / "fig7.png", dpi=120)
 labels = [s.label for s in SurfacePrimitive]
 for m in ("proposed", "RANSAC", CGAL_METHOD):
     ok = pred[m] != ""
-    cm = evaluation.confusion_matrix([labels.index(t) for t in pred.truth[ok]],
+    cm = rates.confusion_matrix([labels.index(t) for t in pred.truth[ok]],
                                      [labels.index(p) for p in pred[m][ok]], 4)
     fig = plots.confusion(cm, labels, f"{m}: surface primitives of the test segments")
 print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of {len(pred)}")
 # the methods see the same segments: a paired test says more than two overlapping intervals
-display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC", CGAL_METHOD)]).round(4))
+paired = pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC", CGAL_METHOD)])
+display(paired.round(4))
+rate7 = dict(zip(fig7.method, fig7.rate))
+prose.glue(fig7_proposed=prose.pct(fig7.rate[0]), fig7_ransac=prose.pct(rate7["RANSAC"]),
+           fig7_cgal=prose.pct(rate7[CGAL_METHOD]), fig7_gap=prose.points(fig7.rate[0] - rate7["RANSAC"]),
+           paper7_gap=prose.points(paper.FIG7_SURFACE_PRIMITIVE["proposed"] - paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
+           fig7_a_only=prose.num(paired.a_only[0]), fig7_b_only=prose.num(paired.b_only[0]),
+           fig7_p=prose.num(paired.p_value[0], 3), fig7_segments=prose.num(len(pred)))
 
 # %% [markdown]
 # **How this compares with the paper.** Both our numbers are far above the paper's, and
-# the gap between the methods is much smaller (a point or two, where the paper has 27.9).
+# the gap between the methods is much smaller ({glue:md}`fig7_gap`, where the paper has
+# {glue:md}`paper7_gap`).
 # Our data are simulated: the shapes are exact primitives, the noise follows a published
 # Kinect V2 model but has none of a real sensor's systematic errors (multipath at concave
 # corners, reflective or dark materials, flying pixels beyond what we drop), and the
-# segments come from a segmentation that finds about 97 % of the surfaces whole
+# segments come from a segmentation that finds nearly all surfaces whole
 # (chapter 2). On such clean data RANSAC is a strong baseline: its millimetre-level
 # inlier test is exactly what exact primitives with 1–3 mm noise reward. The paper's
 # data were real Kinect V2 recordings, which make that test fragile; that fits its much
 # larger gap, but we cannot check it without labelled real recordings. (Chapter 8 checks
 # the shapes at least: on scanned meshes of real objects, with bevelled edges and rims,
-# the network loses about eleven points, RANSAC fourteen to seventeen, and the gap grows
-# to 5–8 points, still far from 27.9.) The proposed
-# method is still ahead on our data (recorded run: 99.6 % against 97.8 %); the two 95 %
-# intervals overlap, and the paired count on the same segments (the table above: where
-# one method is right and the other wrong) says how much the lead is worth. The size of
-# the gap is where we differ from the paper, and the issue's target of a gap at least as
-# large as the paper's is not met. Two checks of the obvious explanations, both below:
+# both methods lose ground and the gap grows, though it stays far from the paper's.) The
+# proposed method is still ahead on our data ({glue:md}`fig7_proposed` against
+# {glue:md}`fig7_ransac`); the two 95 % intervals overlap, and the paired count on the
+# same {glue:md}`fig7_segments` segments says how much the lead is worth: the network is
+# right where RANSAC is wrong on {glue:md}`fig7_a_only` segments, RANSAC right where the
+# network is wrong on {glue:md}`fig7_b_only` (exact McNemar test, p = {glue:md}`fig7_p`).
+# The size of the gap is where we differ from the paper: our target, a gap at least as
+# large as the paper's, is not met on simulated data. Two checks of the obvious explanations, both below:
 # RANSAC in its plainest form (no safeguards) is barely worse than ours, so the paper's
 # low RANSAC rate is not explained by a naive implementation; and doubled sensor noise
 # costs a network trained at the normal noise far more than RANSAC, while a network
@@ -157,9 +173,8 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # model explains about as well.
 #
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
-# (92.4 % in the recorded run, 92.1 %, 92.3 % and 93.2 % in other runs of the same
-# code, 93.2 % and 93.9 % in runs of earlier code: its generator is seeded from the clock, so this moves by a
-# point or two). Its mistakes are spread over
+# ({glue:md}`fig7_cgal` here; its generator is seeded from the clock, so this moves by a
+# point or two from run to run). Its mistakes are spread over
 # rectangles, disks and cylindrical surfaces (see the per-class rates). We think this is
 # because it is built to split large scans into many shapes: on one segment it may
 # explain the points by several, and the largest of them, a part of the face, then
@@ -176,14 +191,15 @@ display(pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC",
 # %%
 variants = success_table(pred, ["RANSAC", *RANSAC_VARIANTS], {})
 display(variants.round(4))
+prose.glue(plain_ransac=prose.pct(variants.rate.iloc[-1]), full_ransac=prose.pct(variants.rate.iloc[0]))
 variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out / "fig7_ransac_variants.csv",
                                                                           index=False)
 
 # %% [markdown]
-# In the recorded run the plain form gets 97.4 % against the full baseline's 97.8 %: on
-# segments this clean, the distance test alone nearly always lets the right model collect
-# the most points. Whatever made the paper's RANSAC reach only 57.7 %, a naive model
-# choice does not explain it on our data.
+# The plain form gets {glue:md}`plain_ransac` against the full baseline's
+# {glue:md}`full_ransac`: on segments this clean, the distance test alone nearly always
+# lets the right model collect the most points. Whatever made the paper's RANSAC reach
+# only {glue:md}`paper7_ransac`, a naive model choice does not explain it on our data.
 
 # %% [markdown]
 # ## Figure 8: object primitives against the curvature method and end-to-end 3D ShapeNets
@@ -206,28 +222,30 @@ variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out /
 # All four methods share the segmentation's desk removal and object split.
 
 # %%
+from repro.approximation_experiment import object_predictions, object_success_table
 from repro.baselines import curvature, end_to_end
-from repro.dataset import train_seeds
-from repro.experiment import PAPER_FIG8, object_predictions, object_success_table
+from repro.data.seeds import train_seeds
 
 X, y = curvature.training_features_cached(train_seeds(n_curvature_scenes))
 curv = curvature.fit(X, y)
 e2e, e2e_history, e2e_val = end_to_end.train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                                                      network.TrainConfig(epochs=epochs))
-if len(e2e_history):
-    display(e2e_history.round(4).tail(3))
 objects = object_predictions(scans, net, e2e, curv)
-fig8 = object_success_table(objects, ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"], PAPER_FIG8)
+fig8 = object_success_table(objects, ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"], paper.FIG8_OBJECT_PRIMITIVE)
 display(fig8.round(4))
 fig8[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig8.csv", index=False)
 fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
 fig.savefig(out / "fig8.png", dpi=120)
+prose.glue(fig8_n=prose.num(len(objects)), fig8_proposed=prose.num(fig8.successes.iloc[-1]),
+           fig8_e2e=prose.num(fig8.successes[fig8.method == "end-to-end 3D ShapeNets"].iloc[0]),
+           paper8_lead=prose.points(paper.FIG8_OBJECT_PRIMITIVE["proposed"]
+                                    - paper.FIG8_OBJECT_PRIMITIVE["end-to-end 3D ShapeNets"]))
 
 # %%
 onames = [o.label for o in ObjectPrimitive]
 for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
     ok = objects[m] != ""
-    cm = evaluation.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
+    cm = rates.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
                                      [onames.index(p) for p in objects[m][ok]], 3)
     fig = plots.confusion(cm, onames, f"{m}: object primitives of the test objects")
 
@@ -235,10 +253,11 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 # **How this compares with the paper.** The order of the baselines is the paper's:
 # end-to-end 3D ShapeNets ahead, the curvature method last (the paper's text gives no
 # number for it), with CGAL's Efficient RANSAC voting by points between them. On our
-# clean simulated data both networks are far above the paper's rates; in the recorded run
-# both name every one of the 300 objects right (earlier runs: 299 and 297–299), so the
-# proposed method's 6.7-point lead in the paper cannot show here: our data neither
-# confirm nor refute it. The paper's reason for the advantage (a
+# clean simulated data both networks are far above the paper's rates: of the
+# {glue:md}`fig8_n` objects, the proposed method names {glue:md}`fig8_proposed` right and
+# end-to-end 3D ShapeNets {glue:md}`fig8_e2e`, so the proposed method's
+# {glue:md}`paper8_lead` lead in the paper cannot show here: our data neither confirm nor
+# refute it. The paper's reason for the advantage (a
 # surface is a simpler shape to learn than a whole object) would matter most where the
 # data are hardest, which ours are not. The curvature method names spheres reliably and
 # does worst on cylinders (see its per-class rates and confusion matrix): its curvature
@@ -313,38 +332,78 @@ ablations = pd.DataFrame(rows)
 display(ablations.round(4))
 ablations.to_csv(out / "ablations.csv", index=False)
 
+
+def ablation(setting, column):
+    """One cell of the ablation table (NaN where this profile did not run the row)."""
+    row = ablations[ablations.setting == setting]
+    return float(row[column].iloc[0]) if len(row) else float("nan")
+
+
+ref, step1 = "chapter 3 network", "step 1 only (step 2 off)"
+trained = lambda kind: f"noise doubled, trained at {kind} noise ({n_ablation_train_scenes} scenes)"  # noqa: E731
+prose.glue(
+    abl_segments=prose.num(ablation(ref, "segments")), abl_step1_segments=prose.num(ablation(step1, "segments")),
+    abl_step1_surfaces=prose.pct(ablation(step1, "surface_rate")),
+    abl_step1_objects=prose.pct(ablation(step1, "object_rate")),
+    abl_off_segments=prose.num(ablation("noise off", "segments")),
+    abl_off_surfaces=prose.pct(ablation("noise off", "surface_rate")),
+    abl_off_objects=prose.pct(ablation("noise off", "object_rate")),
+    abl_doubled_segments=prose.num(ablation("noise doubled", "segments")),
+    abl_doubled_surfaces=prose.pct(ablation("noise doubled", "surface_rate")),
+    abl_doubled_objects=prose.pct(ablation("noise doubled", "object_rate")),
+    abl_ransac_ref=prose.pct(ablation(ref, "ransac_surface_rate")),
+    abl_ransac_off=prose.pct(ablation("noise off", "ransac_surface_rate")),
+    abl_ransac_doubled=prose.pct(ransac_doubled), abl_ransac_scaled=prose.pct(ransac_scaled),
+    abl_small_scenes=prose.num(n_ablation_train_scenes), abl_small_epochs=prose.num(ablation_epochs),
+    abl_trained_normal=prose.pct(ablation(trained("normal"), "surface_rate")),
+    abl_trained_doubled=prose.pct(ablation(trained("doubled"), "surface_rate")),
+    abl_doubled_lead=prose.points(ablation(trained("doubled"), "surface_rate") - ransac_doubled),
+    abl_ref_gap=prose.points(ablation(ref, "surface_rate") - ablation(ref, "ransac_surface_rate")),
+    **{f"abl_n{n}": prose.pct(ablation(f"N = {n} ({n_ablation_train_scenes} scenes)", "surface_rate"))
+       for n in (20, 30, 40)},
+    **{f"abl_train{k}": prose.pct(ablation(f"{k} scenes (N = 30)", "surface_rate")) for k in (15, 60)},
+    abl_full=prose.pct(ablation(ref, "surface_rate")), abl_full_scenes=prose.num(n_train_scenes),
+    abl_full_epochs=prose.num(epochs))
+
 # %% [markdown]
-# **Reading the ablations** (numbers of the recorded run, `results/ablations.csv`).
+# **Reading the ablations** (the table above; also in `results/ablations.csv`).
 #
-# * **Step 2 is essential.** Without the merge the test scenes give about twice as many
-#   segments, and only about half of them get the right surface primitive: the pieces of
+# * **Step 2 is essential.** Without the merge the test scenes give
+#   {glue:md}`abl_step1_segments` segments instead of {glue:md}`abl_segments`, and only
+#   {glue:md}`abl_step1_surfaces` of them get the right surface primitive: the pieces of
 #   a cylindrical side and the slivers along a box's edges are not what the network
-#   learnt (it was trained on step-2 segments), and the object primitive drops to about
-#   71 %. The paper's two-step design is what makes the surface classifier work.
+#   learnt (it was trained on step-2 segments), and the object primitive drops to
+#   {glue:md}`abl_step1_objects`. The paper's two-step design is what makes the surface
+#   classifier work.
 # * **Noise.** Doubling the Kinect V2 noise costs most: normals blur, surfaces split
-#   (780 segments instead of 542), and the chapter-3 network, trained at the normal
-#   noise, falls to about 64 % of the surfaces and 81 % of the objects. Switching the
-#   noise *off* costs little (98.3 % of the surfaces, every object): without the
-#   grazing-angle and edge dropouts, thin rims along depth edges survive as small
-#   segments of their own (577 segments), and those rims are where the network, trained
-#   with noise on, errs. The last column is our RANSAC on the same segments: 97.8 % at
-#   the normal noise, 93.6 % without noise (the same rims) and 82.9 % with doubled noise,
-#   **far ahead of the network trained at the normal noise**. That reversal is the
-#   network meeting a noise it was not trained on, so the two rows after the grid sizes
-#   train the small-protocol network (60 scenes, 5 epochs) once at the normal and once
-#   at the doubled noise and score both on the doubled-noise test scenes: trained at the
-#   normal noise it gets 58.5 %, trained at the doubled noise **88.8 %, now 5.9 points
-#   ahead of RANSAC** (82.9 %). RANSAC, too, may be adapted to the noise: with its inlier
-#   distance doubled to 8 mm (last column) it gets 83.3 %, so the lead stays. Noisier
-#   data do widen the gap in the proposed method's favour — from about 2 points to about
-#   6 — provided the network is trained on them, but doubled Kinect noise alone is still
-#   far from the paper's 27.9 points.
-# * **Grid size.** At the smaller protocol the three grid sizes are close: 92.1 % of the
-#   surfaces at N = 20, 94.3 % at the paper's N = 30, 94.5 % at N = 40 (a third layer
-#   output of 8³ and a 30-million-weight first dense layer, the slowest to train in five
-#   epochs). With 542 segments one standard error is about one point, so N = 30 and 40
-#   are alike and N = 20 is a little behind. (Each network is scored on the grid it was
-#   trained on, padding included: an earlier version of this chapter scored N = 20 and 40
-#   with the padding of N = 30 and reported them five to six points lower.)
-# * **Training-set size.** 15 scenes are far too few (about 74 %); 60 scenes reach about
-#   94 %, and the chapter-3 network (300 scenes, 10 epochs) 99.6 %.
+#   ({glue:md}`abl_doubled_segments` segments instead of {glue:md}`abl_segments`), and the
+#   chapter-3 network, trained at the normal noise, falls to
+#   {glue:md}`abl_doubled_surfaces` of the surfaces and {glue:md}`abl_doubled_objects` of
+#   the objects. Switching the noise *off* costs little ({glue:md}`abl_off_surfaces` of
+#   the surfaces, {glue:md}`abl_off_objects` of the objects): without the grazing-angle
+#   and edge dropouts, thin rims along depth edges survive as small segments of their own
+#   ({glue:md}`abl_off_segments` segments), and those rims are where the network, trained
+#   with noise on, errs. The last columns are our RANSAC on the same segments:
+#   {glue:md}`abl_ransac_ref` at the normal noise, {glue:md}`abl_ransac_off` without noise
+#   (the same rims) and {glue:md}`abl_ransac_doubled` with doubled noise, **far ahead of
+#   the network trained at the normal noise**. That reversal is the network meeting a
+#   noise it was not trained on, so two rows train the small-protocol network
+#   ({glue:md}`abl_small_scenes` scenes, {glue:md}`abl_small_epochs` epochs) once at the
+#   normal and once at the doubled noise and score both on the doubled-noise test
+#   scenes: trained at the normal noise it gets {glue:md}`abl_trained_normal`, trained at
+#   the doubled noise **{glue:md}`abl_trained_doubled`, {glue:md}`abl_doubled_lead` ahead
+#   of RANSAC**. RANSAC, too, may be adapted to the noise: with its inlier distance
+#   doubled to 8 mm it gets {glue:md}`abl_ransac_scaled`. Noisier data widen the gap in
+#   the proposed method's favour (it is {glue:md}`abl_ref_gap` at the normal noise),
+#   provided the network is trained on them, but doubled Kinect noise alone is still far
+#   from the paper's {glue:md}`paper7_gap`.
+# * **Grid size.** At the smaller protocol: {glue:md}`abl_n20` of the surfaces at N = 20,
+#   {glue:md}`abl_n30` at the paper's N = 30, {glue:md}`abl_n40` at N = 40 (a third layer
+#   output of 8³ and a 30-million-weight first dense layer, the slowest to train). With
+#   {glue:md}`abl_segments` segments one standard error is about one point, so
+#   differences of a point or so are not telling. (Each network is scored on the grid it
+#   was trained on, padding included: an earlier version of this chapter scored N = 20
+#   and 40 with the padding of N = 30 and reported them five to six points lower.)
+# * **Training-set size.** 15 scenes give {glue:md}`abl_train15`, 60 scenes
+#   {glue:md}`abl_train60`, and the chapter-3 network ({glue:md}`abl_full_scenes` scenes,
+#   {glue:md}`abl_full_epochs` epochs) {glue:md}`abl_full`.

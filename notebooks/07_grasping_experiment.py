@@ -38,7 +38,8 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # The paper closes with a simulated grasping experiment (Sec. 4.3): a Kinova JACO2 arm on
 # a desk, an Intel SR300 depth sensor, MoveIt for the motions, Gazebo for the physics,
 # one object on the desk per scene and 30 scenes per object primitive. It reports grasp
-# success of 93.3 % (hexahedron), 83.3 % (cylinder) and 80.0 % (sphere), and names two
+# success of {glue:md}`paper11_hexahedron` (hexahedron), {glue:md}`paper11_cylinder`
+# (cylinder) and {glue:md}`paper11_sphere` (sphere), and names two
 # causes of failure: approach directions that make the arm hit the desk on low objects
 # (its Figure 12 A/B) and size over-estimates that exceed the hand's opening.
 #
@@ -56,7 +57,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 #   The scan shows the desk and the object; the arm waits outside the field of view.
 # * **Perception**: `repro.pipeline.approximate` — the whole method of chapters 2 to 5
 #   with the network of chapter 3, trained on Kinect V2 scenes only.
-# * **Motion** (`repro.sim.planning`, `repro.sim.grasping`): inverse kinematics (damped
+# * **Motion** (`repro.sim.planning`, `repro.sim.trial`): inverse kinematics (damped
 #   least squares on pybullet's Jacobian, inside the JACO2's joint limits) to a pre-grasp
 #   pose 10 cm back along the approach line; a collision-free joint path to it by OMPL's
 #   RRTConnect (the planner MoveIt uses by default) with pybullet distance queries as the
@@ -77,10 +78,15 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import display
 
-from repro import network, paths, plots
-from repro.sim import grasping
+from repro import network, paper, paths, plots, prose
+from repro.eval.rates import wilson_interval
+from repro.data.segments import DataConfig
+from repro.sim import experiment as grasp_experiment
+from repro.sim import robot
+from repro.sim import settings as trial_settings
+from repro.sim import trial
 from repro.sim.robot import measure_opening
-from repro.training import DataConfig, train_or_load
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
@@ -88,11 +94,12 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
                           network.TrainConfig(epochs=epochs))
 opening = measure_opening()
 print(f"JACO2 two-finger hand, fingers open: {100 * opening:.1f} cm between the finger pads")
+prose.glue(opening=f"{100 * opening:.1f} cm", **{f"paper11_{p}": prose.pct(r) for p, r in paper.FIG11_GRASP_SUCCESS.items()})
 
 # %% [markdown]
 # ## The hand, and what it can hold
 #
-# The gap between the open finger pads, measured in simulation, is **12.0 cm**. The open
+# The gap between the open finger pads, measured in simulation, is **{glue:md}`opening`**. The open
 # hand is a V: the gap narrows from the fingertips towards the palm, so an object slides
 # only as deep into the hand as its width allows (`Jaco2.insertion`), and the grasp is
 # always made with the distal half of the fingers.
@@ -103,7 +110,7 @@ print(f"JACO2 two-finger hand, fingers open: {100 * opening:.1f} cm between the 
 # across its diameter (10–25 cm). The share of the range the hand can hold at all:
 
 # %%
-share = grasping.share_that_fits()
+share = grasp_experiment.share_that_fits()
 for prim, v in share.items():
     print(f"{prim:10s} {100 * v:5.1f} % of the paper's size range fits the JACO2 hand")
 
@@ -119,7 +126,7 @@ for prim, v in share.items():
 # the arm, any yaw; cylinders stand or lie with equal probability, as in chapter 1.
 #
 # **Seeds.** The reported trials use seeds 1000–1029 per primitive
-# (`grasping.TRIAL_SEED_BASE`). While the simulation was built we looked at seeds 0–29
+# (`repro.data.seeds.GRASP_TRIALS`). While the simulation was built we looked at seeds 0–29
 # only, and chose there: how deep the hand goes (the V insertion above), that ties of the
 # minimum-width rule (a sphere) close parallel to the desk, the fingertip coupling
 # (tips follow the proximal joints 1:1) and the lift speed (15 cm/s); the sensitivity
@@ -128,9 +135,9 @@ for prim, v in share.items():
 # ## The set-up (Figure 10) and one trial
 
 # %%
-cfg = grasping.TrialConfig(opening=opening)
-seed = grasping.TRIAL_SEED_BASE
-first = grasping.run_trial(seed, "hexahedron", net, cfg, frames=True)
+cfg = trial_settings.TrialConfig(opening=opening)
+seed = grasp_experiment.TRIAL_SEED_BASE
+first = trial.run_trial(seed, "hexahedron", net, cfg, frames=True)
 print(first.row())
 fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 
@@ -143,8 +150,8 @@ fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 # long.
 
 # %%
-trials, frames = grasping.run_experiment(n_per_primitive, net, cfg)
-fig11 = grasping.fig11_table(trials)
+trials, frames = grasp_experiment.run_experiment(n_per_primitive, net, cfg)
+fig11 = grasp_experiment.fig11_table(trials)
 display(fig11.round(4))
 fig11.to_csv(out / "fig11.csv", index=False)
 trials.to_csv(out / "grasp_trials.csv", index=False)
@@ -163,10 +170,10 @@ print(f"{len(trials)} trials in {trials.wall_time.sum():.0f} s "
 # touching the object after closing; the object slipping out during the lift or hold.
 
 # %%
-failures = grasping.failure_table(trials)
+failures = grasp_experiment.failure_table(trials)
 display(failures)
 failures.to_csv(out / "fig11_failures.csv")
-for title, shots in grasping.failure_examples(trials, frames):
+for title, shots in grasp_experiment.failure_examples(trials, frames):
     plots.trial_frames(shots, title)
 
 # %% [markdown]
@@ -176,11 +183,11 @@ for title, shots in grasping.failure_examples(trials, frames):
 # often the desk is then hit.
 
 # %%
-no_check = grasping.TrialConfig(opening=opening, desk_check=False)
-table_nc, trials_nc, frames_nc = grasping.run_setting("no desk check", n_per_primitive, net, no_check)
+no_check = trial_settings.TrialConfig(opening=opening, desk_check=False)
+table_nc, trials_nc, frames_nc = grasp_experiment.run_setting("no desk check", n_per_primitive, net, no_check)
 display(table_nc.round(4))
-display(grasping.failure_table(trials_nc))
-for title, shots in grasping.failure_examples(trials_nc, frames_nc, ["desk collision on approach"]):
+display(grasp_experiment.failure_table(trials_nc))
+for title, shots in grasp_experiment.failure_examples(trials_nc, frames_nc, ["desk collision on approach"]):
     plots.trial_frames(shots, title)
 
 # %% [markdown]
@@ -191,10 +198,10 @@ for title, shots in grasping.failure_examples(trials_nc, frames_nc, ["desk colli
 # perception costs.
 
 # %%
-gt = grasping.TrialConfig(opening=opening, perception="ground_truth")
-table_gt, trials_gt, _ = grasping.run_setting("true shape", n_per_primitive, None, gt)
+gt = trial_settings.TrialConfig(opening=opening, perception="ground_truth")
+table_gt, trials_gt, _ = grasp_experiment.run_setting("true shape", n_per_primitive, None, gt)
 display(table_gt.round(4))
-display(grasping.failure_table(trials_gt))
+display(grasp_experiment.failure_table(trials_gt))
 
 # %% [markdown]
 # ## The paper's whole size range
@@ -203,14 +210,14 @@ display(grasping.failure_table(trials_gt))
 # hand. The pipeline reports such objects as too wide instead of attempting them.
 
 # %%
-full = grasping.TrialConfig(opening=opening, graspable_only=False)
-table_full, trials_full, frames_full = grasping.run_setting("whole size range", n_per_primitive, net, full)
+full = trial_settings.TrialConfig(opening=opening, graspable_only=False)
+table_full, trials_full, frames_full = grasp_experiment.run_setting("whole size range", n_per_primitive, net, full)
 display(table_full.round(4))
-display(grasping.failure_table(trials_full))
-for title, shots in grasping.failure_examples(trials_full, frames_full, ["wider than the opening"]):
+display(grasp_experiment.failure_table(trials_full))
+for title, shots in grasp_experiment.failure_examples(trials_full, frames_full, ["wider than the opening"]):
     plots.trial_frames(shots, title)
 all_trials = pd.concat([trials, trials_nc, trials_gt, trials_full])
-never = [f for f in grasping.FAILURES if f not in set(all_trials.failure)]
+never = [f for f in trial_settings.FAILURES if f not in set(all_trials.failure)]
 print("failure kinds that did not occur in any run of this chapter:", ", ".join(never) or "none")
 settings = pd.concat([fig11.assign(setting="Figure 11 (objects that fit the hand)"), table_nc, table_gt, table_full],
                      ignore_index=True)
@@ -227,48 +234,86 @@ settings.to_csv(out / "grasp_settings.csv", index=False)
 # %%
 dev = []
 for name, c in (("chosen settings", cfg),
-                ("tips at half the proximal angle", grasping.TrialConfig(
-                    opening=opening, arm=grasping.ArmConfig(tip_ratio=0.5))),
-                ("lift at 5 cm/s", grasping.TrialConfig(opening=opening, lift_speed=0.05))):
-    t, _ = grasping.run_experiment(n_per_primitive, net, c, seed0=0, progress=False)
-    dev.append(grasping.fig11_table(t).assign(setting=name))
+                ("tips at half the proximal angle", trial_settings.TrialConfig(
+                    opening=opening, arm=robot.ArmConfig(tip_ratio=0.5))),
+                ("lift at 5 cm/s", trial_settings.TrialConfig(opening=opening, lift_speed=0.05))):
+    t, _ = grasp_experiment.run_experiment(n_per_primitive, net, c, seed0=0, progress=False)
+    dev.append(grasp_experiment.fig11_table(t).assign(setting=name))
 dev = pd.concat(dev, ignore_index=True)
 display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
+
+
+def failures_of(t, kind=None):
+    """Failed trials of a run (of one failure kind)."""
+    f = t[~t.success.astype(bool)]
+    return f if kind is None else f[f.failure == kind]
+
+
+def listing(t):
+    """The failed trials of a run, one phrase each."""
+    f = failures_of(t)
+    size = lambda e: " × ".join(f"{100 * float(x):.1f}" for x in e.split()) + " cm"  # noqa: E731
+    return "; ".join(f"a {r.primitive} of {size(r.extents)} (seed {r.seed}): {r.failure}"
+                     for r in f.itertuples()) or "none"
+
+
+fig11_rates = dict(zip(fig11.primitive, fig11.rate))
+cyl_dev = dev[dev.primitive == "cylinder"].set_index("setting").rate
+executed = trials.width.dropna()
+prose.glue(
+    fig11_successes=prose.num(fig11.successes.sum()), fig11_trials=prose.num(fig11.trials.sum()),
+    **{f"fig11_{p}": prose.pct(r) for p, r in fig11_rates.items()},
+    fig11_failed=listing(trials), gt_failed=listing(trials_gt),
+    perfect_low=prose.pct(wilson_interval(n_per_primitive, n_per_primitive)[0]),
+    n_per_primitive=prose.num(n_per_primitive),
+    wrong_primitive=prose.num(len(failures_of(trials, "wrong primitive"))),
+    nc_failed=prose.num(len(failures_of(trials_nc))),
+    nc_desk=prose.num(len(failures_of(trials_nc, "desk collision on approach"))),
+    nc_slip=prose.num(len(failures_of(trials_nc, "slip during the lift"))),
+    width_range=f"{100 * executed.min():.1f}–{100 * executed.max():.1f} cm" if len(executed) else "—",
+    full_too_wide=prose.pct(len(failures_of(trials_full, "wider than the opening")) / len(trials_full)),
+    dev_cost=prose.points(cyl_dev["chosen settings"] - cyl_dev.drop("chosen settings").min()),
+    gt_successes=prose.num(trials_gt.success.sum()))
 
 # %% [markdown]
 # ## How this compares with the paper
 #
-# In the recorded run (`results/fig11.csv`, seeds 1000–1029 per primitive) 88 of the 90
-# trials succeeded: 100 % for hexahedra and spheres and 93.3 % (28 of 30) for cylinders,
-# against the paper's 93.3 / 83.3 / 80.0 % and above the issue's targets of 95 / 90 / 90 %.
-# The two failures are cylinders about 10.7 cm across, near the limit of what the hand
-# takes, that slid out during the lift (the primitive and the axis were right); the "true
-# shape" run loses one cylinder the same way, so these are the hand's failures more than
-# perception's. (Earlier runs of the same chapter, with a slightly different
-# segmentation, lost one cylinder, seed 1004, instead of these two.) With 30 trials a primitive the 95 %
-# interval of a perfect score still reaches down to 88.6 %, and the other runs of this
-# chapter show where grasps are lost. Why we think we are above the paper:
+# Of the {glue:md}`fig11_trials` trials of Figure 11 (seeds 1000 on,
+# {glue:md}`n_per_primitive` per primitive), {glue:md}`fig11_successes` succeeded:
+# {glue:md}`fig11_hexahedron` for hexahedra, {glue:md}`fig11_cylinder` for cylinders and
+# {glue:md}`fig11_sphere` for spheres, against the paper's
+# {glue:md}`paper11_hexahedron`, {glue:md}`paper11_cylinder` and {glue:md}`paper11_sphere`
+# (our target was at least 95 / 90 / 90 %: above the paper's, since our perception is
+# better on simulated data). The failed trials: {glue:md}`fig11_failed`. With the rules
+# applied to the true shapes the failures are {glue:md}`gt_failed`, so failures near the
+# hand's limit are the hand's more than perception's. With
+# {glue:md}`n_per_primitive` trials a primitive the 95 % interval of a perfect score still
+# reaches down to {glue:md}`perfect_low`; the other runs of this chapter show where grasps
+# are lost. Why we think we are above the paper:
 #
-# 1. **Perception is better on our data.** Chapter 6 finds 100 % of the object
-#    primitives right on simulated Kinect V2 scenes; here the SR300 sees a single object
+# 1. **Perception is better on our data.** Chapter 6 finds nearly every object
+#    primitive right on simulated Kinect V2 scenes; here the SR300 sees a single object
 #    from under a metre, and the network (trained on Kinect V2 scenes only) carries over.
-#    The paper names misapproximation as one cause of its failures; we saw none.
+#    The paper names misapproximation as one cause of its failures; here
+#    {glue:md}`wrong_primitive` trials failed by a wrong primitive.
 # 2. **Our feasibility check.** The ranked grasps are tried in turn, and a grasp whose
 #    hand would touch the desk is skipped — the paper's Figure 12 A/B failure. Without
-#    that check ("no desk check" above) four cylinder trials fail, one of them by the hand
-#    hitting the desk on the approach (its frames are shown above), three by slipping
-#    during the lift.
+#    that check ("no desk check" above) {glue:md}`nc_failed` trials fail,
+#    {glue:md}`nc_desk` of them by the hand hitting the desk on the approach (frames
+#    above) and {glue:md}`nc_slip` by slipping during the lift.
 # 3. **The objects are easy to hold.** Exact primitives of 200 g with high friction, all
-#    narrower than the hand in their narrowest grasp direction (10–11 cm), in a rigid-body
-#    simulation. The paper does not say how heavy or slippery its objects were; the
-#    sensitivity section shows that the hand settings alone can cost one or two
-#    cylinders in ten (fingertip coupling, a slower lift).
+#    narrower than the hand in their narrowest grasp direction (the executed grasps close
+#    on {glue:md}`width_range`), in a rigid-body simulation. The paper does not say how
+#    heavy or slippery its objects were; the sensitivity section shows that the hand
+#    settings alone can cost {glue:md}`dev_cost` on cylinders (fingertip coupling, a
+#    slower lift).
 # 4. **Our objects are smaller than the paper's range suggests**: only objects whose
-#    narrowest grasp fits the JACO2's 12 cm opening are drawn. With the whole range,
-#    three trials in four fail before the arm moves, correctly reported as too wide.
+#    narrowest grasp fits the JACO2's opening are drawn. With the whole range,
+#    {glue:md}`full_too_wide` of the trials fail before the arm moves, correctly reported
+#    as too wide.
 #
-# The "true shape" run (the rules applied to the exact shapes) scores the same as the
-# perceived shapes: at this level single trials decide, and both are within each other's
-# intervals. We cannot compare with Gazebo's contact model or MoveIt's exact
+# The "true shape" run (the rules applied to the exact shapes) lifts
+# {glue:md}`gt_successes` objects against the perceived shapes' {glue:md}`fig11_successes`:
+# at this level single trials decide, and both are within each other's intervals. We cannot compare with Gazebo's contact model or MoveIt's exact
 # settings; the arm follows the planned joint path kinematically (it is collision-free by
 # construction) and only the approach, grasp, lift and hold run under physics.

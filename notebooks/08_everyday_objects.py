@@ -83,15 +83,16 @@ import numpy as np
 import pandas as pd
 from IPython.display import display
 
-from repro import network, paths, plots
-from repro.progress import bar
+from repro import network, paths, plots, prose
+from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
+                                            success_table, surface_predictions)
 from repro.baselines import curvature, end_to_end
-from repro.dataset import train_seeds
+from repro.data.seeds import train_seeds
+from repro.data.segments import DataConfig
 from repro.everyday import YCB_OBJECTS, EverydayConfig, simulate_everyday
-from repro.experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
-                              success_table, surface_predictions)
+from repro.progress import bar
 from repro.segmentation import segment
-from repro.training import DataConfig, train_or_load
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
@@ -167,56 +168,72 @@ for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
     fig = plots.rates_side_by_side(tables, f"{name.capitalize()}: exact primitives against everyday objects")
     fig.savefig(out / f"everyday_{name}.png", dpi=120)
 
+P7, P8, E2E = "proposed (3D ShapeNets surfaces)", "proposed (surfaces + fusion)", "end-to-end 3D ShapeNets"
+cell = lambda t, scale, method, col="rate": float(t[(t.scale == scale) & (t.method == method)][col].iloc[0])  # noqa: E731
+both = lambda t, method, col="rate": " / ".join(prose.pct(cell(t, x, method, col)) for x in scales)  # noqa: E731
+pair = pd.DataFrame(paired)
+vs_ransac = pair[pair.methods == "proposed vs RANSAC"].set_index("scale")
+meshes = by_mesh.set_index(["scale", "mesh"])
+per_mesh = lambda m, col="proposed rate": " / ".join(prose.pct(meshes[col].get((x, m), float("nan")))  # noqa: E731
+                                                     for x in scales)
+sizes = " and ".join(f"×{x:g}" for x in scales)
+prose.glue(
+    ev_sizes=sizes, ev_scenes=prose.num(n_scenes), ev_objects=prose.num(cell(objs, scales[0], P8, "n")),
+    ev_segments=prose.num(cell(surf, scales[0], P7, "n")),
+    ev_ch6_proposed=prose.pct(fig7.rate[fig7.method == P7].iloc[0]),
+    ev_ch6_ransac=prose.pct(fig7.rate[fig7.method == "RANSAC"].iloc[0]),
+    ev_ch6_gap=prose.points(fig7.rate[fig7.method == P7].iloc[0] - fig7.rate[fig7.method == "RANSAC"].iloc[0]),
+    ev_surf_proposed=both(surf, P7), ev_surf_ransac=both(surf, "RANSAC"), ev_surf_cgal=both(surf, CGAL_METHOD),
+    ev_gap=" / ".join(prose.points(cell(surf, x, P7) - cell(surf, x, "RANSAC")) for x in scales),
+    ev_paired=" and ".join(f"{int(vs_ransac.a_only[x])} to {int(vs_ransac.b_only[x])} "
+                           f"(p = {vs_ransac.p_value[x]:.3f}) at ×{x:g}" for x in scales),
+    ev_ransac_disk=both(surf, "RANSAC", "rate_disk"),
+    ev_obj_e2e=both(objs, E2E), ev_obj_proposed=both(objs, P8), ev_obj_curv=both(objs, "curvature"),
+    ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"))
+
 # %% [markdown]
 # ## What this shows
 #
-# Numbers of the recorded run (`results/everyday_*.csv`; 15 scenes per size, 150 objects
-# and about 300 scored segments each, so a rate's 95 % interval is about ±3–4 points; an
-# earlier draw of 15 scenes during development gave rates within about 3 points of these).
-# Other runs of the same code, whose networks differ in the last digits (another CPU, or
-# bfloat16 training on this one; see the README), gave rates up to 1.5 points away
-# (proposed surfaces 87.9–89.6 % and 89.3–90.2 %, end-to-end objects 97.3–98.7 % and
-# 98.0–99.3 %, and 2 items either way on a mesh): differences of that size here say
-# nothing about the method.
+# {glue:md}`ev_scenes` scenes per size ({glue:md}`ev_sizes`), {glue:md}`ev_objects`
+# objects and {glue:md}`ev_segments` scored segments at the real size, so a rate's 95 %
+# interval is about ±3–4 points. Runs whose networks differ in the last digits (another
+# CPU, or bfloat16 training; see Reproducibility) move these rates by a point or two and
+# a mesh's by two items: differences of that size here say nothing about the method.
+# Rates below are given as real size / 1.5 times.
 #
 # * **Surfaces: real shapes cost every method, and the network least.** On exact
-#   primitives (chapter 6) the network names 99.6 % of the segments right and our RANSAC
-#   97.8 %; on the everyday meshes **88.3 % against 83.7 %** at the real sizes and
-#   **88.7 % against 80.7 %** at 1.5 times them. The paired counts (the second table:
-#   where one method is right and the other wrong) are 30 to 16 (exact McNemar
-#   p = 0.054: at the real sizes the lead is not significant at 5 %) and 40 to 13
-#   (p < 0.001) in the network's favour. RANSAC loses most on the
-#   cans' tops and bottoms (disk rate 61 % and 47 %): a real lid has a rim and a raised
-#   edge, and RANSAC then explains it better by a sphere or a cylinder, or its outline test
-#   misreads the rim. CGAL's Efficient RANSAC drops further (74.3 % / 83.0 %; its rows
-#   move by a few points between runs, as in chapter 6).
-# * **The gap to RANSAC grows, but not to the paper's.** 4.6 and 8.0 points here,
-#   against 1.8 on the exact primitives and 27.9 in the paper. Real shapes, like the
-#   doubled noise of chapter 6, move the comparison in the paper's direction; neither
-#   comes close to its size. The paper's real recordings differ from these scenes in
-#   more than shape (sensor artefacts, materials, clutter on a real desk), and we have no
-#   labelled recordings to tell which of them matters.
+#   primitives (chapter 6) the network names {glue:md}`ev_ch6_proposed` of the segments
+#   right and our RANSAC {glue:md}`ev_ch6_ransac`; on the everyday meshes the network
+#   gets **{glue:md}`ev_surf_proposed`**, RANSAC **{glue:md}`ev_surf_ransac`**. The paired
+#   counts (the second table: where one method is right and the other wrong) are
+#   {glue:md}`ev_paired`, in the network's favour. RANSAC loses most on the cans' tops and
+#   bottoms (its disk rate: {glue:md}`ev_ransac_disk`): a real lid has a rim and a raised
+#   edge, and RANSAC then explains it better by a sphere or a cylinder, or its outline
+#   test misreads the rim. CGAL's Efficient RANSAC drops further ({glue:md}`ev_surf_cgal`;
+#   its rows move by a few points between runs, as in chapter 6).
+# * **The gap to RANSAC grows, but not to the paper's.** {glue:md}`ev_gap` here, against
+#   {glue:md}`ev_ch6_gap` on the exact primitives and far more in the paper. Real shapes,
+#   like the doubled noise of chapter 6, move the comparison in the paper's direction;
+#   neither comes close to its size. The paper's real recordings differ from these
+#   scenes in more than shape (sensor artefacts, materials, clutter on a real desk), and
+#   we have no labelled recordings to tell which of them matters.
 # * **Objects: here the end-to-end network is ahead of the proposed method.** End-to-end
-#   3D ShapeNets names 97.3 % / 98.0 % of the objects right, the proposed fusion
-#   85.3 % / 90.7 %. Most of the proposed method's misses are the potted-meat can (45 % /
-#   39 % right, the per-mesh table): its short sides are strongly rounded, the network
-#   calls those patches cylindrical surfaces, and the fusion sums them into a cylinder.
-#   At the real size the small foam brick is the other one (76 %; 100 % at 1.5 times). The
-#   end-to-end network sees the whole object, whose outline stays box-like. For these
+#   3D ShapeNets names {glue:md}`ev_obj_e2e` of the objects right, the proposed fusion
+#   {glue:md}`ev_obj_proposed`. Most of the proposed method's misses are the potted-meat
+#   can ({glue:md}`ev_meat` right, the per-mesh table): its short sides are strongly
+#   rounded, the network calls those patches cylindrical surfaces, and the fusion sums
+#   them into a cylinder. The small foam brick is the other one ({glue:md}`ev_brick`).
+#   The end-to-end network sees the whole object, whose outline stays box-like. For these
 #   objects this is the opposite of the paper's finding that surfaces generalise better
 #   than whole objects; the set is small (four meshes, one of them rounded), so we read it
 #   as a warning about rounded boxes and small objects rather than a verdict.
-# * **The curvature method collapses** (12.7 % / 40.7 %): its class centres were learnt
-#   on the exact primitives of the training scenes, 10 to 31 cm across, and the small
-#   everyday objects, with their creases and bevels, are more curved than any training
-#   box or cylinder, so it names most of them spheres (it has no notion of size apart
-#   from curvature). Scaling the meshes up helps it most.
-# * **Size matters as well as shape.** Scaling the meshes up into the trained size range
-#   helps the object-level methods (proposed 85.3 → 90.7 %, curvature 12.7 → 40.7 %);
-#   the network's surface rate barely moves (88.3 → 88.7 %) while RANSAC's falls
-#   (83.7 → 80.7 %), mostly on the can lids (disks 61 → 47 %; we have not traced why the
-#   larger lids are harder for it).
-#
+# * **The curvature method collapses** ({glue:md}`ev_obj_curv`): its class centres were
+#   learnt on the exact primitives of the training scenes, 10 to 31 cm across, and the
+#   small everyday objects, with their creases and bevels, are more curved than any
+#   training box or cylinder, so it names most of them spheres (it has no notion of size
+#   apart from curvature). Scaling the meshes up into the trained size range helps it,
+#   and the proposed fusion, most.
+
 # ## Grasping them
 #
 # The last step of the method is the grasp. Chapter 7's experiment, unchanged (the same
@@ -232,17 +249,33 @@ for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
 
 # %%
 from repro.everyday import GRASP_OBJECTS
-from repro.sim import grasping
+from repro.sim import experiment as grasp_experiment
 
 fig11 = pd.read_csv(out / "fig11.csv" if (out / "fig11.csv").is_file() else paths.results_dir() / "fig11.csv")
-keep = [(m, grasping.MESH_TRIAL_SEED_BASE) for m in GRASP_OBJECTS]
-grasp_trials, grasp_frames = grasping.run_experiment(n_grasp_trials, net, objects=list(GRASP_OBJECTS),
-                                                     seed0=grasping.MESH_TRIAL_SEED_BASE, keep_frames=keep)
-grasps = grasping.mesh_grasp_table(grasp_trials, reference=fig11)
+keep = [(m, grasp_experiment.MESH_TRIAL_SEED_BASE) for m in GRASP_OBJECTS]
+grasp_trials, grasp_frames = grasp_experiment.run_experiment(n_grasp_trials, net, objects=list(GRASP_OBJECTS),
+                                                     seed0=grasp_experiment.MESH_TRIAL_SEED_BASE, keep_frames=keep)
+grasps = grasp_experiment.mesh_grasp_table(grasp_trials, reference=fig11)
 grasps.to_csv(out / "everyday_grasps.csv", index=False)
 grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
 display(grasps.round(3))
-display(grasping.failure_table(grasp_trials, by="mesh"))
+fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
+display(fails)
+g = grasps.set_index("mesh")
+lifted = lambda m: f"{int(g.successes[m])} of {int(g.trials[m])}"  # noqa: E731
+prim_trials = fig11.set_index("primitive")
+meat = grasp_trials[grasp_trials["mesh"] == "YcbPottedMeatCan"]
+prose.glue(
+    gr_trials=prose.num(n_grasp_trials), gr_cracker=lifted("YcbCrackerBox"), gr_meat=lifted("YcbPottedMeatCan"),
+    gr_brick=lifted("YcbFoamBrick"), gr_soup=lifted("YcbTomatoSoupCan"), gr_bottle=lifted("YcbMustardBottle"),
+    gr_ch7_boxes=f"{int(prim_trials.successes['hexahedron'])} of {int(prim_trials.trials['hexahedron'])}",
+    gr_meat_cyl=prose.num((meat.predicted == "cylinder").sum()),
+    gr_meat_cyl_lifted=prose.num(((meat.predicted == "cylinder") & meat.success.astype(bool)).sum()),
+    gr_brick_contact=prose.num(fails.loc["no finger contact", "YcbFoamBrick"]),
+    gr_brick_slip=prose.num(fails.loc["slip during the lift", "YcbFoamBrick"]),
+    gr_soup_unreachable=prose.num(fails.loc["no reachable grasp", "YcbTomatoSoupCan"]),
+    gr_bottle_cyl=prose.num(g.predicted_cylinder["YcbMustardBottle"]),
+    gr_bottle_wide=prose.num(fails.loc["wider than the opening", "YcbMustardBottle"]))
 fig = plots.mesh_grasps(grasps)
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
@@ -253,8 +286,8 @@ fig.savefig(out / "everyday_grasps.png", dpi=120)
 # %%
 shots = []
 for m in GRASP_OBJECTS:
-    frames = dict(grasp_frames[(m, grasping.MESH_TRIAL_SEED_BASE)])
-    row = grasp_trials[(grasp_trials["mesh"] == m) & (grasp_trials.seed == grasping.MESH_TRIAL_SEED_BASE)].iloc[0]
+    frames = dict(grasp_frames[(m, grasp_experiment.MESH_TRIAL_SEED_BASE)])
+    row = grasp_trials[(grasp_trials["mesh"] == m) & (grasp_trials.seed == grasp_experiment.MESH_TRIAL_SEED_BASE)].iloc[0]
     name = m.removeprefix("Ycb")
     shots.append((f"{name}: {row.predicted or 'nothing found'}", frames["on the desk"]))
     last = list(frames)[-1]                      # the last stage the trial reached
@@ -263,40 +296,37 @@ fig = plots.trial_frames(shots, "First trial of each everyday object: on the des
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
 # %% [markdown]
-# **What the grasps show** (the recorded run, `results/everyday_grasps.csv`; 10 trials an
-# object, so one trial is 10 points and an interval spans about ±25 points).
+# **What the grasps show** ({glue:md}`gr_trials` trials an object, so one trial is a
+# large step and an interval spans about ±25 points).
 #
-# * **The boxes that fit the rules are held.** The cracker box was lifted in 8 of 10
-#   trials and the potted-meat can in 9 (chapter 7's primitive boxes: 30 of 30). The
-#   potted-meat can was called a cylinder in 4 trials and still lifted in 3 of them: the
-#   top grasp across its "disk" closes across the can's short side, which fits the hand.
-#   The cracker box failed once by being called a cylinder and once because no grasp of
-#   its fitted box fitted the opening.
-# * **Small objects meet the hand's geometry.** The foam brick (5.4 cm high, 5.1 cm
-#   across the grasp) was lifted in only 3 trials: in 5 the fingers closed without
-#   touching it, in 2 it slipped out during the lift. The soup can, 6.8 cm across, was
-#   lifted in 5 trials; in the other 5, all with the can lying on its side (it was lifted
-#   lying twice), every candidate grasp either brought the hand onto the desk or put the
-#   pre-grasp pose out of reach. These
-#   objects are below the paper's size range, and narrower than anything chapter 7 grasps
-#   (its grasps close on 9.9 to 11.2 cm, the hand nearly open), so chapter 7 never
-#   exercised the hand on them. In the brick's missed contacts (seeds 2000 and 2002
-#   looked into) the grip-depth rule put the tool 2.7 cm above the desk (half the brick's
-#   height), and the fingertips, curling inwards as they close, met the desk and stalled
-#   at 0.2–0.3 rad of their 1.3 rad, 8–11 mm short of the brick: our desk check tests
-#   the open hand only. A check of the closing sweep, or a shallower grip on low objects,
-#   is the obvious remedy; we have not made it, because these objects are test data and a
-#   change chosen on them would be tuned to them (it should be chosen on small simulated
-#   boxes and then tested here).
-# * **The bottle shows what a wrong primitive costs.** The mustard bottle was approximated
-#   as a cylinder in all 10 trials, and every grasp the cylinder rules give was wider than
-#   the hand's usable opening (11.5 cm): the fitted cylinder is a short one, its axis
-#   through the bottle's thin side (5.8–6.1 cm long in the three trials we looked into),
-#   its diameter spanning the bottle's outline (11.6–17.3 cm), and the rules close across
-#   the diameter. A box around the bottle (9.6 × 5.8 × 19.2 cm) would have offered a grasp
-#   across 5.8 or 9.6 cm in every pose it was drawn in, both inside the opening. The
-#   method has no fallback once the object primitive is chosen; for shapes that no
-#   primitive fits this is its weak point.
-#
+# * **The boxes that fit the rules are held.** The cracker box was lifted in
+#   {glue:md}`gr_cracker` trials and the potted-meat can in {glue:md}`gr_meat`
+#   (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). The potted-meat can was called
+#   a cylinder in {glue:md}`gr_meat_cyl` trials and still lifted in
+#   {glue:md}`gr_meat_cyl_lifted` of them: the top grasp across its "disk" closes across
+#   the can's short side, which fits the hand.
+# * **Small objects meet the hand's geometry.** The foam brick was lifted in
+#   {glue:md}`gr_brick`: in {glue:md}`gr_brick_contact` trials the fingers closed without
+#   touching it, in {glue:md}`gr_brick_slip` it slipped out during the lift. The soup can
+#   was lifted in {glue:md}`gr_soup`; in {glue:md}`gr_soup_unreachable` trials, with the
+#   can lying on its side, every candidate grasp either brought the hand onto the desk or
+#   put the pre-grasp pose out of reach. These objects are below the paper's size range
+#   and narrower than anything chapter 7 grasps (its grasps close with the hand nearly
+#   open), so chapter 7 never exercised the hand on them. In the brick's missed contacts
+#   that we traced, the grip-depth rule put the tool at half the brick's height above the
+#   desk, and the fingertips, curling inwards as they close, met the desk and stalled
+#   short of the brick: our desk check tests the open hand only. A check of the closing
+#   sweep, or a shallower grip on low objects, is the obvious remedy; we have not made it,
+#   because these objects are test data and a change chosen on them would be tuned to
+#   them (it should be chosen on small simulated boxes and then tested here).
+# * **The bottle shows what a wrong primitive costs.** The mustard bottle was lifted in
+#   {glue:md}`gr_bottle`. It was approximated as a cylinder in {glue:md}`gr_bottle_cyl`
+#   trials, and in {glue:md}`gr_bottle_wide` every grasp the rules gave was wider than the
+#   hand's usable opening: the fitted cylinder is a short one, its axis through the
+#   bottle's thin side and its diameter spanning the bottle's outline, and the rules close
+#   across the diameter. A box around the bottle would have offered a grasp across its
+#   thin side, inside the opening. The method has no fallback once the object primitive
+#   is chosen; for shapes that no primitive fits this is its weak point.
+
 # These meshes were never used to train or tune anything, so nothing above was adjusted
 # to them; chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.

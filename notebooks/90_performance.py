@@ -47,7 +47,8 @@ import pandas as pd
 from IPython.display import display
 
 from repro import benchmarks, network, paths
-from repro.training import DataConfig, train_or_load
+from repro.data.segments import DataConfig
+from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)

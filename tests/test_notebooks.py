@@ -1,6 +1,8 @@
 """Every notebook runs through papermill in the smoke profile; the book builds offline."""
 
 
+import re
+
 import jupytext
 import nbformat
 import pytest
@@ -92,3 +94,12 @@ def test_book_builds_offline(executed, tmp_path):
     html = (index.parent / "notebooks" / "01_scans.html").read_text()
     assert "simulated Kinect V2 desk scans" in html
     assert "<img" in html             # the executed figures made it into the page
+    for page in sorted((index.parent / "notebooks").glob("*.html")):
+        text = page.read_text()
+        body = text[text.index('<main'):] if '<main' in text else text
+        # a reader sees no progress bars, no warnings or other stderr, no injected parameters
+        assert "output stderr" not in body, page.name
+        assert not re.search(r"\d+%\|", body), page.name
+        assert "injected-parameters" not in body and "Injected" not in body, page.name
+        # each chapter opens with its title, before any code
+        assert body.index("<h1") < body.index("cell docutils container"), page.name

@@ -16,22 +16,17 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
 * rows of CGAL's Efficient RANSAC within 5 points (counts 5 %), or 3 binomial standard
   errors of the row's rate where that is more (small samples): its generator is seeded
-  from the clock, and two full runs gave 480 and 491 of 522 segments (and 126 and 118 of
-  150 everyday objects); 5 points (counts 5 %) for the
-  out-of-distribution ablation rows (:data:`VARYING_ROWS`), which amplify any change
-  of the trained network;
+  from the clock; 5 points (counts 5 %) for the out-of-distribution ablation rows
+  (:data:`VARYING_ROWS`), which amplify any change of the trained network;
 * chapter 8's scoring tables (:data:`VARYING_FILES`: networks on shapes never trained
   on) within 5 points or three items of the row's sample, whichever is more.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
-CGAL's unseedable generator (training uses fixed seeds and thread counts; the support
-plane comes from a seeded RANSAC of our own, so Open3D's threaded RANSAC no longer leaks
-its run-to-run last digits into the training data), so counts agree exactly or to within
-one or two and measurements to far below the floors. A CPU with other vector units (bf16 or not) trains a slightly
-different network; that moved the in-distribution rates by about a point at most in our
-runs (1.1 points: the 60-scene N = 30 network), so 2 points flags real drift without
-flagging a CPU change. Timing tables are not compared
-(:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor per-trial listings whose aggregates are.
+CGAL's unseedable generator, while a CPU with other vector units (native bfloat16 or
+not) trains slightly different networks; 2 points flags real drift without flagging a
+CPU change. The measurements behind these choices are in the book's Reproducibility
+page. Timing tables are not compared (:data:`SKIP_FILES`, :data:`SKIP_COLUMNS`), nor
+per-trial listings whose aggregates are.
 """
 
 from __future__ import annotations
@@ -45,7 +40,7 @@ import pandas as pd
 
 from . import paths
 
-SKIP_FILES = {"benchmarks.csv", "grasp_trials.csv", "everyday_grasp_trials.csv"}
+SKIP_FILES = {"benchmarks.csv", "run_times.csv", "grasp_trials.csv", "everyday_grasp_trials.csv"}
 """Timings (machine-dependent) and the per-trial listings (their aggregates are compared)."""
 SKIP_COLUMNS = {"wall_time"}
 UNIT_FLOORS = (("_deg", 0.5), ("_m", 0.001), ("(cm)", 0.1), ("pixels", 2.0))
@@ -59,27 +54,16 @@ UNSEEDED_ROWS = ("CGAL",)
 whose random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
 VARYING_ROWS = ("step 2 off", "noise off", "noise doubled")
 """The ablation rows where the chapter-3 network meets segments unlike its training data
-(step 2 off, noise off or doubled). They amplify any difference in the trained network:
-while the support plane still came from Open3D's threaded RANSAC, a regeneration whose
-network had the same validation accuracy and the same Figure 7 gave 49.0 % instead of
-51.9 % on the step-1 segments. With the seeded plane two full runs gave identical tables
-(these rows included), but a CPU with other vector units trains a slightly different
-network, and these rows would show it most: compared within 5 points (counts 5 %), like
-CGAL's rows. (The end-to-end and small-protocol networks were on this list too while
-the plane moved; they reproduce exactly now and keep the normal tolerance.)"""
+(step 2 off, noise off or doubled). They amplify any difference in the trained network,
+so a network trained on another CPU shows there most: compared within 5 points (counts
+5 %), like CGAL's rows."""
 
 
 VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv")
 """Chapter 8's scoring tables: the networks meet shapes they were never trained on, and
 these tables move most when a CPU with other vector units trains slightly different
-networks. Measured: three full runs of the same code, on two machines (the second with
-AVX-512 and AMX, where training autocasts to bfloat16: there two runs trained different
-chapter-3 networks from bit-identical training data), gave chapter-3 networks whose
-validation accuracy differed by 0.1 point; chapter 8's rates then differed by up to
-1.6 points on 307 segments, 1.3 points on 150 objects and 2 items per mesh (2 of 72 soup
-cans, 2 of 20 potted-meat cans), while every other table stayed within the normal
-tolerance. Compared within 5 points or three items of the row's sample, whichever is
-more (counts within 5 %)."""
+networks (up to two items of a mesh's objects in the runs we compared). Compared within
+5 points or three items of the row's sample, whichever is more (counts within 5 %)."""
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
 """Column names with these words hold shares in [0, 1], compared within 2 points."""

@@ -73,6 +73,18 @@ def notebooks() -> list[Path]:
     return sorted((paths.ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 
 
+def _local_kernel_manager():
+    """A kernel manager on local IPC sockets: nothing leaves the machine, and ipykernel does
+    not print its warning about plain TCP for every notebook."""
+    from jupyter_client.manager import KernelManager
+    from traitlets import CaselessStrEnum
+
+    class LocalKernelManager(KernelManager):
+        transport = CaselessStrEnum(["tcp", "ipc"], default_value="ipc", config=True)
+
+    return LocalKernelManager
+
+
 def chosen_notebooks(only=None, profile: str = "full") -> dict[str, dict]:
     """``{notebook stem: parameter overrides}`` of the notebooks to run, in reading order.
 
@@ -117,7 +129,8 @@ def run_notebooks(out_dir: Path, results_dir: Path, profile: str = "full", only=
                 print(f"[{profile}] {nb.name} ...", flush=True)
             t = time.perf_counter()
             pm.execute_notebook(str(nb), str(out_dir / nb.name), parameters=params, cwd=str(nb.parent),
-                                kernel_name="python3", progress_bar=False)
+                                kernel_name="python3", progress_bar=False,
+                                kernel_manager_class=_local_kernel_manager())
             times[stem] = time.perf_counter() - t
             if progress:
                 print(f"[{profile}] {nb.name} done in {times[stem]:.0f} s", flush=True)
@@ -129,15 +142,16 @@ def run_notebooks(out_dir: Path, results_dir: Path, profile: str = "full", only=
     return times
 
 
-def _fold_injected_parameters(nb_path: Path) -> None:
-    """Fold papermill's injected-parameters cell in the book (it repeats machine paths)."""
+def _drop_injected_parameters(nb_path: Path) -> None:
+    """Leave papermill's injected-parameters cell out of the book: it repeats machine paths,
+    and the chapter's own parameters cell (folded under the title) shows the settings."""
     import nbformat
 
     nb = nbformat.read(nb_path, as_version=4)
     for cell in nb.cells:
         tags = cell.metadata.get("tags", [])
-        if "injected-parameters" in tags and "hide-cell" not in tags:
-            cell.metadata["tags"] = tags + ["hide-cell"]
+        if "injected-parameters" in tags and "remove-cell" not in tags:
+            cell.metadata["tags"] = [t for t in tags if t != "hide-cell"] + ["remove-cell"]
     nbformat.write(nb, nb_path)
 
 
@@ -152,7 +166,7 @@ def build_book(executed_dir: Path, out_dir: Path) -> Path:
     shutil.copytree(paths.ROOT / "book", src)
     shutil.copytree(executed_dir, src / "notebooks")
     for nb_path in (src / "notebooks").glob("*.ipynb"):
-        _fold_injected_parameters(nb_path)
+        _drop_injected_parameters(nb_path)
     if (paths.ROOT / "results").is_dir():
         shutil.copytree(paths.ROOT / "results", src / "results", dirs_exist_ok=True)
     jb = Path(sys.executable).with_name("jupyter-book")
@@ -199,6 +213,11 @@ def main(argv=None) -> int:
         print(f"reproduce: a notebook failed, results/ left as it was:\n{e}", file=sys.stderr)
         return 1
     if args.profile == "full":
+        if not args.only:                  # a whole run: how long each notebook took (README, performance)
+            import pandas as pd
+
+            pd.DataFrame({"notebook": list(times), "seconds": [round(v, 1) for v in times.values()]}).to_csv(
+                staging / "run_times.csv", index=False)
         target = Path(args.results_dir) if args.results_dir else paths.results_dir()
         copied = promote(staging, target)
         print(f"reproduce: updated {target}: {', '.join(copied)}")

@@ -1,0 +1,126 @@
+"""The README's status table, made from ``results/`` (never typed by hand).
+
+``python -m repro.status`` prints the table; ``--write README.md`` puts it between the
+README's ``<!-- status -->`` markers; ``--check README.md`` exits 1 when the README's
+table is not the one ``results/`` gives (a test runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from . import paper, paths
+
+BEGIN, END = "<!-- status: made by `python -m repro.status --write README.md` -->", "<!-- /status -->"
+
+
+def _pct(x) -> str:
+    return f"{100 * float(x):.1f} %"
+
+
+def _rate(table: pd.DataFrame, column: str, name: str, key: str = "method") -> float:
+    return float(table.loc[table[key] == name, column].iloc[0])
+
+
+def rows(results: Path) -> list[tuple[str, str, str, str]]:
+    """``(what, ours, paper, chapter)`` rows of the status table, from the CSV files in ``results``."""
+    r = Path(results)
+    read = lambda name: pd.read_csv(r / name)            # noqa: E731
+    seg = read("segmentation_scores.csv").set_index("measure")["step 2"]
+    val = read("network_validation.csv").iloc[0]
+    f7, f8, f11 = read("fig7.csv"), read("fig8.csv"), read("fig11.csv")
+    approx = read("approximation_scores.csv").iloc[0]
+    times = read("run_times.csv") if (r / "run_times.csv").is_file() else None
+    proposed7, proposed8 = "proposed (3D ShapeNets surfaces)", "proposed (surfaces + fusion)"
+    e2e, cgal = "end-to-end 3D ShapeNets", "Efficient RANSAC (CGAL)"
+    out = [
+        ("visible surfaces segmented whole (step 2)", _pct(seg["found as one segment"]), "—", "2"),
+        ("objects separated", _pct(seg["objects separated"]), "—", "2"),
+        ("surface classifier, validation segments", _pct(val.accuracy), "—", "3"),
+        ("Figure 7: surface primitive, proposed / RANSAC / Efficient RANSAC (CGAL)",
+         " / ".join(_pct(_rate(f7, "rate", m)) for m in (proposed7, "RANSAC", cgal)),
+         f"{_pct(paper.FIG7_SURFACE_PRIMITIVE['proposed'])} / {_pct(paper.FIG7_SURFACE_PRIMITIVE['RANSAC'])} / —",
+         "6"),
+        ("Figure 8: object primitive, proposed / end-to-end 3D ShapeNets / Efficient RANSAC (CGAL) / curvature",
+         " / ".join(_pct(_rate(f8, "rate", m)) for m in (proposed8, e2e, cgal, "curvature")),
+         f"{_pct(paper.FIG8_OBJECT_PRIMITIVE['proposed'])} / {_pct(paper.FIG8_OBJECT_PRIMITIVE[e2e])} / — / —", "6"),
+        ("median size error of the fitted primitives", f"{1000 * approx.median_size_error_m:.1f} mm", "—", "4"),
+    ]
+    if (r / "everyday_surfaces.csv").is_file():
+        s, o, g = read("everyday_surfaces.csv"), read("everyday_objects.csv"), read("everyday_grasps.csv")
+        scales = sorted(s.scale.unique())
+        at = lambda t, m: " / ".join(_pct(t[(t.scale == x) & (t.method == m)].rate.iloc[0]) for x in scales)  # noqa: E731
+        label = " and ".join(f"×{x:g}" for x in scales)
+        out += [
+            (f"everyday objects (YCB meshes, {label}): surfaces, proposed / RANSAC",
+             f"{at(s, proposed7)} and {at(s, 'RANSAC')}", "—", "8"),
+            (f"everyday objects ({label}): objects, proposed / end-to-end / curvature",
+             f"{at(o, proposed8)}; {at(o, e2e)}; {at(o, 'curvature')}", "—", "8"),
+            ("everyday objects grasped (pybullet, JACO2): " + " / ".join(g["mesh"].str.replace("Ycb", "")),
+             " / ".join(str(int(k)) for k in g.successes) + f" of {int(g.trials.iloc[0])} trials", "—", "8"),
+        ]
+    out.append(("Figure 11: grasp success, hexahedron / cylinder / sphere (pybullet, JACO2)",
+                " / ".join(_pct(x) for x in f11.rate) + f" ({int(f11.successes.sum())} of {int(f11.trials.sum())} trials)",
+                " / ".join(_pct(paper.FIG11_GRASP_SUCCESS[p]) for p in f11.primitive), "7"))
+    if times is not None:
+        out.append(("full reproduction, every notebook (this run's machine)",
+                    f"{times.seconds.sum() / 60:.1f} min", "—", "Performance"))
+    return out
+
+
+def table(results: Path | None = None) -> str:
+    """The status table as Markdown, between its markers."""
+    body = ["| what | ours | paper | chapter |", "|---|---|---|---|"]
+    body += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows(results or paths.results_dir())]
+    return "\n".join([BEGIN, *body, END])
+
+
+def replace_block(text: str, block: str) -> str:
+    """``text`` with its status block replaced by ``block``.
+
+    Raises
+    ------
+    ValueError
+        When the markers are missing.
+    """
+    i, j = text.find(BEGIN), text.find(END)
+    if i < 0 or j < i:
+        raise ValueError(f"no status block (a line {BEGIN!r} ... {END!r}) in the file")
+    return text[:i] + block + text[j + len(END):]
+
+
+def main(argv=None) -> int:
+    """``python -m repro.status [--write FILE | --check FILE] [--results DIR]``."""
+    ap = argparse.ArgumentParser(prog="python -m repro.status", description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--write", metavar="FILE", help="replace FILE's status block with the table")
+    g.add_argument("--check", metavar="FILE", help="exit 1 when FILE's status block differs from the table")
+    ap.add_argument("--results", default=None, help="results folder (default: results/)")
+    args = ap.parse_args(argv)
+    try:
+        block = table(Path(args.results) if args.results else None)
+        if not (args.write or args.check):
+            print(block)
+            return 0
+        f = Path(args.write or args.check)
+        text = f.read_text()
+        new = replace_block(text, block)
+    except (OSError, ValueError, KeyError, IndexError) as e:
+        print(f"repro.status: error: {e}", file=sys.stderr)
+        return 2
+    if args.write:
+        f.write_text(new)
+        return 0
+    if new != text:
+        print(f"repro.status: the status table of {f} is not the one results/ gives; "
+              f"run: python -m repro.status --write {f}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
