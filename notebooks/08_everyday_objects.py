@@ -189,14 +189,15 @@ prose.glue(
                            f"(p = {vs_ransac.p_value[x]:.3f}) at ×{x:g}" for x in scales),
     ev_ransac_disk=both(surf, "RANSAC", "rate_disk"),
     ev_obj_e2e=both(objs, E2E), ev_obj_proposed=both(objs, P8), ev_obj_curv=both(objs, "curvature"),
-    ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"))
+    ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"),
+    ev_halfwidth=prose.points(((surf.ci_high - surf.ci_low) / 2).median()))
 
 # %% [markdown]
 # ## What this shows
 #
 # {glue:md}`ev_scenes` scenes per size ({glue:md}`ev_sizes`), {glue:md}`ev_objects`
 # objects and {glue:md}`ev_segments` scored segments at the real size, so a rate's 95 %
-# interval is about ±3–4 points. Runs whose networks differ in the last digits (another
+# interval spans about ±{glue:md}`ev_halfwidth`. Runs whose networks differ in the last digits (another
 # CPU, or bfloat16 training; see Reproducibility) move these rates by a point or two and
 # a mesh's by two items: differences of that size here say nothing about the method.
 # Rates below are given as real size / 1.5 times.
@@ -275,7 +276,8 @@ prose.glue(
     gr_brick_slip=prose.num(fails.loc["slip during the lift", "YcbFoamBrick"]),
     gr_soup_unreachable=prose.num(fails.loc["no reachable grasp", "YcbTomatoSoupCan"]),
     gr_bottle_cyl=prose.num(g.predicted_cylinder["YcbMustardBottle"]),
-    gr_bottle_wide=prose.num(fails.loc["wider than the opening", "YcbMustardBottle"]))
+    gr_bottle_wide=prose.num(fails.loc["wider than the opening", "YcbMustardBottle"]),
+    gr_halfwidth=prose.points(((grasps.ci_high - grasps.ci_low) / 2).median()))
 fig = plots.mesh_grasps(grasps)
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
@@ -297,7 +299,7 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
 # %% [markdown]
 # **What the grasps show** ({glue:md}`gr_trials` trials an object, so one trial is a
-# large step and an interval spans about ±25 points).
+# large step and an interval spans about ±{glue:md}`gr_halfwidth`).
 #
 # * **The boxes that fit the rules are held.** The cracker box was lifted in
 #   {glue:md}`gr_cracker` trials and the potted-meat can in {glue:md}`gr_meat`

@@ -102,8 +102,8 @@ display(net_bench)
 # assembled from numpy sorts and scatters, and `approximate` runs numpy's BLAS on one
 # thread: OpenBLAS's worker threads keep spinning for a while after each matrix product,
 # and on two cores they took the CPU from torch's threads in the network stage that
-# follows the segmentation (the forward pass of a frame's ~18 segments took about 55 ms
-# instead of about 30).
+# follows the segmentation (the forward pass of a frame's segments took nearly twice as
+# long when we profiled it).
 
 # %%
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
