@@ -28,6 +28,8 @@ sweep_t_n = [15, 20, 25, 30, 35, 40, 45]
 sweep_merge_ratio = [0.2, 0.4, 0.6, 0.8, 0.95]
 sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 sweep_lone_knn = [0, 4, 8, 12, 16]
+mosd_scenes = 0          # mOSD scenes per split for the object-split section (0: all 45 learn, 49 test)
+n_contact_scenes = 20    # simulated contact test scenes (seeds 3000000..)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_test_scenes": 2,
@@ -37,6 +39,8 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
         "sweep_merge_ratio": [0.6],
         "sweep_boundary_angle": [20],
         "sweep_lone_knn": [8],
+        "mosd_scenes": 3,
+        "n_contact_scenes": 2,
     },
 }
 
@@ -233,3 +237,127 @@ for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textur
 # desk objects. On the stereo scan the mug separates from the table; the handle is a
 # segment of its own. Stereo depth is much noisier than a Kinect's, which shows as ragged
 # segment borders.
+
+# %% [markdown]
+# ## Objects that touch (beyond the paper)
+#
+# Euclidean clustering separates objects only where there is a gap between them. The
+# paper's test scenes had gaps (its Sec. 4.1: no object touching another), and so do
+# ours above. Real table tops do not: boxes stand on boxes, a can stands against a box.
+# We measure the split on two kinds of data it was never tuned on:
+#
+# * **real recordings**: the test split of mOSD (modified Object Segmentation Database,
+#   Richtsfeld et al. 2012, re-annotated by Alexandrov): first-generation Kinect
+#   table tops with every point labelled by object, in six groups (boxes, stacked
+#   boxes, occluded objects, cylindric objects, mixed and complex scenes). A labelled
+#   object part is **found whole** when one estimated object holds at least 80 % of its
+#   points and at most 20 % of that estimate belongs to other objects or the table;
+#   *over-segmented* when it is split over several estimates, *under-segmented* when its
+#   estimate is mostly something else; the *weighted overlap* is the size-weighted
+#   intersection over union with its best estimate (the measure of the OSD literature).
+# * **simulated contact scenes** (`repro.contact`): stacks of two boxes, rows of touching
+#   boxes and cans, single objects, settled under pybullet physics, with the Kinect V2
+#   model and exact ground truth.
+#
+# Beside Euclidean clustering (the paper's split) stands our **convexity split**
+# (`SegmentationConfig(object_split="convexity")`, `repro.object_split`): the step-1
+# segments are joined into objects only across convex or smooth connections, measured
+# locally where two segments meet (the idea of Stein et al.'s LCCP, with the paper's
+# step-1 segments in place of supervoxels). Its two settings were chosen on the mOSD
+# learn split and on contact scenes of a training seed range; the test split and the
+# contact test scenes only report. It is not yet the default: the rest of the book runs
+# the paper's split.
+
+# %%
+from repro.contact import simulate_contact
+from repro.data import mosd
+from repro.data.seeds import CONTACT_TEST
+from repro.eval.objects import evaluate_split, split_table
+from repro.plots_split import split_examples, split_rates
+
+splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity")}
+part_owner = lambda label: label // 10                    # noqa: E731  (mOSD: parts of one object)
+real_rows = []
+for split in ("learn", "test"):
+    names = mosd.scenes(split)[:mosd_scenes or None]
+    scans = [mosd.load(n) for n in names]
+    for method, c in splits.items():
+        t = split_table(evaluate_split(scans, c, owner=part_owner))
+        real_rows.append(t.assign(split=split, method=method))
+object_split_real = pd.concat(real_rows, ignore_index=True)[
+    ["split", "method", "group", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
+object_split_real.to_csv(out / "object_split_real.csv", index=False)
+test_table = object_split_real[object_split_real.split == "test"]
+groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
+          if g in set(test_table.group)]
+fig = split_rates(test_table, groups, list(splits), "mOSD test split: objects found whole, by scene group")
+fig.savefig(out / "object_split_real.png", dpi=110)
+display(test_table.drop(columns="split").round(3))
+
+contact_scans = [simulate_contact(s) for s in CONTACT_TEST.seeds(n_contact_scenes)]
+contact_rows = [split_table(evaluate_split(contact_scans, c), by="kind").assign(method=m) for m, c in splits.items()]
+object_split_contact = pd.concat(contact_rows, ignore_index=True)[
+    ["method", "kind", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
+object_split_contact.to_csv(out / "object_split_contact.csv", index=False)
+display(object_split_contact.round(3))
+
+# %%
+def rate(table, method, group, col="found_whole", key="group"):
+    row = table[(table.method == method) & (table[key] == group)]
+    return float(row[col].iloc[0]) if len(row) else float("nan")
+
+
+E, C = splits
+prose.glue(
+    split_test_e=prose.pct(rate(test_table, E, "all")), split_test_c=prose.pct(rate(test_table, C, "all")),
+    split_test_under_e=prose.pct(rate(test_table, E, "all", "under_segmented")),
+    split_test_under_c=prose.pct(rate(test_table, C, "all", "under_segmented")),
+    split_stacked_e=prose.pct(rate(test_table, E, "stacked boxes")), split_stacked_c=prose.pct(rate(test_table, C, "stacked boxes")),
+    split_mixed_c=prose.pct(rate(test_table, C, "mixed")), split_complex_c=prose.pct(rate(test_table, C, "complex")),
+    split_cyl_c=prose.pct(rate(test_table, C, "cylindric")), split_boxes_c=prose.pct(rate(test_table, C, "boxes")),
+    split_learn_c=prose.pct(rate(object_split_real[object_split_real.split == "learn"], C, "all")),
+    split_contact_e=prose.pct(rate(object_split_contact, E, "all", key="kind")),
+    split_contact_c=prose.pct(rate(object_split_contact, C, "all", key="kind")),
+    split_contact_stack_c=prose.pct(rate(object_split_contact, C, "stack", key="kind")),
+    split_contact_aligned_c=prose.pct(rate(object_split_contact, C, "aligned row", key="kind")),
+    split_contact_scenes=prose.num(len(contact_scans)))
+
+# %% [markdown]
+# On the real test split Euclidean clustering finds {glue:md}`split_test_e` of the
+# labelled objects whole and puts {glue:md}`split_test_under_e` into estimates that are
+# mostly something else; the convexity split finds {glue:md}`split_test_c` whole
+# ({glue:md}`split_learn_c` on the learn split it was chosen on) with
+# {glue:md}`split_test_under_c` under-segmented. Boxes with gaps were never the problem
+# ({glue:md}`split_boxes_c`); the gain is in the mixed ({glue:md}`split_mixed_c`),
+# complex ({glue:md}`split_complex_c`) and cylindric ({glue:md}`split_cyl_c`) scenes. The
+# stacked boxes of the test split are still hard for it ({glue:md}`split_stacked_e` with
+# Euclidean clustering, {glue:md}`split_stacked_c` with ours): towers of three boxes and
+# boxes standing flush in a row, whose faces continue each other in one plane, so that
+# no geometric cue separates them (colour would). Our targets (90 % in every group but
+# the complex scenes, at most 5 % under-segmented) are not met yet.
+#
+# On the {glue:md}`split_contact_scenes` simulated contact test scenes the convexity
+# split finds {glue:md}`split_contact_c` of the objects whole against Euclidean
+# clustering's {glue:md}`split_contact_e`; stacks ({glue:md}`split_contact_stack_c`) and
+# aligned rows ({glue:md}`split_contact_aligned_c`) are where it still merges: a box set
+# back only millimetres on another, or boxes flush in a row, leave the paper's step 1 one
+# surface across both objects, and a surface is never cut.
+#
+# Some hard cases of the real test split, side by side (colour: the recording's own
+# image; then each split's objects, one colour each):
+
+# %%
+hard = ["test17", "test19", "test44", "test50", "test60"]
+hard = [n for n in hard if n in mosd.scenes("test")][:mosd_scenes or None] or mosd.scenes("test")[:2]
+rows = []
+for name in hard:
+    scan = mosd.load(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        labels = [segment(scan, c).object_label for c in splits.values()]
+    if not scan.organized:
+        continue
+    rows.append((name, mosd.thumbnail(name), *labels))
+fig = split_examples(rows)
+fig.savefig(out / "object_split_examples.png", dpi=90)
+

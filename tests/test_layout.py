@@ -14,17 +14,17 @@ LAYERS = [
      "repro.voxel", "repro.cache", "repro.io", "repro.data.seeds", "repro.eval.rates"},
     # 1: geometry and the pipeline's stages
     {"repro.fitting", "repro.fusion", "repro.grasp", "repro.segmentation", "repro.scene", "repro.network",
-     "repro.sim.planning", "repro.sim.robot"},
+     "repro.sim.planning", "repro.sim.robot", "repro.object_split", "repro.contact"},
     # 2: data sets, scoring, baselines, the trained network, the composed pipeline
     {"repro.data.scans", "repro.data.segments", "repro.data.statistics", "repro.eval.matching",
      "repro.eval.segmentation", "repro.baselines.ransac", "repro.baselines.efficient_ransac",
      "repro.baselines.curvature", "repro.baselines.end_to_end", "repro.training", "repro.everyday",
-     "repro.pipeline"},
+     "repro.pipeline", "repro.data.mosd", "repro.eval.objects"},
     # 3: experiments
     {"repro.approximation_experiment", "repro.sim.settings", "repro.sim.world", "repro.sim.trial",
      "repro.sim.experiment", "repro.benchmarks"},
     # 4: what people run and look at
-    {"repro.plots", "repro.cli", "repro.reproduce", "repro.regress", "repro.status", "repro.prose"},
+    {"repro.plots", "repro.cli", "repro.reproduce", "repro.regress", "repro.status", "repro.prose", "repro.plots_split"},
 ]
 
 LONG_MODULES = {

@@ -17,7 +17,12 @@ def _simulate(args) -> int:
     from .scene import SceneConfig, simulate
 
     cfg = config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise)
-    scan = simulate(args.seed, cfg)
+    if args.contact:
+        from .contact import ContactConfig, simulate_contact
+
+        scan = simulate_contact(args.seed, ContactConfig(scene=cfg, n_groups=args.groups))
+    else:
+        scan = simulate(args.seed, cfg)
     if args.no_rgb:
         scan.rgb = None
     out = io.save_npz(scan, Path(args.out))
@@ -33,7 +38,7 @@ def _segment(args) -> int:
     from .segmentation import SegmentationConfig, save_segmentation, segment
 
     scan = io.load_scan(Path(args.scan))
-    cfg = SegmentationConfig(step2=not args.step1_only)
+    cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
         seg = segment(scan, cfg)
@@ -119,12 +124,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output .npz file")
     s.add_argument("--no-noise", action="store_true", help="exact geometry, no Kinect noise")
     s.add_argument("--no-rgb", action="store_true", help="leave the colour image out")
+    s.add_argument("--contact", action="store_true",
+                   help="objects that touch, stand on and hide one another (settled by physics; --groups of them)")
+    s.add_argument("--groups", type=int, default=4, help="with --contact: stacks, rows and single objects per scene")
     s.set_defaults(func=_simulate)
 
     g = sub.add_parser("segment", help="desk removal, object split and two-step surface segmentation")
     g.add_argument("scan", help="scan file: .npz (repro simulate), .pcd or .ply")
     g.add_argument("--out", required=True, help="output .npz with object_label and segment_label")
     g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
+    g.add_argument("--split", choices=["euclidean", "convexity"], default="euclidean",
+                   help="object split: Euclidean clustering (the paper's) or our convexity split (objects that touch)")
     g.set_defaults(func=_segment)
 
     t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network "

@@ -21,7 +21,10 @@ Pipeline for one scan (:func:`segment`):
 3. **Objects.** Connected components of the neighbour graph (pixel neighbours, or k
    nearest neighbours) whose edges are shorter than ``cluster_distance``: Euclidean
    clustering. Clusters under ``min_object_points`` are dropped, with a warning (specks
-   under :data:`MIN_REPORTED_CLUSTER` points, stray returns, without one).
+   under :data:`MIN_REPORTED_CLUSTER` points, stray returns, without one). With
+   ``object_split="convexity"`` (ours, beyond the paper) the clusters are cut further,
+   after step 1, where their step-1 segments meet along concave connections
+   (:mod:`repro.object_split`), so objects that touch come apart.
 4. **Step 1** (Eq. 1, after Aldoma et al.): region growing in which a neighbour ``j`` of
    the current point ``h`` joins the segment when ``|p_h - p_j| < t_d`` and the angle
    between ``n_j`` and the segment's running mean normal is below ``t_n``. The paper
@@ -52,6 +55,10 @@ from scipy.sparse.csgraph import connected_components
 
 from .io import Scan, open3d, units_problem
 
+
+OBJECT_SPLITS = ("euclidean", "convexity")
+"""Object splits: Euclidean clustering alone (the paper's), or its clusters cut further
+along concave connections of their step-1 pieces (:mod:`repro.object_split`)."""
 
 MIN_REPORTED_CLUSTER = 10
 """Dropped clusters of fewer points (stray returns, mostly pairs of lone pixels) get no warning."""
@@ -91,6 +98,9 @@ class SegmentationConfig:
     lone_knn: int = 8
     step2: bool = True
     seed: int = 0
+    object_split: str = "euclidean"
+    convex_radius: float = 0.03
+    convex_smooth_angle: float = 45.0
 
     def __post_init__(self) -> None:
         for name in ("plane_distance", "cluster_distance", "t_d", "max_object_height"):
@@ -103,6 +113,8 @@ class SegmentationConfig:
             raise ValueError(f"merge_ratio must lie in [0, 1], got {self.merge_ratio}")
         if self.normal_radius_px < 1 or self.knn < 3 or self.plane_iterations < 1 or self.plane_sample_stride < 1:
             raise ValueError("normal_radius_px >= 1, knn >= 3, plane_iterations >= 1 and plane_sample_stride >= 1")
+        if self.object_split not in OBJECT_SPLITS:
+            raise ValueError(f"object_split must be one of {OBJECT_SPLITS}, got {self.object_split!r}")
         if self.lone_knn != 0 and self.lone_knn < 3:
             raise ValueError(f"lone_knn is 0 (off) or at least 3 neighbours (a plane needs 3), got {self.lone_knn}")
 
@@ -667,6 +679,7 @@ def absorb_fragments(labels: np.ndarray, edges: np.ndarray, min_points: int = 30
     size = np.bincount(labels[labels >= 0])
     small = (labels >= 0) & (size[np.maximum(labels, 0)] < min_points)
     free = small.copy()
+    edges = edges[free[edges[:, 0]] | free[edges[:, 1]]]      # only these can move a label (same result, fewer)
     for _ in range(rounds):
         if not free.any():
             break
@@ -706,6 +719,35 @@ class _Clock:
 def _empty(shape, normals, plane, support, notes) -> Segmentation:
     minus = np.full(shape, -1, np.int32)
     return Segmentation(minus, minus.copy(), minus.copy(), normals, plane, support, notes)
+
+
+def _split_by_convexity(pts, nrm, le, lab1, obj, members, cfg):
+    """Objects re-made from the step-1 segments joined across convex or smooth connections.
+
+    The step-1 segments (small ones absorbed by their neighbours) are the pieces. Returns
+    the new object of every point (groups under ``min_object_points`` points dropped,
+    numbered by their first pixel like Euclidean clusters), the step-1 labels (cut where a
+    small fragment straddles two new objects; none on dropped points) and the edges
+    inside one new object.
+    """
+    from .object_split import convex_groups
+
+    pieces = absorb_fragments(lab1, le, cfg.min_segment_points)
+    group = convex_groups(pts, nrm, le, pieces, cfg.convex_radius, cfg.convex_smooth_angle, cfg.min_boundary_pairs)
+    new = np.where(pieces >= 0, group[np.maximum(pieces, 0)], -1)
+    size = np.bincount(new[new >= 0], minlength=len(group))
+    new[(new >= 0) & (size[np.maximum(new, 0)] < cfg.min_object_points)] = -1
+    ids, first = np.unique(new[new >= 0], return_index=True)
+    rank = np.full(len(group), -1, np.int64)
+    rank[ids[np.argsort(first)]] = np.arange(len(ids))
+    new = np.where(new >= 0, rank[np.maximum(new, 0)], -1)
+    out = np.full(len(obj), -1, obj.dtype)
+    out[members] = new
+    keep = (lab1 >= 0) & (new >= 0)
+    lab = np.full(len(lab1), -1, np.int64)
+    if keep.any():
+        _, lab[keep] = np.unique(lab1[keep].astype(np.int64) * (len(ids) + 1) + new[keep], return_inverse=True)
+    return out, lab, le[(new[le[:, 0]] >= 0) & (new[le[:, 0]] == new[le[:, 1]])]
 
 
 def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings: dict | None = None) -> Segmentation:
@@ -787,6 +829,9 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     nrm = normals[members]
     lab1 = region_growing(flat[members], nrm, le, None, cfg.t_d, cfg.t_n)
     clock("step 1")
+    if cfg.object_split == "convexity":
+        obj, lab1, le = _split_by_convexity(flat[members], nrm, le, lab1, obj, members, cfg)
+        clock("convexity split")
     lab2 = merge_segments(lab1, nrm, le, cfg.boundary_angle, cfg.merge_ratio, cfg.min_boundary_pairs,
                           cfg.min_segment_points) if cfg.step2 else lab1
     clock("step 2")

@@ -5,10 +5,10 @@ may use only the ``train`` and ``validation`` ranges; the experiments report on 
 ``test`` ranges; benchmarks time scenes of their own. Ranges of one generator never
 overlap (a test checks it), so no test scene can be trained on by accident.
 
-Two generators draw from seeds: :func:`repro.scene.simulate` (and the everyday scenes
+Three generators draw from seeds: :func:`repro.scene.simulate` (and the everyday scenes
 of :func:`repro.everyday.simulate_everyday`, which offset their seed by the start of
-their range) and the grasp trials of :mod:`repro.sim` (object, pose and noise of one
-trial).
+their range), the contact scenes of :func:`repro.contact.simulate_contact`, and the grasp
+trials of :mod:`repro.sim` (object, pose and noise of one trial).
 """
 
 from __future__ import annotations
@@ -56,13 +56,16 @@ BENCH_SEGMENTATION = SeedRange("segmentation benchmark", "scene", "benchmark", 6
 BENCH_APPROXIMATE = SeedRange("approximation benchmark", "scene", "benchmark", 700_000, 800_000)
 TEST = SeedRange("test scenes", "scene", "test", 1_000_000, 2_000_000)
 EVERYDAY_TEST = SeedRange("everyday-object scenes (YCB meshes)", "scene", "test", 2_000_000, 3_000_000)
+CONTACT_TUNE = SeedRange("contact scenes the object split was chosen on (chapter 2)", "contact scene", "train",
+                         0, 1_000_000)
+CONTACT_TEST = SeedRange("contact test scenes (chapter 2)", "contact scene", "test", 3_000_000, 4_000_000)
 GRASP_DEVELOPMENT = SeedRange("grasp trials the simulation was tuned on (chapter 7)", "grasp trial", "validation",
                               0, 1000)
 GRASP_TRIALS = SeedRange("grasp trials of primitives (chapter 7)", "grasp trial", "test", 1000, 2000)
 MESH_TRIALS = SeedRange("grasp trials of YCB meshes (chapter 8)", "grasp trial", "test", 2000, 3000)
 
 REGISTRY = (TRAIN, VALIDATION, BENCH_SCANS, BENCH_SEGMENTATION, BENCH_APPROXIMATE, TEST, EVERYDAY_TEST,
-            GRASP_DEVELOPMENT, GRASP_TRIALS, MESH_TRIALS)
+            CONTACT_TUNE, CONTACT_TEST, GRASP_DEVELOPMENT, GRASP_TRIALS, MESH_TRIALS)
 """Every range, in one place."""
 
 TEST_SEED_BASE = TEST.start

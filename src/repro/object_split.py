@@ -1,0 +1,128 @@
+"""The object split that survives contact: surface pieces joined across convex or smooth connections.
+
+Euclidean clustering (:mod:`repro.segmentation`, step 3) separates only objects with a
+gap between them. Objects that touch, stand on or lean against one another meet along
+*concave* edges, while the faces of one object meet along convex ones (a box's top and
+side) or continue smoothly (a cylinder's side). So, after the paper's step 1 has cut the
+objects into surface pieces, :func:`convex_groups` joins two adjacent pieces when the
+connection between them is convex or smooth, and the objects are the connected groups
+(the local-convexity idea of Stein et al. 2014, "Object partitioning using local
+convexity", LCCP, with the paper's step-1 segments in place of supervoxels).
+
+The convexity of a connection is measured *locally*, where the two pieces meet: within
+``radius`` of the middle of their shared boundary, each piece's points give a centroid
+``c`` and a mean normal ``n`` (normals point towards the camera, i.e. out of the
+object). The connection is convex when ``(n_a - n_b) . (c_a - c_b) > 0`` (the normals
+open away from each other) and smooth when the normals differ by less than
+``smooth_angle`` and the pieces continue each other (no step along the normal); a sharp
+concave connection (box on box: about 90 degrees) and a step cut. A
+gently concave one (the inside of a bowl or a mug) stays joined: chosen on the mOSD
+learn split, where 45 degrees keeps bowls and mugs whole and still cuts stacked boxes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+
+def piece_connections(labels: np.ndarray, edges: np.ndarray, min_pairs: int = 4):
+    """Adjacent pieces: ``(a, b, pairs, first)`` for every pair ``a < b`` sharing at least ``min_pairs`` edges.
+
+    ``first`` is, per connection, the boundary edges' indices into ``edges`` (a list of arrays).
+    """
+    la, lb = labels[edges[:, 0]], labels[edges[:, 1]]
+    cross = np.flatnonzero((la != lb) & (la >= 0) & (lb >= 0))
+    n = int(labels.max()) + 1 if labels.size else 0
+    a, b = np.minimum(la[cross], lb[cross]), np.maximum(la[cross], lb[cross])
+    key = a.astype(np.int64) * max(n, 1) + b
+    order = np.argsort(key, kind="stable")
+    uk, start, count = np.unique(key[order], return_index=True, return_counts=True)
+    keep = count >= min_pairs
+    groups = [cross[order[s:s + c]] for s, c, k in zip(start, count, keep) if k]
+    return uk[keep] // max(n, 1), uk[keep] % max(n, 1), count[keep], groups
+
+
+def convex_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
+                  radius: float = 0.03, smooth_angle: float = 45.0, min_pairs: int = 4,
+                  min_band: int = 15, step: float = 0.01) -> np.ndarray:
+    """The object of each piece: pieces joined across convex or smooth connections (see the module).
+
+    Parameters
+    ----------
+    points, normals : (N, 3)
+        Points (metres) and unit normals towards the camera.
+    edges : (E, 2)
+        Neighbour pairs (indices into ``points``) that may join pieces.
+    labels : (N,)
+        Piece of each point (step-1 segments; -1 none).
+    radius : float
+        Neighbourhood of a connection's middle in which both pieces are measured (metres).
+    smooth_angle : float
+        Normals closer than this (degrees) make a smooth connection, joined even when
+        concave, unless the two pieces are offset along their normal by more than
+        ``step`` (metres): two parallel faces at different depths (a box set back on
+        another, its side above the lower one's side) are a step, not one surface.
+    min_pairs : int
+        Connections over fewer boundary edges are ignored (corner contacts).
+    min_band : int
+        A piece with fewer points near the connection cannot be measured there; such a
+        connection joins (the split errs towards whole objects).
+
+    Returns
+    -------
+    (S,) int
+        Group of each piece ``0..S-1``, groups numbered from 0.
+
+    Examples
+    --------
+    Two planes meeting at a right angle, seen from above: a ridge (convex) joins them, a
+    valley (concave) does not.
+
+    >>> x = np.linspace(-0.05, 0.05, 21)
+    >>> xx, yy = np.meshgrid(x, x)
+    >>> def fold(sign):                        # camera at the origin looking along +z
+    ...     z = 1.0 - sign * np.abs(xx)        # sign +1: the middle is furthest (a valley)
+    ...     p = np.stack([xx, yy, z], -1).reshape(-1, 3)
+    ...     n = np.stack([-sign * np.sign(xx) / 2 ** .5, 0 * xx, -np.ones_like(xx) / 2 ** .5], -1).reshape(-1, 3)
+    ...     lab = (xx.ravel() > 0).astype(int)
+    ...     i = np.arange(len(p)).reshape(21, 21)
+    ...     e = np.concatenate([np.stack([i[:, :-1].ravel(), i[:, 1:].ravel()], 1),
+    ...                         np.stack([i[:-1].ravel(), i[1:].ravel()], 1)])
+    ...     return convex_groups(p, n, e, lab, smooth_angle=20.0).tolist()
+    >>> fold(-1), fold(+1)                     # ridge, valley
+    ([0, 0], [0, 1])
+    """
+    labels = np.asarray(labels)
+    n_seg = int(labels.max()) + 1 if labels.size and labels.max() >= 0 else 0
+    if n_seg == 0:
+        return np.zeros(0, np.int64)
+    pa, pb, _, boundary = piece_connections(labels, edges, min_pairs)
+    if not len(pa):
+        return np.arange(n_seg)
+    order = np.argsort(labels, kind="stable")            # the points of each piece, as one slice
+    start = np.searchsorted(labels[order], np.arange(n_seg + 1))
+    cos_smooth = math.cos(math.radians(smooth_angle))
+    r2 = radius * radius
+    join = np.zeros(len(pa), bool)
+    for k, g in enumerate(boundary):
+        mid = 0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0)
+        near = []
+        for piece in (pa[k], pb[k]):
+            idx = order[start[piece]:start[piece + 1]]
+            near.append(idx[((points[idx] - mid) ** 2).sum(1) < r2])
+        ia, ib = near
+        if len(ia) < min_band or len(ib) < min_band:
+            join[k] = True
+            continue
+        na, nb = normals[ia].mean(0), normals[ib].mean(0)
+        na /= max(np.linalg.norm(na), 1e-12)
+        nb /= max(np.linalg.norm(nb), 1e-12)
+        d = points[ia].mean(0) - points[ib].mean(0)
+        smooth = na @ nb > cos_smooth and abs((na + nb) @ d) / max(np.linalg.norm(na + nb), 1e-12) < step
+        join[k] = smooth or (na - nb) @ d > 0
+    graph = coo_matrix((np.ones(int(join.sum())), (pa[join], pb[join])), shape=(n_seg, n_seg))
+    return connected_components(graph, directed=False)[1]

@@ -1,0 +1,114 @@
+"""The object split against labelled objects, and the split that survives contact."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from repro.eval.objects import score_split, split_table
+from repro.primitives import ObjectPrimitive
+from repro.scene import ObjectSpec, SceneConfig, SceneSpec, look_at, render_scan
+from repro.segmentation import SegmentationConfig, SegmentationWarning, segment
+
+
+def test_split_scores_whole_over_and_under():
+    t = np.array([0] * 10 + [1] * 10 + [-1] * 5)
+    whole = score_split(t, np.array([3] * 10 + [4] * 10 + [-1] * 5), min_points=1)
+    assert whole.found.all() and not whole.over.any() and not whole.under.any()
+    assert whole.iou.tolist() == [1.0, 1.0]
+    merged = score_split(t, np.array([3] * 20 + [-1] * 5), min_points=1)
+    assert merged.under.all() and not merged.found.any()
+    split = score_split(t, np.array([3] * 5 + [5] * 5 + [4] * 10 + [-1] * 5), min_points=1)
+    assert split.over.tolist() == [True, False] and split.found.tolist() == [False, True]
+    lost = score_split(t, np.array([-1] * 10 + [4] * 10 + [-1] * 5), min_points=1)
+    assert lost.coverage.tolist() == [0.0, 1.0] and not lost.found[0]
+
+
+def test_parts_of_one_object_are_not_foreign_to_each_other():
+    t = np.array([41] * 10 + [42] * 10 + [50] * 10)        # mOSD: object 4 in two parts, object 5
+    e = np.array([1] * 20 + [2] * 10)                       # the two parts in one estimate
+    plain = score_split(t, e, min_points=1)
+    owned = score_split(t, e, min_points=1, owner=lambda x: x // 10)
+    assert plain.under[:2].all() and owned.found[:2].all() and owned.found.all()
+
+
+def test_split_table_has_a_row_per_group_and_overall():
+    import pandas as pd
+
+    rows = pd.DataFrame({"points": [100, 300], "iou": [1.0, 0.5], "found": [True, False], "over": [False, True],
+                         "under": [False, False], "group": ["a", "b"]})
+    t = split_table(rows)
+    assert t.group.tolist() == ["a", "b", "all"]
+    assert t.weighted_overlap.iloc[-1] == pytest.approx((100 * 1.0 + 300 * 0.5) / 400)
+
+
+def _stack(on_top: bool):
+    """Two boxes, touching: side by side, or one lying on the other (no gap for Euclidean clustering).
+
+    Side by side, the second box is set back by 3 cm: faces that continue each other in
+    one plane (two boxes exactly flush) cannot be told apart by their geometry.
+    """
+    a = np.eye(4)
+    a[:3, 3] = [0.0, 0.0, 0.05]
+    b = np.eye(4)
+    b[:3, 3] = [0.0, 0.0, 0.10 + 0.03] if on_top else [-0.03, 0.16, 0.05]
+    boxes = (ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.array([0.20, 0.16, 0.10]), a),
+             ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.array([0.12, 0.10, 0.06]) if on_top
+                        else np.array([0.20, 0.16, 0.10]) * [1, 1, 1.6], b))
+    if not on_top:
+        b[2, 3] = 0.08
+    spec = SceneSpec(look_at((0.55, -0.45, 0.65), (0.0, 0.05, 0.06)), boxes)
+    return render_scan(spec, SceneConfig(), np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("on_top", [True, False], ids=["box on box", "box against box"])
+def test_convexity_split_separates_touching_boxes_that_euclidean_clustering_merges(on_top):
+    scan = _stack(on_top)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        euclid = segment(scan)
+        convex = segment(scan, SegmentationConfig(object_split="convexity"))
+    truth = scan.labels["object_id"]
+    assert euclid.n_objects == 1
+    scores = score_split(truth, convex.object_label)
+    assert convex.n_objects == 2 and scores.found.all(), scores
+    # segments never cross objects, and every object point has a segment
+    lab, obj = convex.segment_label.ravel(), convex.object_label.ravel()
+    for s in np.unique(lab[lab >= 0]):
+        assert len(np.unique(obj[lab == s])) == 1
+    assert ((obj >= 0) == (lab >= 0)).all()
+
+
+def test_convexity_split_keeps_simulated_scenes_as_they_are():
+    from repro.scene import simulate
+
+    for seed in (1, 2):
+        scan = simulate(seed, SceneConfig(n_objects=6))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            convex = segment(scan, SegmentationConfig(object_split="convexity"))
+        assert score_split(scan.labels["object_id"], convex.object_label).found.all()
+
+
+def test_unknown_split_is_refused():
+    with pytest.raises(ValueError, match="object_split must be one of"):
+        SegmentationConfig(object_split="lccp")
+
+
+def test_contact_scenes_touch_are_reproducible_and_go_through_the_command_line(tmp_path, capsys):
+    from repro.cli import main
+    from repro.contact import ContactConfig, simulate_contact
+    from repro.io import load_scan
+
+    a, b = simulate_contact(3_000_001, ContactConfig(n_groups=2)), simulate_contact(3_000_001, ContactConfig(n_groups=2))
+    assert np.array_equal(a.points, b.points, equal_nan=True) and a.meta["kinds"] == b.meta["kinds"]
+    objs = [o for o in a.meta["objects"]]
+    assert len(objs) == len(a.meta["kinds"]) >= 2
+    out = tmp_path / "c.npz"
+    assert main(["simulate", "--contact", "--groups", "3", "--seed", "5", "--out", str(out)]) == 0
+    scan = load_scan(out)
+    assert scan.has_ground_truth and scan.meta["contact"] and len(set(scan.meta["kinds"])) >= 1
+    seg = tmp_path / "s.npz"
+    assert main(["segment", str(out), "--split", "convexity", "--out", str(seg)]) == 0
+    assert main(["simulate", "--contact", "--groups", "0", "--out", str(out)]) == 2
+    assert "n_groups must be >= 1" in capsys.readouterr().err
