@@ -151,3 +151,30 @@ def test_corrupt_model_file_is_retrained(tmp_path, monkeypatch):
     with pytest.warns(cache.CacheWarning, match="unreadable"):
         again, _, _ = train_or_load(data, train_cfg, progress=False)
     assert network.load(f).n_classes == again.n_classes == 4
+
+
+def test_grasp_trials_are_keyed_by_their_network_and_settings(monkeypatch):
+    from repro.sim.experiment import trials_key
+    from repro.sim.settings import TrialConfig
+
+    class Net:
+        meta = {"cache_key": ["surface-network", "0123456789abcdef"]}
+
+    a = trials_key(30, Net(), TrialConfig(), 1000, [("cylinder", 1000)], ("hexahedron",))
+    assert a.payload["parents"] == [{"stage": "surface-network", "key": "0123456789abcdef"}]
+    Net.meta = {"cache_key": ["surface-network", "fedcba9876543210"]}
+    assert trials_key(30, Net(), TrialConfig(), 1000, [("cylinder", 1000)], ("hexahedron",)).digest != a.digest
+    assert trials_key(30, Net(), TrialConfig(lift=0.2), 1000, [("cylinder", 1000)], ("hexahedron",)).digest \
+        != trials_key(30, Net(), TrialConfig(), 1000, [("cylinder", 1000)], ("hexahedron",)).digest
+    Net.meta = {}                                        # a network the cache did not make: no caching
+    assert trials_key(30, Net(), TrialConfig(), 1000, (), ("hexahedron",)) is None
+    assert trials_key(30, None, TrialConfig(perception="ground_truth"), 1000, (), ("hexahedron",)) is not None
+
+
+def test_trained_network_carries_its_key(tmp_path, monkeypatch):
+    monkeypatch.setenv("REPRO_BUILD", str(tmp_path))
+    data, train_cfg = DataConfig(n_train_scenes=2, n_val_scenes=1), network.TrainConfig(epochs=1)
+    net, _, _ = train_or_load(data, train_cfg, progress=False)
+    assert net.meta["cache_key"] == ["surface-network", network_key(data, train_cfg).digest]
+    again, _, _ = train_or_load(data, train_cfg, progress=False)          # from the cache: the same key
+    assert again.meta["cache_key"] == net.meta["cache_key"]

@@ -169,8 +169,10 @@ def test_grasp_benchmark_sums_the_times_of_trials_already_run():
 
 def test_trials_in_two_worker_processes_give_the_one_worker_table():
     cfg = settings.TrialConfig(perception="ground_truth")
-    one, f1 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, keep_frames=[("sphere", 7)])
-    two, f2 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, keep_frames=[("sphere", 7)])
+    one, f1 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, keep_frames=[("sphere", 7)],
+                                       cache=False)
+    two, f2 = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, keep_frames=[("sphere", 7)],
+                                       cache=False)
     cols = [c for c in one.columns if c != "wall_time"]
     assert one[cols].astype(str).equals(two[cols].astype(str))
     assert set(f1) == set(f2) and ("sphere", 7) in f2 and len(f2[("sphere", 7)]) > 0

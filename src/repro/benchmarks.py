@@ -161,7 +161,7 @@ def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataF
         source = "chapter 7's trials"
     else:
         t0 = time.perf_counter()
-        trials, _ = run_experiment(n_per_primitive, net, progress=False)
+        trials, _ = run_experiment(n_per_primitive, net, progress=False, cache=False)   # timed: never cached
         source = "run here"
         extra = [{"benchmark": "grasping", "measure": f"elapsed with {default_workers()} worker(s) (s)",
                   "value": round(time.perf_counter() - t0, 1), "target": ""}]

@@ -90,6 +90,11 @@ STAGES: dict[str, Stage] = {s.name: s for s in (
           ("repro.network", "repro.baselines.end_to_end")),
     Stage("curvature-features", 1, "datasets", ("scans",), ("numpy", "scipy", "open3d", "numba"),
           ("repro.segmentation", "repro.baselines.curvature")),
+    Stage("grasp-trials", 1, "trials", ("surface-network",),
+          ("numpy", "scipy", "open3d", "numba", "pybullet", "torch", "ompl", "example-robot-data"),
+          ("repro.sim.settings", "repro.sim.world", "repro.sim.trial", "repro.sim.robot", "repro.sim.planning",
+           "repro.pipeline", "repro.grasp", "repro.fitting", "repro.fusion", "repro.everyday", "repro.scene",
+           "repro.camera", "repro.raycast")),
 )}
 """Every stage of the chain, by name."""
 
@@ -228,6 +233,26 @@ def save_arrays(arrays: dict, tmp: str) -> None:
 
     with open(tmp, "wb") as fh:
         np.savez_compressed(fh, **arrays)
+
+
+def table_arrays(table, prefix: str = "table") -> dict:
+    """A DataFrame as plain arrays (one per column, names and order kept): lossless, no pickles."""
+    import numpy as np
+
+    out = {f"{prefix}/columns": np.array(list(table.columns), dtype=str)}
+    for i, c in enumerate(table.columns):
+        col = table[c]
+        out[f"{prefix}/{i}"] = col.to_numpy(dtype=str) if col.dtype == object or str(col.dtype) in ("str", "string") \
+            else col.to_numpy()
+    return out
+
+
+def arrays_table(arrays: dict, prefix: str = "table"):
+    """The DataFrame of :func:`table_arrays`."""
+    import pandas as pd
+
+    cols = [str(c) for c in arrays[f"{prefix}/columns"]]
+    return pd.DataFrame({c: arrays[f"{prefix}/{i}"] for i, c in enumerate(cols)}, columns=cols)
 
 
 def load_arrays(f: Path) -> dict:

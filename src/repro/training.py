@@ -45,6 +45,8 @@ def train_or_load(data: DataConfig = DataConfig(), train_cfg: network.TrainConfi
                     "n_train_segments": int(len(grids))}
         return net
 
-    net = cache.load_or_make(network_key(data, train_cfg), make, lambda n, tmp: network.save(n, tmp, n.meta),
-                             network.load, suffix=".pt", rebuild=retrain)
+    k = network_key(data, train_cfg)
+    net = cache.load_or_make(k, make, lambda n, tmp: network.save(n, tmp, n.meta), network.load, suffix=".pt",
+                             rebuild=retrain)
+    net.meta["cache_key"] = [k.stage, k.digest]          # what this network is, for the stages made from it
     return net, pd.DataFrame(net.meta.get("history", [])), val

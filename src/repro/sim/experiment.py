@@ -58,8 +58,30 @@ def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def trials_key(n_per_primitive: int, net, cfg: TrialConfig, seed0: int, keep_frames, objects):
+    """Cache key of a set of trials (stage ``"grasp-trials"``), or None when ``net`` has no key of its own.
+
+    The parent is the network (its ``meta["cache_key"]``, set by
+    :func:`repro.training.train_or_load`); trials on the true shapes have no parent.
+    """
+    import dataclasses
+
+    from .. import cache
+
+    parents = []
+    if cfg.perception == "network":
+        key = getattr(net, "meta", {}).get("cache_key")
+        if not key:
+            return None
+        parents = [cache.Key(key[0], key[1], {})]
+    config = {"trial": dataclasses.asdict(cfg), "n_per_primitive": int(n_per_primitive), "seed0": int(seed0),
+              "objects": list(objects), "keep_frames": sorted([str(a), int(b)] for a, b in keep_frames)}
+    return cache.key("grasp-trials", config, parents)
+
+
 def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = TrialConfig(), seed0: int = GRASP_TRIALS.start,
-                   progress: bool = True, keep_frames=(), workers: int | None = None, objects=PRIMITIVES) -> tuple:
+                   progress: bool = True, keep_frames=(), workers: int | None = None, objects=PRIMITIVES,
+                   cache: bool = True) -> tuple:
     """``n_per_primitive`` seeded trials of each primitive; returns ``(trials DataFrame, frames)``.
 
     ``objects`` names what is grasped: primitives (:func:`run_trial`, default: all three)
@@ -72,14 +94,57 @@ def run_experiment(n_per_primitive: int = 30, net=None, cfg: TrialConfig = Trial
     world is reset for every trial), so the table is the same for any number of workers
     (a test checks it; on the 90 trials of Figure 11 two workers gave the one-worker
     table to the last digit), apart from the measured ``wall_time``.
-    """
-    import pandas as pd
-    from ..progress import bar
 
+    With ``cache`` the trials are kept under ``build/trials`` (stage ``"grasp-trials"``
+    of :mod:`repro.cache`, keyed by the settings, the seeds and the network's key) and
+    read back by a later run; ``wall_time`` is then what the trials took when they ran.
+    """
+    from .. import cache as artifacts
     from ..pipeline import default_model
 
     if cfg.perception == "network" and net is None:
         net = default_model()
+    k = trials_key(n_per_primitive, net, cfg, seed0, keep_frames, objects) if cache else None
+    if k is None:
+        return _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers, objects)
+    return artifacts.load_or_make(
+        k, lambda: _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers, objects),
+        lambda value, tmp: artifacts.save_arrays(_trials_arrays(*value), tmp),
+        lambda f: _arrays_trials(artifacts.load_arrays(f)))
+
+
+def _trials_arrays(trials, frames) -> dict:
+    """Trial table and snapshots as plain arrays (for the cache)."""
+    import json
+
+    from ..cache import table_arrays
+
+    index, arrays = [], {}
+    for (what, seed), shots in frames.items():
+        for i, (title, image) in enumerate(shots):
+            arrays[f"frame/{len(index)}"] = image
+            index.append([what, int(seed), i, title])
+    return {**table_arrays(trials), **arrays, "frame/index": np.array(json.dumps(index))}
+
+
+def _arrays_trials(arrays: dict) -> tuple:
+    """The ``(trials, frames)`` of :func:`_trials_arrays`."""
+    import json
+
+    from ..cache import arrays_table
+
+    frames: dict = {}
+    for n, (what, seed, _, title) in enumerate(json.loads(str(arrays["frame/index"]))):
+        frames.setdefault((what, seed), []).append((title, arrays[f"frame/{n}"]))
+    return arrays_table(arrays), frames
+
+
+def _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers, objects) -> tuple:
+    """:func:`run_experiment` without the cache."""
+    import pandas as pd
+
+    from ..progress import bar
+
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
