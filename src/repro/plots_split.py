@@ -11,7 +11,7 @@ SPLIT_COLOURS = ("#8c8c8c", "#1f77b4")
 
 def split_rates(table, groups, methods, title: str, measure: str = "found_whole"):
     """Grouped bars: ``measure`` of each method in each group (a table from :func:`repro.eval.objects.split_table`)."""
-    fig, ax = plt.subplots(figsize=(9, 3.8))
+    fig, ax = plt.subplots(figsize=(9, 4.2))
     x = np.arange(len(groups))
     w = 0.8 / len(methods)
     for i, (m, colour) in enumerate(zip(methods, SPLIT_COLOURS)):
@@ -24,7 +24,7 @@ def split_rates(table, groups, methods, title: str, measure: str = "found_whole"
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
     ax.set_ylim(0, 110)
     ax.set_title(title)
-    ax.legend(loc="lower left", fontsize=9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=len(methods), fontsize=9, frameon=False)
     fig.tight_layout()
     return fig
 

@@ -59,11 +59,14 @@ so a network trained on another CPU shows there most: compared within 5 points (
 5 %), like CGAL's rows."""
 
 
-VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv")
+VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv",
+                 "object_split_contact.csv")
 """Chapter 8's scoring tables: the networks meet shapes they were never trained on, and
 these tables move most when a CPU with other vector units trains slightly different
-networks (up to two items of a mesh's objects in the runs we compared). Compared within
-5 points or three items of the row's sample, whichever is more (counts within 5 %)."""
+networks (up to two items of a mesh's objects in the runs we compared). Chapter 2's
+contact scenes settle under pybullet physics, where another CPU's arithmetic may tip a
+stack the other way. Compared within 5 points or three items of the row's sample,
+whichever is more (counts within 5 %)."""
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
 """Column names with these words hold shares in [0, 1], compared within 2 points."""

@@ -50,6 +50,16 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
          f"{_pct(paper.FIG8_OBJECT_PRIMITIVE['proposed'])} / {_pct(paper.FIG8_OBJECT_PRIMITIVE[e2e])} / — / —", "6"),
         ("median size error of the fitted primitives", f"{1000 * approx.median_size_error_m:.1f} mm", "—", "4"),
     ]
+    if (r / "object_split_real.csv").is_file():
+        real, contact = read("object_split_real.csv"), read("object_split_contact.csv")
+        pick = lambda t, key, m: _pct(t[(t[key] == "all") & t.method.str.startswith(m)].found_whole.iloc[0])  # noqa: E731
+        test = real[real.split == "test"]
+        out += [
+            ("real Kinect recordings (mOSD test split): objects found whole, Euclidean clustering / our convexity split",
+             f"{pick(test, 'group', 'Euclidean')} / {pick(test, 'group', 'convexity')}", "—", "2"),
+            ("simulated objects that touch (contact scenes): found whole, Euclidean clustering / our convexity split",
+             f"{pick(contact, 'kind', 'Euclidean')} / {pick(contact, 'kind', 'convexity')}", "—", "2"),
+        ]
     if (r / "everyday_surfaces.csv").is_file():
         s, o, g = read("everyday_surfaces.csv"), read("everyday_objects.csv"), read("everyday_grasps.csv")
         scales = sorted(s.scale.unique())
