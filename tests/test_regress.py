@@ -142,3 +142,19 @@ def test_everyday_tables_allow_a_cpu_change_and_still_catch_drift(tmp_path):
 
 def test_per_trial_listings_are_not_compared():
     assert {"grasp_trials.csv", "everyday_grasp_trials.csv"} <= regress.SKIP_FILES
+
+
+def test_interval_bounds_may_move_as_far_as_one_item_moves_them():
+    import pandas as pd
+
+    from repro.eval.rates import wilson_interval
+    from repro.regress import compare_tables
+
+    def row(k, n=10):
+        lo, hi = wilson_interval(k, n)
+        return {"mesh": "m", "trials": n, "successes": k, "rate": k / n, "ci_low": lo, "ci_high": hi}
+
+    ref = pd.DataFrame([row(9)])
+    assert compare_tables(pd.DataFrame([row(8)]), ref) == []           # one trial of ten
+    assert compare_tables(pd.DataFrame([row(10)]), ref) == []
+    assert compare_tables(pd.DataFrame([row(7)]), ref)                  # two trials: drift

@@ -9,7 +9,9 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
 * text cells (methods, primitives, rules, failure names) must be equal;
 * shares and rates (columns named like a rate, or cells holding a fraction in [0, 1])
   within **2 points** (0.02), or one item of the row's sample where the table gives its
-  size (one grasp trial in 30 moves a rate by 3.3 points);
+  size (one grasp trial in 30 moves a rate by 3.3 points); a rate's 95 % interval bounds
+  within what one item moves them (a Wilson bound moves further than the rate near 0
+  and 1: 9 of 10 trials give 0.596, 8 of 10 give 0.490);
 * counts (columns or cells of whole numbers) within 2 or 2 % of the reference,
   whichever is more;
 * measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
@@ -156,6 +158,27 @@ def _varying_tolerance(size: float) -> dict:
     return {"rate_tol": max(0.05, 3.0 / size + 1e-9) if size else 0.05, "count_share": 0.05}
 
 
+def _interval_step(ref: pd.DataFrame, i: int, size: float, col: str) -> float:
+    """How far a row's 95 % Wilson bound ``col`` (``ci_low`` or ``ci_high``) moves when its
+    successes change by one item: the interval's allowance that matches the rate's.
+
+    One success more or less moves a rate by ``1 / n`` but its Wilson bounds by more near
+    0 and 1 (9 of 10: 0.596; 8 of 10: 0.490).
+    """
+    from .eval.rates import wilson_interval
+
+    n = int(round(size))
+    if "successes" in ref.columns and pd.notna(ref["successes"].iloc[i]):
+        k = int(ref["successes"].iloc[i])
+    elif "rate" in ref.columns and pd.notna(ref["rate"].iloc[i]):
+        k = int(round(float(ref["rate"].iloc[i]) * n))
+    else:
+        return 1.0 / size
+    side = 0 if col.startswith("ci_low") else 1
+    here = wilson_interval(k, n)[side]
+    return max(abs(wilson_interval(j, n)[side] - here) for j in (k - 1, k + 1) if 0 <= j <= n)
+
+
 def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "", varying: bool = False) -> list[str]:
     """Differences out of tolerance between two tables (empty list: they agree).
 
@@ -182,6 +205,8 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "", varying
                 loose = _unseeded_tolerance(ref, i, sizes[i], b)
             elif varying:
                 loose = _varying_tolerance(sizes[i])
+            elif kind == "rate" and sizes[i] and str(col).startswith("ci_"):
+                loose = {"rate_tol": max(0.02, _interval_step(ref, i, sizes[i], str(col)) + 1e-9)}
             elif kind == "rate" and sizes[i]:
                 loose = {"rate_tol": max(0.02, 1.0 / sizes[i] + 1e-9)}     # one item of a small sample
             else:
