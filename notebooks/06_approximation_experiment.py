@@ -22,17 +22,17 @@
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # the paper's test set: 30 scenes of 10 objects
-n_train_scenes = 300     # the network of chapter 3 (loaded from the cache)
+n_train_scenes = 200     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
-epochs = 10
-n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
+epochs = 6
+n_curvature_scenes = 200 # training scenes the curvature baseline learns its class centres from
 # Ablations: networks retrained at other grid sizes and training-set sizes use a smaller
 # protocol (these scenes and epochs) so that the chapter stays within minutes.
-n_ablation_train_scenes = 60
+n_ablation_train_scenes = 40
 n_ablation_val_scenes = 20
-ablation_epochs = 5
+ablation_epochs = 3
 ablation_grid_sizes = [20, 30, 40]
-ablation_train_sizes = [15, 60]
+ablation_train_sizes = [15, 40]
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_test_scenes": 1,
@@ -361,7 +361,9 @@ prose.glue(
     abl_ref_gap=prose.points(ablation(ref, "surface_rate") - ablation(ref, "ransac_surface_rate")),
     **{f"abl_n{n}": prose.pct(ablation(f"N = {n} ({n_ablation_train_scenes} scenes)", "surface_rate"))
        for n in (20, 30, 40)},
-    **{f"abl_train{k}": prose.pct(ablation(f"{k} scenes (N = 30)", "surface_rate")) for k in (15, 60)},
+    abl_few=prose.num(ablation_train_sizes[0]), abl_many=prose.num(ablation_train_sizes[-1]),
+    abl_train_few=prose.pct(ablation(f"{ablation_train_sizes[0]} scenes (N = 30)", "surface_rate")),
+    abl_train_many=prose.pct(ablation(f"{ablation_train_sizes[-1]} scenes (N = 30)", "surface_rate")),
     abl_full=prose.pct(ablation(ref, "surface_rate")), abl_full_scenes=prose.num(n_train_scenes),
     abl_full_epochs=prose.num(epochs))
 
@@ -404,6 +406,6 @@ prose.glue(
 #   differences of a point or so are not telling. (Each network is scored on the grid it
 #   was trained on, padding included: an earlier version of this chapter scored N = 20
 #   and 40 with the padding of N = 30 and reported them five to six points lower.)
-# * **Training-set size.** 15 scenes give {glue:md}`abl_train15`, 60 scenes
-#   {glue:md}`abl_train60`, and the chapter-3 network ({glue:md}`abl_full_scenes` scenes,
+# * **Training-set size.** {glue:md}`abl_few` scenes give {glue:md}`abl_train_few`,
+#   {glue:md}`abl_many` scenes {glue:md}`abl_train_many`, and the chapter-3 network ({glue:md}`abl_full_scenes` scenes,
 #   {glue:md}`abl_full_epochs` epochs) {glue:md}`abl_full`.

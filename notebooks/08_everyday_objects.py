@@ -23,10 +23,10 @@ profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_scenes = 15            # everyday-object scenes per size (10 objects each)
 scales = [1.0, 1.5]      # mesh sizes: real, and scaled up into the paper's size range
-n_train_scenes = 300     # the networks of chapters 3 and 6 (loaded from the cache)
+n_train_scenes = 200     # the networks of chapters 3 and 6 (loaded from the cache)
 n_val_scenes = 60
-epochs = 10
-n_curvature_scenes = 300 # training scenes the curvature baseline learns its class centres from
+epochs = 6
+n_curvature_scenes = 200 # training scenes the curvature baseline learns its class centres from
 n_grasp_trials = 10      # grasp trials per YCB mesh (five meshes, the mustard bottle among them)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
@@ -234,7 +234,7 @@ prose.glue(
 #   training box or cylinder, so it names most of them spheres (it has no notion of size
 #   apart from curvature). Scaling the meshes up into the trained size range helps it,
 #   and the proposed fusion, most.
-
+#
 # ## Grasping them
 #
 # The last step of the method is the grasp. Chapter 7's experiment, unchanged (the same
@@ -329,6 +329,6 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   across the diameter. A box around the bottle would have offered a grasp across its
 #   thin side, inside the opening. The method has no fallback once the object primitive
 #   is chosen; for shapes that no primitive fits this is its weak point.
-
+#
 # These meshes were never used to train or tune anything, so nothing above was adjusted
 # to them; chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.

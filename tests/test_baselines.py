@@ -188,3 +188,19 @@ def test_curvature_features_cache_gives_the_computed_features(tmp_path, monkeypa
     X0, y0 = curvature.training_features(load_or_simulate([0, 1], scene, progress=False))
     assert np.array_equal(X1, X2) and np.array_equal(y1, y2)
     assert np.array_equal(X0, X1) and np.array_equal(y0, y1) and len(y1) == 6
+
+
+def test_surface_predictions_do_not_depend_on_the_number_of_workers():
+    import torch
+
+    from repro.approximation_experiment import surface_predictions
+    from repro.network import ShapeNets3D
+    from repro.scene import SceneConfig, simulate
+
+    torch.manual_seed(0)
+    net = ShapeNets3D(n=30).eval()
+    scans = [simulate(s, SceneConfig(n_objects=2)) for s in (7, 8, 9)]
+    one = surface_predictions(scans, net, progress=False, workers=1)
+    two = surface_predictions(scans, net, progress=False, workers=2)
+    assert len(one) > 0 and set(one.scene) == {7, 8, 9}
+    pd.testing.assert_frame_equal(one, two)

@@ -11,7 +11,7 @@ from repro.data.segments import DataConfig, train_seed_list, val_seed_list
 LAYERS = [
     # 0: foundations (no pipeline stage)
     {"repro.paths", "repro.paper", "repro.primitives", "repro.progress", "repro.camera", "repro.raycast",
-     "repro.voxel", "repro.cache", "repro.io", "repro.data.seeds", "repro.eval.rates"},
+     "repro.voxel", "repro.cache", "repro.io", "repro.data.seeds", "repro.eval.rates", "repro.workers"},
     # 1: geometry and the pipeline's stages
     {"repro.fitting", "repro.fusion", "repro.grasp", "repro.segmentation", "repro.scene", "repro.network",
      "repro.sim.planning", "repro.sim.robot", "repro.object_split", "repro.contact"},

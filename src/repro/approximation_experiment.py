@@ -41,7 +41,8 @@ def _label(x) -> str:
 
 def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
                         ransac_cfg: ransac.RansacConfig = ransac.RansacConfig(), progress: bool = True,
-                        cgal: bool = True, ransac_variants: dict | None = None) -> pd.DataFrame:
+                        cgal: bool = True, ransac_variants: dict | None = None,
+                        workers: int | None = None) -> pd.DataFrame:
     """One row per segment of every scan: truth and the surface primitive of each method.
 
     Methods: ``proposed`` (the network), ``RANSAC`` (our baseline) and, unless ``cgal`` is
@@ -49,11 +50,18 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     string where it detects nothing). ``ransac_variants`` maps further column names to
     :class:`~repro.baselines.ransac.RansacConfig` s (e.g. :data:`RANSAC_VARIANTS`), each
     run on the same segments with its own generator seeded like the baseline's.
+
+    The segmentation, the network and CGAL run here; our RANSAC of each scan runs in
+    ``workers`` processes (default :func:`repro.workers.default_workers`), its
+    generators seeded from the scan's position in ``scans``, so the table is the same for
+    any number of workers.
     """
     from .progress import bar
+    from .workers import imap
 
-    rows = []
-    for k, scan in enumerate(bar(scans, desc="surface methods", enabled=progress, mininterval=5.0)):
+    variants = dict(ransac_variants or {})
+    rows, jobs = [], []
+    for k, scan in enumerate(scans):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SegmentationWarning)
             seg = segment(scan, seg_cfg)
@@ -62,22 +70,39 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
         nrm = seg.normals.reshape(-1, 3)
         ids, proba = network.segment_likelihoods(net, pts, lab, min_points=min_points)
         truth, purity = label_segments(lab, scan.labels["surface_primitive"], ids)
-        rng = np.random.default_rng(ransac_cfg.seed + k)
-        variant_rngs = {name: np.random.default_rng(c.seed + k) for name, c in (ransac_variants or {}).items()}
+        segments = []
         for i, t, pur, pr in zip(ids, truth, purity, proba):
             if t < 0:
                 continue
             m = lab == i
-            row = {"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
-                   "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
-                   "proposed": SurfacePrimitive(int(np.argmax(pr))).label,
-                   "RANSAC": ransac.classify_segment(pts[m], nrm[m], ransac_cfg, rng).label}
-            for name, c in (ransac_variants or {}).items():
-                row[name] = ransac.classify_segment(pts[m], nrm[m], c, variant_rngs[name]).label
-            if cgal:
-                row[CGAL_METHOD] = _label(efficient_ransac.classify_segment(pts[m], nrm[m]))
-            rows.append(row)
-    return pd.DataFrame(rows)
+            rows.append({"scene": scan.meta.get("seed", k), "segment": int(i), "points": int(m.sum()),
+                         "purity": float(pur), "truth": SurfacePrimitive(int(t)).label,
+                         "proposed": SurfacePrimitive(int(np.argmax(pr))).label})
+            segments.append((pts[m], nrm[m]))
+        jobs.append((k, segments, ransac_cfg, variants))
+    labels = []
+    done = imap(_ransac_of_scene, jobs, workers)
+    for (_, segments, _, _), scene in zip(jobs, bar(done, total=len(jobs), desc="surface methods",
+                                                    enabled=progress, mininterval=5.0)):
+        if cgal:        # here, in the order of the segments: CGAL's generator is global to a process
+            for row, (p, n) in zip(scene, segments):
+                row[CGAL_METHOD] = _label(efficient_ransac.classify_segment(p, n))
+        labels += scene
+    return pd.DataFrame([{**row, **more} for row, more in zip(rows, labels)])
+
+
+def _ransac_of_scene(job) -> list[dict]:
+    """Our RANSAC's labels (and its variants') of one scan's segments: a job of :func:`surface_predictions`."""
+    k, segments, ransac_cfg, variants = job
+    rng = np.random.default_rng(ransac_cfg.seed + k)
+    variant_rngs = {name: np.random.default_rng(c.seed + k) for name, c in variants.items()}
+    out = []
+    for pts, nrm in segments:
+        row = {"RANSAC": ransac.classify_segment(pts, nrm, ransac_cfg, rng).label}
+        for name, c in variants.items():
+            row[name] = ransac.classify_segment(pts, nrm, c, variant_rngs[name]).label
+        out.append(row)
+    return out
 
 
 def success_table(pred: pd.DataFrame, methods, reference: dict = paper.FIG7_SURFACE_PRIMITIVE, classes=None,

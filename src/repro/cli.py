@@ -55,10 +55,12 @@ def _train(args) -> int:
     from .data.segments import DataConfig
     from .training import train_or_load
 
-    data = DataConfig(n_train_scenes=args.train_scenes, n_val_scenes=args.val_scenes)
     from .training import model_file
 
-    train_cfg = TrainConfig(epochs=args.epochs)
+    default_data, default_train = DataConfig(), TrainConfig()       # chapter 3's protocol
+    data = DataConfig(n_train_scenes=default_data.n_train_scenes if args.train_scenes is None else args.train_scenes,
+                      n_val_scenes=default_data.n_val_scenes if args.val_scenes is None else args.val_scenes)
+    train_cfg = TrainConfig(epochs=default_train.epochs if args.epochs is None else args.epochs)
     net, history, _ = train_or_load(data, train_cfg, retrain=args.retrain)
     last = history.iloc[-1] if len(history) else {}
     print(f"model ready: {model_file(data, train_cfg)} "
@@ -139,9 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network "
                                      "(minutes, the first time)")
-    t.add_argument("--train-scenes", type=int, default=300)
-    t.add_argument("--val-scenes", type=int, default=60)
-    t.add_argument("--epochs", type=int, default=10)
+    t.add_argument("--train-scenes", type=int, help="default: chapter 3's (DataConfig)")
+    t.add_argument("--val-scenes", type=int, help="default: chapter 3's (DataConfig)")
+    t.add_argument("--epochs", type=int, help="default: chapter 3's (TrainConfig)")
     t.add_argument("--retrain", action="store_true", help="train even when a cached model exists")
     t.set_defaults(func=_train)
 

@@ -85,8 +85,8 @@ class NoTrainedModel(FileNotFoundError):
     """No trained surface network is cached and training was not asked for."""
 
 
-TRAIN_MINUTES = "about 9 minutes on 2 cores"
-"""How long ``repro train`` takes from nothing (chapter 3's run: scans, segments, 10 epochs)."""
+TRAIN_MINUTES = "about 10 minutes on 2 cores"
+"""How long ``repro train`` takes from nothing (chapter 3's protocol: scans, segments, training)."""
 
 
 def default_model(train: bool = False):

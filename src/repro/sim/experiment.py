@@ -14,6 +14,7 @@ from ..data.seeds import GRASP_TRIALS, MESH_TRIALS
 from ..eval.rates import rate_row
 from ..primitives import ObjectPrimitive
 from ..scene import sample_shape
+from ..workers import default_workers
 from .settings import FAILURES, PRIMITIVES, TrialConfig
 from .trial import TrialResult, narrowest_width, run_mesh_trial, run_trial
 from .world import World
@@ -49,13 +50,6 @@ def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResu
 
 def _worker_trial(job):
     return _trial_keeping_frames(job, _WORKER["net"], _WORKER["cfg"], _WORKER["world"])
-
-
-def default_workers() -> int:
-    """Trial worker processes: one per core, at most 2 (the target machine has 2 cores)."""
-    import os
-
-    return max(1, min(2, os.cpu_count() or 1))
 
 
 def trials_key(n_per_primitive: int, net, cfg: TrialConfig, seed0: int, keep_frames, objects):
