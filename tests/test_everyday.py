@@ -97,3 +97,68 @@ def test_mustard_bottle_is_loaded_unlabelled_and_file_frames_map_onto_the_mesh()
             v = np.asarray(open3d().io.read_triangle_mesh(str(mesh_file(name, MESH_FILE))).vertices)
         assert np.allclose(m.scale * v @ m.file_rotation.T + m.file_offset, m.vertices, atol=1e-9)
         assert np.allclose((m.vertices.max(0) + m.vertices.min(0)) / 2, 0, atol=1e-12)
+
+
+def _write_box(path, size=(0.08, 0.05, 0.12), scale=1.0):
+    from repro.io import open3d
+
+    o3d = open3d()
+    box = o3d.geometry.TriangleMesh.create_box(*(scale * s for s in size))
+    assert o3d.io.write_triangle_mesh(str(path), box)
+    return path
+
+
+@pytest.mark.parametrize("case, message", [
+    ("millimetres", "millimetres\\? give --scale 0.001"),
+    ("not a mesh", "no mesh in it"),
+    ("missing", "no such file"),
+    ("suffix", "not a mesh file this method reads"),
+    ("too wide", "wider than the desk"),
+    ("flat", "degenerate mesh"),
+])
+def test_a_users_mesh_that_cannot_be_used_is_named_in_one_line(tmp_path, case, message):
+    from repro.user_mesh import load_mesh_file
+
+    f = {"millimetres": lambda: _write_box(tmp_path / "box.obj", scale=1000),
+         "not a mesh": lambda: (tmp_path / "x.obj").write_text("this is no mesh\n") and tmp_path / "x.obj",
+         "missing": lambda: tmp_path / "gone.obj",
+         "suffix": lambda: (tmp_path / "x.txt").write_text("v 0 0 0\n") and tmp_path / "x.txt",
+         "too wide": lambda: _write_box(tmp_path / "desk.obj", size=(2.0, 1.8, 0.1)),
+         "flat": lambda: _write_box(tmp_path / "flat.obj", size=(0.1, 0.1, 0.0002)),
+         }[case]()
+    with pytest.raises(MeshError, match=message):
+        load_mesh_file(f)
+
+
+def test_cli_simulates_and_grasps_a_users_mesh(tmp_path, capsys):
+    import json
+
+    import torch
+
+    from repro import io, network
+    from repro.cli import main
+
+    box = _write_box(tmp_path / "box.obj")
+    out = tmp_path / "scan.npz"
+    assert main(["simulate", "--mesh", str(box), "--primitive", "hexahedron", "--copies", "2", "--seed", "4",
+                 "--out", str(out)]) == 0
+    scan = io.load_scan(out)
+    assert [o["mesh"] for o in scan.meta["objects"]] == ["box", "box"]
+    seen = set(np.unique(scan.labels["object_id"])) - {NONE}
+    assert seen == {0, 1}                                   # both copies in view, labelled
+    prims = set(np.unique(scan.labels["surface_primitive"][scan.labels["object_id"] >= 0])) - {NONE}
+    assert prims == {int(SurfacePrimitive.RECTANGLE)}
+    again = tmp_path / "again.npz"
+    assert main(["simulate", "--mesh", str(box), "--primitive", "hexahedron", "--copies", "2", "--seed", "4",
+                 "--out", str(again)]) == 0
+    np.testing.assert_array_equal(io.load_scan(again).points, scan.points)   # same seed, same scan
+    capsys.readouterr()
+
+    torch.manual_seed(0)
+    model = network.save(network.ShapeNets3D().eval(), tmp_path / "net.pt")
+    assert main(["grasp", "--mesh", str(box), "--model", str(model), "--seed", "3"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["mesh"] == "box" and row["primitive"] == "any" and isinstance(row["success"], bool)
+    assert main(["grasp", "--mesh", str(box), "--true-shape"]) == 2
+    assert main(["simulate", "--mesh", str(_write_box(tmp_path / "mm.obj", scale=1000)), "--out", str(out)]) == 2
+    assert "--scale 0.001" in capsys.readouterr().err

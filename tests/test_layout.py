@@ -19,7 +19,7 @@ LAYERS = [
     {"repro.data.scans", "repro.data.segments", "repro.data.statistics", "repro.eval.matching",
      "repro.eval.segmentation", "repro.baselines.ransac", "repro.baselines.efficient_ransac",
      "repro.baselines.curvature", "repro.baselines.end_to_end", "repro.training", "repro.everyday",
-     "repro.pipeline", "repro.data.mosd", "repro.eval.objects"},
+     "repro.pipeline", "repro.data.mosd", "repro.eval.objects", "repro.user_mesh"},
     # 3: experiments
     {"repro.approximation_experiment", "repro.sim.settings", "repro.sim.world", "repro.sim.trial",
      "repro.sim.experiment", "repro.benchmarks"},

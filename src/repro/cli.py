@@ -17,7 +17,15 @@ def _simulate(args) -> int:
     from .scene import SceneConfig, simulate
 
     cfg = config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise)
-    if args.contact:
+    if args.mesh:
+        from .everyday import EverydayConfig
+        from .user_mesh import load_mesh_file, simulate_mesh
+
+        if args.contact:
+            raise ValueError("--mesh and --contact do not go together (contact scenes are of primitives)")
+        mesh = load_mesh_file(args.mesh, args.primitive, args.scale, desk_half_size=cfg.desk_half_size)
+        scan = simulate_mesh(args.seed, mesh, args.copies, EverydayConfig(scene=cfg))
+    elif args.contact:
         from .contact import ContactConfig, simulate_contact
 
         scan = simulate_contact(args.seed, ContactConfig(scene=cfg, n_groups=args.groups))
@@ -93,16 +101,33 @@ def _grasp(args) -> int:
 
     cfg = TrialConfig(perception="ground_truth" if args.true_shape else "network",
                                graspable_only=not args.any_size)
+    what = args.primitive
+    if args.mesh:
+        from .user_mesh import load_mesh_file
+
+        if args.true_shape:
+            raise ValueError("--true-shape needs a primitive: a mesh has no true shape to grasp by")
+        what = load_mesh_file(args.mesh, args.primitive, args.scale, collision=args.collision)
+    elif args.primitive is None:
+        raise ValueError("name a primitive (hexahedron, cylinder or sphere) or give --mesh FILE")
+    elif args.collision:
+        raise ValueError("--collision goes with --mesh")
     net = None
     if not args.true_shape:
         from .pipeline import default_model
 
         net = network.load(args.model) if args.model else default_model()
-    r = run_trial(args.seed, args.primitive, net, cfg, frames=bool(args.frames))
+    if args.mesh:
+        from .sim.trial import run_mesh_trial
+
+        r = run_mesh_trial(args.seed, what, net, cfg, frames=bool(args.frames))
+    else:
+        r = run_trial(args.seed, what, net, cfg, frames=bool(args.frames))
     if args.frames:
         from . import plots
 
-        plots.trial_frames(r.frames, f"{args.primitive}, seed {args.seed}").savefig(args.frames, dpi=110)
+        title = what.name if args.mesh else what
+        plots.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
     print(json.dumps(r.row(), default=float))
     return 0
 
@@ -129,6 +154,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--contact", action="store_true",
                    help="objects that touch, stand on and hide one another (settled by physics; --groups of them)")
     s.add_argument("--groups", type=int, default=4, help="with --contact: stacks, rows and single objects per scene")
+    s.add_argument("--mesh", help="your own object: a mesh file (.obj or .stl, metres) put on the desk instead of "
+                                  "primitives, resting as in chapter 8")
+    s.add_argument("--scale", type=float, default=1.0, help="with --mesh: factor on its coordinates (0.001: millimetres)")
+    s.add_argument("--primitive", choices=["hexahedron", "cylinder", "sphere"],
+                   help="with --mesh: the object primitive it is (labels every pixel); default: unlabelled")
+    s.add_argument("--copies", type=int, default=1, help="with --mesh: how many copies stand on the desk")
     s.set_defaults(func=_simulate)
 
     g = sub.add_parser("segment", help="desk removal, object split and two-step surface segmentation")
@@ -155,7 +186,11 @@ def build_parser() -> argparse.ArgumentParser:
     a.set_defaults(func=_approximate)
 
     r = sub.add_parser("grasp", help="one simulated JACO2 grasp trial (chapter 7); prints its outcome as JSON")
-    r.add_argument("primitive", choices=["hexahedron", "cylinder", "sphere"])
+    r.add_argument("primitive", nargs="?", choices=["hexahedron", "cylinder", "sphere"],
+                   help="the object to grasp; with --mesh, the primitive the mesh is scored against (optional)")
+    r.add_argument("--mesh", help="grasp your own object: a mesh file (.obj or .stl, metres)")
+    r.add_argument("--collision", help="with --mesh: its collision mesh (e.g. a V-HACD decomposition; default: the mesh)")
+    r.add_argument("--scale", type=float, default=1.0, help="with --mesh: factor on its coordinates (0.001: millimetres)")
     r.add_argument("--seed", type=int, default=1000, help="trial seed (size, pose, noise); reported trials: 1000..1029")
     r.add_argument("--model", help="network file; default: the cached default model")
     r.add_argument("--true-shape", action="store_true", help="grasp rules on the true shape (no scan, no network)")

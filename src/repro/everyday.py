@@ -139,6 +139,12 @@ class Mesh:
     file_offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     """The files' vertices ``v`` are ``scale * file_rotation @ v + file_offset`` here (the
     collision mesh, not loaded here, is placed with the same transform)."""
+    source: str = ""
+    """The visual mesh file of a user's mesh (:func:`repro.user_mesh.load_mesh_file`); empty for the YCB
+    meshes, whose files :func:`mesh_file` finds by name."""
+    collision: str = ""
+    """The collision mesh file of a user's mesh; empty: the visual mesh collides (pybullet
+    takes the convex hull of a moving mesh)."""
 
     @property
     def extents(self) -> np.ndarray:
@@ -244,6 +250,13 @@ def mesh_file(name: str, which: str = MESH_FILE):
     return f
 
 
+def mesh_paths(mesh: Mesh) -> tuple[str, str]:
+    """``(visual, collision)`` files of a mesh: a user's own, or the YCB files in ``data/ycb/``."""
+    if mesh.source:
+        return mesh.source, mesh.collision or mesh.source
+    return str(mesh_file(mesh.name, MESH_FILE)), str(mesh_file(mesh.name, COLLISION_FILE))
+
+
 _LIE = {  # rotations that put another axis of the mesh up
     "x up": np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
     "y up": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
@@ -302,9 +315,10 @@ def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayC
                          rng: np.random.Generator | None = None) -> Scan:
     """Ray-cast the meshes and the desk, add Kinect V2 noise, label every pixel.
 
-    The labels have the layout of :func:`repro.scene.render_scan` (``object_id``,
-    ``surface_id``, ``surface_primitive``, ``object_primitive``), so the experiment code
-    scores these scans like the simulated ones.
+    ``names``: per object of ``spec``, a YCB mesh name (:data:`GRASP_OBJECTS`) or a
+    :class:`Mesh` (e.g. a user's, :func:`repro.user_mesh.load_mesh_file`). The labels have the layout of
+    :func:`repro.scene.render_scan` (``object_id``, ``surface_id``, ``surface_primitive``,
+    ``object_primitive``), so the experiment code scores these scans like the simulated ones.
     """
     o3d = open3d()
     sc, intr = cfg.scene, cfg.scene.intrinsics
@@ -314,7 +328,8 @@ def render_everyday_scan(spec: SceneSpec, names, cfg: EverydayConfig = EverydayC
     h, w = intr.height, intr.width
     rays, ray_norm, plane, depth, cos_theta, _ = desk_depth(spec.T_world_camera, intr, sc.desk_half_size)
 
-    meshes = [load_mesh(n, cfg.label_angle, cfg.scale) for n in names]
+    meshes = [n if isinstance(n, Mesh) else load_mesh(n, cfg.label_angle, cfg.scale) for n in names]
+    names = [m.name for m in meshes]
     scene = o3d.t.geometry.RaycastingScene()
     for o, mesh in zip(spec.objects, meshes):
         T = T_cw @ o.T_world_object

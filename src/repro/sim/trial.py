@@ -278,7 +278,8 @@ def run_trial(seed: int, primitive, net=None, cfg: TrialConfig = TrialConfig(), 
 
 def run_mesh_trial(seed: int, name: str, net=None, cfg: TrialConfig = TrialConfig(), world: World | None = None,
                    frames: bool = False, lying_share: float | None = None) -> TrialResult:
-    """One seeded grasp trial of a YCB mesh (chapter 8) instead of a primitive.
+    """One seeded grasp trial of a YCB mesh (chapter 8), or of a user's :class:`~repro.everyday.Mesh`
+    (``name`` the mesh itself), instead of a primitive.
 
     The mesh (real size) rests on the desk with a random yaw, lying on a side with
     probability ``lying_share`` (default: :class:`repro.everyday.EverydayConfig`'s), near
@@ -288,13 +289,18 @@ def run_mesh_trial(seed: int, name: str, net=None, cfg: TrialConfig = TrialConfi
     scored against, ``"any"`` for the mustard bottle (no primitive is wrong for it, so
     its failures are never "wrong primitive").
     """
-    from ..everyday import GRASP_OBJECTS, EverydayConfig, load_mesh, resting_spec, rest_pose
+    from ..everyday import GRASP_OBJECTS, EverydayConfig, Mesh, load_mesh, resting_spec, rest_pose
+    from ..user_mesh import USER_MESH_STREAM
 
     if cfg.perception != "network":
         raise ValueError("a mesh trial needs perception='network': a mesh has no true primitive to grasp by")
     t0 = time.perf_counter()
-    mesh = load_mesh(name)                              # MeshError for an unknown name
-    rng = np.random.default_rng([int(seed), 100 + list(GRASP_OBJECTS).index(name)])
+    if isinstance(name, Mesh):                          # a user's mesh (repro.user_mesh.load_mesh_file)
+        mesh = name
+        rng = np.random.default_rng([USER_MESH_STREAM, int(seed)])
+    else:
+        mesh = load_mesh(name)                          # MeshError for an unknown name
+        rng = np.random.default_rng([int(seed), 100 + list(GRASP_OBJECTS).index(name)])
     lying = EverydayConfig().lying_share if lying_share is None else float(lying_share)
     spec = resting_spec(mesh, rest_pose(rng, mesh, lying), desk_position(rng, cfg))
     return _trial(seed, MeshObject(mesh, spec), rng, net, cfg, world, frames, t0)

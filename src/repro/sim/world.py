@@ -72,18 +72,20 @@ class World:
         return self.object
 
     def mesh_shapes(self, mesh):
-        """Collision and visual shape of a YCB mesh in its own frame (made on first use in this world)."""
-        key = (mesh.name, mesh.scale)
+        """Collision and visual shape of a mesh (YCB or a user's) in its own frame (made on first use in this world)."""
+        key = (mesh.name, mesh.scale, mesh.source)
         if key not in self._mesh_shapes:
-            from ..everyday import COLLISION_FILE, MESH_FILE, mesh_file
+            from ..everyday import mesh_paths
+
+            visual, collision = mesh_paths(mesh)
 
             c, p = self.client, self._p
             frame = dict(meshScale=[mesh.scale] * 3)
             turn = Rotation.from_matrix(mesh.file_rotation).as_quat().tolist()
-            col = c.createCollisionShape(p.GEOM_MESH, fileName=str(mesh_file(mesh.name, COLLISION_FILE)),
+            col = c.createCollisionShape(p.GEOM_MESH, fileName=collision,
                                          collisionFramePosition=mesh.file_offset.tolist(),
                                          collisionFrameOrientation=turn, **frame)
-            vis = c.createVisualShape(p.GEOM_MESH, fileName=str(mesh_file(mesh.name, MESH_FILE)),
+            vis = c.createVisualShape(p.GEOM_MESH, fileName=visual,
                                       visualFramePosition=mesh.file_offset.tolist(), visualFrameOrientation=turn,
                                       rgbaColor=[0.85, 0.45, 0.2, 1], **frame)
             self._mesh_shapes[key] = col, vis
@@ -188,5 +190,6 @@ class MeshObject:
         """The sensor's scan, cast against the visual mesh in its settled pose."""
         from ..everyday import EverydayConfig, render_everyday_scan
 
-        return render_everyday_scan(SceneSpec(T_world_camera, (self.spec,)), [self.mesh.name],
+        return render_everyday_scan(SceneSpec(T_world_camera, (self.spec,)),
+                                    [self.mesh if self.mesh.source else self.mesh.name],
                                     EverydayConfig(scene=cfg), rng)
