@@ -1,14 +1,30 @@
-"""Worker processes for the experiments: how many, and a spawned pool that maps jobs in order.
+"""Worker processes for the experiments: how many, and one interface that maps jobs in order.
 
 The target machine has two cores and most of the experiments' work (our RANSAC, the
 grasp trials) is single-threaded Python, so two processes halve its wall time. Jobs must
 not depend on the order they run in (each carries its own seed), which makes a table the
-same for any number of workers.
+same for any number of workers and for either backend:
+
+* **local** (the default): a pool of spawned processes on this machine;
+* **Dask** (:data:`CLUSTER_ENV` set): the workers of a Dask cluster (``distributed``), for
+  users who outgrow one machine. ``REPRO_CLUSTER=tcp://host:8786`` connects to a running
+  scheduler (``dask scheduler`` on one machine, ``dask worker tcp://host:8786
+  --nthreads 1`` on each of the others, every one with this project installed);
+  ``REPRO_CLUSTER=local:4`` starts a local cluster of 4 single-threaded worker processes.
+
+Dask rather than Ray: the jobs are plain functions of picklable arguments, which Dask's
+``Client.map`` runs as they are, its scheduler and workers are pip packages with no
+daemon or object store to set up, and its wheels are small; nothing in the default path
+imports it.
 """
 
 from __future__ import annotations
 
 import os
+import uuid
+
+CLUSTER_ENV = "REPRO_CLUSTER"
+"""Environment variable that sends the experiments' jobs to a Dask cluster (see above)."""
 
 
 def default_workers() -> int:
@@ -22,6 +38,22 @@ def default_workers() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def cluster_address() -> str:
+    """The Dask cluster the jobs go to (:data:`CLUSTER_ENV`), ``""`` for the local pool.
+
+    Raises
+    ------
+    ValueError
+        A value that is neither ``tcp://host:port`` (or another Dask address) nor ``local:N``.
+    """
+    value = os.environ.get(CLUSTER_ENV, "").strip()
+    if value.startswith("local:") and not value[6:].isdigit():
+        raise ValueError(f"{CLUSTER_ENV}={value!r}: local:N needs a number of workers, e.g. local:2")
+    if value and "://" not in value and not value.startswith("local:"):
+        raise ValueError(f"{CLUSTER_ENV}={value!r}: give a Dask scheduler address (tcp://host:8786) or local:N")
+    return value
+
+
 def _single_thread_torch() -> None:
     try:
         import torch
@@ -31,15 +63,23 @@ def _single_thread_torch() -> None:
 
 
 def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
-    """``func(job)`` for every job, in the jobs' order, in ``workers`` spawned processes.
+    """``func(job)`` for every job, in the jobs' order, in worker processes.
 
-    With one worker (or fewer than two jobs) everything runs here, without a pool.
-    ``func`` and ``initializer`` must be importable module-level functions. Spawned, not
-    forked: torch and pybullet in the parent are not fork-safe.
+    ``initializer(*initargs)`` runs once in every worker before its first job (e.g. to
+    build a pybullet world). With the local pool: ``workers`` spawned processes (default
+    :func:`default_workers`), and with one worker (or fewer than two jobs) everything
+    runs here, without a pool. On a Dask cluster (:func:`cluster_address`) the cluster's
+    workers run them and ``workers`` is ignored. ``func`` and ``initializer`` must be
+    importable module-level functions. Spawned, not forked: torch and pybullet in the
+    parent are not fork-safe.
     """
     import multiprocessing as mp
 
     jobs = list(jobs)
+    address = cluster_address()
+    if address:
+        yield from _dask_imap(address, func, jobs, initializer, initargs)
+        return
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
@@ -48,7 +88,6 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
             initializer(*initargs)
         yield from map(func, jobs)
         return
-
     with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start, (initializer, initargs)) as pool:
         yield from pool.imap(func, jobs)
 
@@ -57,3 +96,37 @@ def _start(initializer, initargs) -> None:
     _single_thread_torch()
     if initializer is not None:
         initializer(*initargs)
+
+
+_STARTED: set = set()
+"""Tokens of the :func:`imap` calls whose initializer has run in this (Dask worker) process."""
+
+
+def _dask_job(func, job, token, initializer, initargs):
+    if token not in _STARTED:
+        _start(initializer, initargs)
+        _STARTED.add(token)
+    return func(job)
+
+
+def _dask_imap(address, func, jobs, initializer, initargs):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as e:          # pragma: no cover - distributed is in environment.txt
+        raise ValueError(f"{CLUSTER_ENV} is set but Dask's 'distributed' package is not installed") from e
+    cluster = None
+    if address.startswith("local:"):
+        cluster = LocalCluster(n_workers=int(address[6:]), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+        address = cluster.scheduler_address
+    try:
+        with Client(address, set_as_default=False) as client:
+            shared = client.scatter(tuple(initargs), broadcast=True) if initargs else ()  # sent once per worker
+            token = uuid.uuid4().hex
+            futures = client.map(_dask_job, [func] * len(jobs), jobs, token=token, initializer=initializer,
+                                 initargs=shared, pure=False)
+            for f in futures:
+                yield f.result()
+    finally:
+        if cluster is not None:
+            cluster.close()

@@ -14,7 +14,7 @@ from ..data.seeds import GRASP_TRIALS, MESH_TRIALS
 from ..eval.rates import rate_row
 from ..primitives import ObjectPrimitive
 from ..scene import sample_shape
-from ..workers import default_workers
+from ..workers import cluster_address, default_workers, imap
 from .settings import FAILURES, PRIMITIVES, TrialConfig
 from .trial import TrialResult, narrowest_width, run_mesh_trial, run_trial
 from .world import World
@@ -31,10 +31,9 @@ _WORKER: dict = {}
 
 
 def _start_worker(net, cfg: TrialConfig) -> None:
-    import torch
-
-    torch.set_num_threads(1)               # one core per worker: the workers share the machine
-    _WORKER.update(world=World(cfg), net=net, cfg=cfg)
+    if "world" in _WORKER:                 # a long-lived (Dask) worker: the last experiment's world goes
+        _WORKER["world"].close()
+    _WORKER.update(world=World(cfg), net=net, cfg=cfg)     # torch is single-threaded here (repro.workers)
 
 
 def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
@@ -144,15 +143,11 @@ def _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers
         raise ValueError(f"workers must be >= 1, got {workers}")
     jobs = [(p, seed0 + i, (p, seed0 + i) in keep_frames) for p in objects for i in range(n_per_primitive)]
     shown = dict(total=len(jobs), desc="grasp trials", enabled=progress, mininterval=5)
-    if workers == 1 or len(jobs) < 2:
+    if (workers == 1 or len(jobs) < 2) and not cluster_address():
         with World(cfg) as world:
             results = [_trial_keeping_frames(job, net, cfg, world) for job in bar(jobs, **shown)]
-    else:
-        import multiprocessing as mp
-
-        # spawn, not fork: torch and pybullet in the parent are not fork-safe
-        with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start_worker, (net, cfg)) as pool:
-            results = list(bar(pool.imap(_worker_trial, jobs), **shown))
+    else:       # a local pool, or a Dask cluster where REPRO_CLUSTER says so (repro.workers)
+        results = list(bar(imap(_worker_trial, jobs, workers, _start_worker, (net, cfg)), **shown))
     rows, frames, seen_failures = [], {}, set()
     for (prim, seed, keep), r in zip(jobs, results):
         if keep or (r.failure and r.failure not in seen_failures):

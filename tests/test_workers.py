@@ -1,0 +1,33 @@
+"""The one parallel interface (repro.workers): the local pool and a Dask cluster give the same tables."""
+
+import pytest
+
+from repro import workers
+
+
+@pytest.mark.parametrize("value, message", [("local:two", "local:N needs a number"),
+                                            ("myhost:8786", "scheduler address")])
+def test_a_wrong_cluster_address_is_named(monkeypatch, value, message):
+    monkeypatch.setenv(workers.CLUSTER_ENV, value)
+    with pytest.raises(ValueError, match=message):
+        workers.cluster_address()
+
+
+def test_no_cluster_by_default(monkeypatch):
+    monkeypatch.delenv(workers.CLUSTER_ENV, raising=False)
+    assert workers.cluster_address() == ""
+    assert list(workers.imap(abs, [-3, 2, -1], workers=1)) == [3, 2, 1]
+
+
+def test_figure_11_smoke_table_on_a_local_dask_cluster_is_the_local_pools(monkeypatch):
+    pytest.importorskip("distributed")
+    from repro.sim import experiment, settings
+
+    cfg = settings.TrialConfig(perception="ground_truth")
+    monkeypatch.delenv(workers.CLUSTER_ENV, raising=False)
+    pool, _ = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, cache=False)
+    monkeypatch.setenv(workers.CLUSTER_ENV, "local:2")
+    dask, _ = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, cache=False)
+    cols = [c for c in pool.columns if c != "wall_time"]
+    assert len(pool) == 3 and pool[cols].astype(str).equals(dask[cols].astype(str))
+    assert experiment.fig11_table(pool).equals(experiment.fig11_table(dask))
