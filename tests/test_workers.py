@@ -19,13 +19,14 @@ def test_no_cluster_by_default(monkeypatch):
     assert list(workers.imap(abs, [-3, 2, -1], workers=1)) == [3, 2, 1]
 
 
-def test_figure_11_smoke_table_on_a_local_dask_cluster_is_the_local_pools(monkeypatch):
+def test_figure_11_smoke_table_on_a_local_dask_cluster_is_the_local_ones(monkeypatch):
+    """(test_grasping checks that the local pool's table is the one-process table.)"""
     pytest.importorskip("distributed")
     from repro.sim import experiment, settings
 
     cfg = settings.TrialConfig(perception="ground_truth")
     monkeypatch.delenv(workers.CLUSTER_ENV, raising=False)
-    pool, _ = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=2, cache=False)
+    pool, _ = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, workers=1, cache=False)
     monkeypatch.setenv(workers.CLUSTER_ENV, "local:2")
     dask, _ = experiment.run_experiment(1, cfg=cfg, seed0=7, progress=False, cache=False)
     cols = [c for c in pool.columns if c != "wall_time"]
