@@ -21,9 +21,9 @@
 # smoke profile of the tests sets the values in PROFILES below.
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
-n_train_scenes = 200     # simulated training scenes (seeds 0..n-1)
+n_train_scenes = 150     # simulated training scenes (seeds 0..n-1)
 n_val_scenes = 60        # validation scenes (seeds 50000..)
-epochs = 6
+epochs = 5
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_train_scenes": 4,

@@ -23,9 +23,9 @@ profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # the paper-sized test set: 30 scenes of 10 objects
 figure_scenes = 3        # scenes drawn as Figure 9
-n_train_scenes = 200     # the network of chapter 3 (same configuration: loaded from the cache)
+n_train_scenes = 150     # the network of chapter 3 (same configuration: loaded from the cache)
 n_val_scenes = 60
-epochs = 6
+epochs = 5
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_test_scenes": 2,

@@ -23,9 +23,9 @@ profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 figure_scenes = 3        # test scenes drawn as Figure 9 (c)
 max_opening = 0.115      # the JACO2 hand: 12.0 cm measured in chapter 7, less 5 mm clearance
-n_train_scenes = 200     # the network of chapter 3 (loaded from the cache)
+n_train_scenes = 150     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
-epochs = 6
+epochs = 5
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "figure_scenes": 1,

@@ -22,17 +22,17 @@
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_test_scenes = 30       # the paper's test set: 30 scenes of 10 objects
-n_train_scenes = 200     # the network of chapter 3 (loaded from the cache)
+n_train_scenes = 150     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
-epochs = 6
-n_curvature_scenes = 200 # training scenes the curvature baseline learns its class centres from
+epochs = 5
+n_curvature_scenes = 150 # training scenes the curvature baseline learns its class centres from
 # Ablations: networks retrained at other grid sizes and training-set sizes use a smaller
 # protocol (these scenes and epochs) so that the chapter stays within minutes.
-n_ablation_train_scenes = 40
+n_ablation_train_scenes = 30
 n_ablation_val_scenes = 20
 ablation_epochs = 3
 ablation_grid_sizes = [20, 30, 40]
-ablation_train_sizes = [15, 40]
+ablation_train_sizes = [15, 30]
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_test_scenes": 1,

@@ -22,9 +22,9 @@
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_per_primitive = 30     # the paper's 30 scenes per object primitive
-n_train_scenes = 200     # the network of chapter 3 (loaded from the cache)
+n_train_scenes = 150     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
-epochs = 6
+epochs = 5
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_per_primitive": 1,

@@ -23,10 +23,10 @@ profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 n_scenes = 15            # everyday-object scenes per size (10 objects each)
 scales = [1.0, 1.5]      # mesh sizes: real, and scaled up into the paper's size range
-n_train_scenes = 200     # the networks of chapters 3 and 6 (loaded from the cache)
+n_train_scenes = 150     # the networks of chapters 3 and 6 (loaded from the cache)
 n_val_scenes = 60
-epochs = 6
-n_curvature_scenes = 200 # training scenes the curvature baseline learns its class centres from
+epochs = 5
+n_curvature_scenes = 150 # training scenes the curvature baseline learns its class centres from
 n_grasp_trials = 10      # grasp trials per YCB mesh (five meshes, the mustard bottle among them)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {

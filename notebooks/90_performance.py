@@ -23,9 +23,9 @@ profile = "full"
 output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
 n_grasp_trials = 30      # grasp trials per object primitive (chapter 7)
-n_train_scenes = 200     # the network of chapter 3 (loaded from the cache)
+n_train_scenes = 150     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
-epochs = 6
+epochs = 5
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_bench": 3,

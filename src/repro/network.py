@@ -81,7 +81,7 @@ def architecture_table(net: ShapeNets3D):
 class TrainConfig:
     """Training settings (our choices; the paper gives none)."""
 
-    epochs: int = 6
+    epochs: int = 5
     batch_size: int = 64
     lr: float = 1e-3
     weight_decay: float = 1e-4

@@ -85,7 +85,7 @@ class NoTrainedModel(FileNotFoundError):
     """No trained surface network is cached and training was not asked for."""
 
 
-TRAIN_MINUTES = "about 10 minutes on 2 cores"
+TRAIN_MINUTES = "about 7 minutes on 2 cores"
 """How long ``repro train`` takes from nothing (chapter 3's protocol: scans, segments, training)."""
 
 

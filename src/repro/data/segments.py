@@ -29,7 +29,7 @@ from .scans import load_or_simulate, scans_key
 class DataConfig:
     """Which scenes and segments make a data set."""
 
-    n_train_scenes: int = 200
+    n_train_scenes: int = 150
     n_val_scenes: int = 60
     min_points: int = 30
     scene: SceneConfig = SceneConfig()
