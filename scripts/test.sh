@@ -6,4 +6,4 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash scripts/setup.sh
 export PYTHONHASHSEED=0
-exec .venv/bin/python -m pytest -n "${REPRO_TEST_WORKERS:-2}" --dist loadfile "$@"   # REPRO_TEST_WORKERS=0: one process
+exec .venv/bin/python -m pytest "$@"

@@ -200,7 +200,9 @@ def test_surface_predictions_do_not_depend_on_the_number_of_workers():
     torch.manual_seed(0)
     net = ShapeNets3D(n=30).eval()
     scans = [simulate(s, SceneConfig(n_objects=2)) for s in (7, 8, 9)]
-    one = surface_predictions(scans, net, progress=False, workers=1)
-    two = surface_predictions(scans, net, progress=False, workers=2)
+    # CGAL's shape detection draws from its own generator (repro.baselines.efficient_ransac), which
+    # earlier calls in this process move on: only our seeded RANSAC is compared
+    one = surface_predictions(scans, net, progress=False, workers=1, cgal=False)
+    two = surface_predictions(scans, net, progress=False, workers=2, cgal=False)
     assert len(one) > 0 and set(one.scene) == {7, 8, 9}
     pd.testing.assert_frame_equal(one, two)

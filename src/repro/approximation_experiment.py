@@ -84,7 +84,7 @@ def surface_predictions(scans, net, seg_cfg: SegmentationConfig = SegmentationCo
     done = imap(_ransac_of_scene, jobs, workers)
     for (_, segments, _, _), scene in zip(jobs, bar(done, total=len(jobs), desc="surface methods",
                                                     enabled=progress, mininterval=5.0)):
-        if cgal:        # here, in the order of the segments: CGAL's generator is global to a process
+        if cgal:        # here, in the order of the segments: CGAL draws from its own generator
             for row, (p, n) in zip(scene, segments):
                 row[CGAL_METHOD] = _label(efficient_ransac.classify_segment(p, n))
         labels += scene
