@@ -44,7 +44,7 @@ quiet_pip() {
 echo "setup: upgrading pip in .venv"
 quiet_pip install --upgrade pip
 echo "setup: installing the pinned packages of environment.txt (first time: a few minutes)"
-quiet_pip install --no-compile -r environment.txt  # bytecode only for the modules imported, on first import
+quiet_pip install -r environment.txt
 echo "setup: installing the project itself (editable: src/repro)"
 quiet_pip install --no-deps -e .
 echo "setup: registering the Jupyter kernel 'python3' of .venv"
