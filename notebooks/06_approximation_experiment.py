@@ -167,7 +167,8 @@ prose.glue(fig7_proposed=prose.pct(fig7.rate[0]), fig7_ransac=prose.pct(rate7["R
 # RANSAC in its plainest form (no safeguards) is barely worse than ours, so the paper's
 # low RANSAC rate is not explained by a naive implementation; and doubled sensor noise
 # costs a network trained at the normal noise far more than RANSAC, while a network
-# trained at the doubled noise gets most of that back (the ablations at the end).
+# trained at the doubled noise does better there than one trained at the normal noise
+# (the ablations at the end).
 # RANSAC's few mistakes (confusion matrix above) are spread over rectangles, disks and
 # cylindrical surfaces: outlines the corner test misreads, and curved patches another
 # model explains about as well.
@@ -357,7 +358,9 @@ prose.glue(
     abl_small_scenes=prose.num(n_ablation_train_scenes), abl_small_epochs=prose.num(ablation_epochs),
     abl_trained_normal=prose.pct(ablation(trained("normal"), "surface_rate")),
     abl_trained_doubled=prose.pct(ablation(trained("doubled"), "surface_rate")),
-    abl_doubled_lead=prose.points(ablation(trained("doubled"), "surface_rate") - ransac_doubled),
+    abl_doubled_lead=prose.points(abs(ablation(trained("doubled"), "surface_rate") - ransac_doubled)),
+    abl_doubled_side="ahead of" if ablation(trained("doubled"), "surface_rate") >= ransac_doubled else "behind",
+    abl_n40_weights=prose.num(network.ShapeNets3D(n=40).classifier[2].weight.numel() / 1e6),
     abl_ref_gap=prose.points(ablation(ref, "surface_rate") - ablation(ref, "ransac_surface_rate")),
     **{f"abl_n{n}": prose.pct(ablation(f"N = {n} ({n_ablation_train_scenes} scenes)", "surface_rate"))
        for n in (20, 30, 40)},
@@ -393,17 +396,21 @@ prose.glue(
 #   ({glue:md}`abl_small_scenes` scenes, {glue:md}`abl_small_epochs` epochs) once at the
 #   normal and once at the doubled noise and score both on the doubled-noise test
 #   scenes: trained at the normal noise it gets {glue:md}`abl_trained_normal`, trained at
-#   the doubled noise **{glue:md}`abl_trained_doubled`, {glue:md}`abl_doubled_lead` ahead
-#   of RANSAC**. RANSAC, too, may be adapted to the noise: with its inlier distance
-#   doubled to 8 mm it gets {glue:md}`abl_ransac_scaled`. Noisier data widen the gap in
-#   the proposed method's favour (it is {glue:md}`abl_ref_gap` at the normal noise),
-#   provided the network is trained on them, but doubled Kinect noise alone is still far
-#   from the paper's {glue:md}`paper7_gap`.
+#   the doubled noise **{glue:md}`abl_trained_doubled`, {glue:md}`abl_doubled_lead`
+#   {glue:md}`abl_doubled_side` RANSAC**. RANSAC, too, may be adapted to the noise: with
+#   its inlier distance doubled to 8 mm it gets {glue:md}`abl_ransac_scaled`. A network
+#   must be trained on the noise it meets; whether noisier data would widen the proposed
+#   method's lead (at the normal noise {glue:md}`abl_ref_gap`, in the paper
+#   {glue:md}`paper7_gap`) these small-protocol networks cannot say: they are far from
+#   trained out (next items).
 # * **Grid size.** At the smaller protocol: {glue:md}`abl_n20` of the surfaces at N = 20,
-#   {glue:md}`abl_n30` at the paper's N = 30, {glue:md}`abl_n40` at N = 40 (a third layer
-#   output of 8³ and a 30-million-weight first dense layer, the slowest to train). With
-#   {glue:md}`abl_segments` segments one standard error is about one point, so
-#   differences of a point or so are not telling. (Each network is scored on the grid it
+#   {glue:md}`abl_n30` at the paper's N = 30, {glue:md}`abl_n40` at N = 40 (a third-layer
+#   output of 4³ × 512 and a first dense layer of {glue:md}`abl_n40_weights` million
+#   weights, the slowest to train). After {glue:md}`abl_small_epochs` epochs on
+#   {glue:md}`abl_small_scenes` scenes these networks are far from trained out (the
+#   chapter-3 network gets {glue:md}`abl_full`), so the rows say how fast each grid learns
+#   more than where it ends; with {glue:md}`abl_segments` segments one standard error is
+#   at most about two points. (Each network is scored on the grid it
 #   was trained on, padding included: an earlier version of this chapter scored N = 20
 #   and 40 with the padding of N = 30 and reported them five to six points lower.)
 # * **Training-set size.** {glue:md}`abl_few` scenes give {glue:md}`abl_train_few`,
