@@ -219,19 +219,28 @@ def load_mesh(name: str, angle: float = 25.0, scale: float = 1.0) -> Mesh:
     v, t = np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
     if len(v) < 4 or len(t) < 4:
         raise MeshError(f"{f} holds no usable mesh ({len(v)} vertices, {len(t)} triangles)")
-    prim = GRASP_OBJECTS[name]
+    return mesh_in_own_frame(name, GRASP_OBJECTS[name], v, t, scale, angle)
+
+
+def mesh_in_own_frame(name: str, primitive: ObjectPrimitive | None, v: np.ndarray, t: np.ndarray,
+                      scale: float = 1.0, angle: float = 25.0, **files) -> Mesh:
+    """A file's vertices ``v`` and triangles ``t`` as a :class:`Mesh` in its own frame:
+    turned about the vertical so that a box's side faces look along the axes (not a
+    cylinder), centred on its bounding box, scaled, and labelled from the triangle
+    normals unless ``primitive`` is None. ``files``: :class:`Mesh`'s ``source`` and
+    ``collision`` for a user's mesh."""
     R = np.eye(3)
-    if prim != ObjectPrimitive.CYLINDER:   # turn the side faces onto the axes
+    if primitive != ObjectPrimitive.CYLINDER:   # turn the side faces onto the axes
         a = -canonical_yaw(*triangle_normals(v, t))
         R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
     v = v @ R.T
     centre = (v.max(0) + v.min(0)) / 2
     v = scale * (v - centre)
-    if prim is None:
+    if primitive is None:
         face = surf = np.full(len(t), NONE, np.int8)
     else:
-        face, surf = label_triangles(triangle_normals(v, t)[0], prim, angle)
-    return Mesh(name, prim, v, t, face, surf, float(scale), R, -scale * centre)
+        face, surf = label_triangles(triangle_normals(v, t)[0], primitive, angle)
+    return Mesh(name, primitive, v, t, face, surf, float(scale), R, -scale * centre, **files)
 
 
 def mesh_file(name: str, which: str = MESH_FILE):
@@ -281,6 +290,17 @@ def resting_spec(mesh: Mesh, R: np.ndarray, xy) -> ObjectSpec:
     return ObjectSpec(mesh.primitive or ObjectPrimitive.HEXAHEDRON, mesh.extents, _pose(R, [xy[0], xy[1], z]))
 
 
+def resting_shape(mesh: Mesh, cfg: EverydayConfig = EverydayConfig()):
+    """A ``shape(rng, xy)`` for :func:`repro.scene.place_objects`: the mesh in a random
+    resting pose (:func:`rest_pose`) at ``xy``, or None where it would overhang the desk."""
+    def shape(rng, xy):
+        R = rest_pose(rng, mesh, cfg.lying_share)
+        if np.any(np.abs(xy) > cfg.scene.desk_half_size - mesh.extents.max()):
+            return None
+        return resting_spec(mesh, R, xy)
+    return shape
+
+
 def sample_everyday_scene(rng: np.random.Generator, cfg: EverydayConfig = EverydayConfig()):
     """Camera and ``cfg.n_objects`` meshes on the desk, placed as primitives are placed.
 
@@ -294,18 +314,10 @@ def sample_everyday_scene(rng: np.random.Generator, cfg: EverydayConfig = Everyd
     cans = [n for n, p in YCB_OBJECTS.items() if p == ObjectPrimitive.CYLINDER]
     names: list[str] = []
 
-    def shape_of(mesh):
-        def shape(rng, xy):
-            R = rest_pose(rng, mesh, cfg.lying_share)
-            if np.any(np.abs(xy) > sc.desk_half_size - mesh.extents.max()):
-                return None
-            return resting_spec(mesh, R, xy)
-        return shape
-
     def shapes(rng):
         names[:] = [cans[rng.integers(len(cans))] if rng.random() < cfg.cylinder_share
                     else boxes[rng.integers(len(boxes))] for _ in range(int(cfg.n_objects))]
-        return [shape_of(load_mesh(n, cfg.label_angle, cfg.scale)) for n in names]
+        return [resting_shape(load_mesh(n, cfg.label_angle, cfg.scale), cfg) for n in names]
 
     spec = place_objects(rng, sc, shapes)
     return spec, list(names)

@@ -10,14 +10,12 @@ flat mesh, one wider than the desk) is refused with one line naming the problem.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .everyday import (EverydayConfig, Mesh, MeshError, canonical_yaw, label_triangles, render_everyday_scan,
-                       resting_spec, rest_pose, triangle_normals)
+from .everyday import (EverydayConfig, Mesh, MeshError, mesh_in_own_frame, render_everyday_scan, resting_shape,
+                       triangle_normals)
 from .io import Scan, open3d, quiet_c_output
-from .primitives import NONE, ObjectPrimitive
+from .primitives import ObjectPrimitive
 from .scene import SceneConfig, SceneError, place_objects
 
 MESH_SUFFIXES = (".obj", ".stl")
@@ -87,19 +85,8 @@ def load_mesh_file(path, primitive: ObjectPrimitive | str | None = None, scale: 
     if np.sort(extents)[1] > desk_half_size:
         raise MeshError(f"{files[0]}: {np.sort(extents)[1]:.2f} m across: wider than the desk can hold "
                         f"(objects stand within {desk_half_size:g} m of its centre)")
-    R = np.eye(3)
-    if primitive != ObjectPrimitive.CYLINDER:
-        a = -canonical_yaw(*triangle_normals(v, t))
-        R = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    v = v @ R.T
-    centre = (v.max(0) + v.min(0)) / 2
-    v = scale * (v - centre)
-    if primitive is None:
-        face = surf = np.full(len(t), NONE, np.int8)
-    else:
-        face, surf = label_triangles(triangle_normals(v, t)[0], primitive, angle)
-    return Mesh(files[0].stem, primitive, v, t, face, surf, float(scale), R, -scale * centre,
-                source=str(files[0].resolve()), collision=str(files[-1].resolve()) if collision else "")
+    return mesh_in_own_frame(files[0].stem, primitive, v, t, scale, angle, source=str(files[0].resolve()),
+                             collision=str(files[-1].resolve()) if collision else "")
 
 
 def simulate_mesh(seed: int, mesh: Mesh, copies: int = 1, cfg: EverydayConfig = EverydayConfig()) -> Scan:
@@ -117,15 +104,8 @@ def simulate_mesh(seed: int, mesh: Mesh, copies: int = 1, cfg: EverydayConfig = 
     if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) or not 1 <= copies <= 20:
         raise SceneError(f"copies must be an integer from 1 to 20, got {copies!r}")
     rng = np.random.default_rng([USER_MESH_STREAM, int(seed)])
-    sc = cfg.scene
-
-    def shape(rng, xy):
-        R = rest_pose(rng, mesh, cfg.lying_share)
-        if np.any(np.abs(xy) > sc.desk_half_size - mesh.extents.max()):
-            return None
-        return resting_spec(mesh, R, xy)
-
-    spec = place_objects(rng, sc, lambda rng: [shape] * int(copies))
+    shape = resting_shape(mesh, cfg)
+    spec = place_objects(rng, cfg.scene, lambda rng: [shape] * int(copies))
     scan = render_everyday_scan(spec, [mesh] * int(copies), cfg, rng)
     scan.meta.update(seed=int(seed), source=f"user mesh {mesh.source}")
     return scan
