@@ -15,6 +15,12 @@ sphinx:
     bibtex_reference_style: author_year
     html_show_copyright: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_static_path: ["_static"]
+    html_css_files: ["custom.css"]
+    numfig: true
+    numfig_format:
+      figure: "Figure %s"
+      table: "Table %s"
 parse:
   myst_enable_extensions:
     - dollarmath

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 1. The data: simulated Kinect V2 desk scans
+# # The data: simulated Kinect V2 desk scans
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -68,7 +68,7 @@ import pandas as pd
 from pathlib import Path
 from IPython.display import display
 
-from repro import paths, plots
+from repro import paths, plots, prose
 from repro.camera import KINECT_V2, KinectV2Noise
 from repro.data.scans import load_or_simulate
 from repro.data.seeds import train_seeds
@@ -78,8 +78,9 @@ from repro.scene import SceneConfig, simulate
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
 cfg = SceneConfig(n_objects=n_objects)
-print("Kinect V2 intrinsics:", KINECT_V2)
-print("field of view (deg): %.1f x %.1f" % KINECT_V2.fov_deg)
+k = KINECT_V2
+print(f"Kinect V2 depth camera: {k.width} × {k.height} pixels, focal lengths {k.fx:.1f} / {k.fy:.1f} px, "
+      f"principal point ({k.cx:.1f}, {k.cy:.1f}), field of view {k.fov_deg[0]:.1f}° × {k.fov_deg[1]:.1f}°")
 
 # %% [markdown]
 # ## The noise model
@@ -97,8 +98,7 @@ print("field of view (deg): %.1f x %.1f" % KINECT_V2.fov_deg)
 # at 87° incidence and with probability 0.5 next to a depth jump of more than 2 cm
 # (our choices, matching the ragged silhouettes of real Kinect V2 frames).
 
-# %%
-print(KinectV2Noise())
+# %% mystnb={"figure": {"caption": "The axial depth noise of our Kinect V2 model: its standard deviation (millimetres) against depth, one curve per incidence angle \u03b8 between the ray and the surface normal; the lateral noise and the dropped returns are not drawn.", "name": "fig-noise-model"}, "image": {"alt": "Line plot: axial depth noise in millimetres rising with depth, steeper for larger incidence angles."}}
 fig = plots.noise_model()
 
 # %% [markdown]
@@ -107,10 +107,14 @@ fig = plots.noise_model()
 # Colour image, depth image (white where no return came back) and the ground-truth
 # surface primitive of every pixel.
 
-# %%
+# %% mystnb={"figure": {"caption": "One simulated scene. Top left: the colour image the renderer draws beside the depth; top right: the depth image (colour bar in metres, white where no return came back); bottom: the true surface primitive of every pixel (desk and background light grey).", "name": "fig-scan-overview"}, "image": {"alt": "Three panels of one desk scene: colour image, depth image, and a label image coloured by surface primitive."}}
 scan = simulate(example_seed, cfg)
 fig = plots.scan_overview(scan)
+
+# %% mystnb={"figure": {"caption": "The same scan as a point cloud in the desk's frame (every third pixel), the objects' points coloured by their true surface primitive as in the previous figure, the desk grey.", "name": "fig-point-cloud"}, "image": {"alt": "3-D scatter plot of the scene's points, object surfaces coloured by surface primitive."}}
 fig = plots.point_cloud(scan)
+
+# %%
 objects = pd.DataFrame(scan.meta["objects"])[["primitive", "extents"]]
 objects["extents (cm)"] = objects.pop("extents").map(lambda e: " × ".join(f"{100 * x:.1f}" for x in e))
 display(objects)
@@ -119,18 +123,25 @@ display(objects)
 # ## How much of each surface the sensor sees
 #
 # The network of chapter 3 learns from these surfaces, so it matters how many pixels each
-# kind gets. Statistics over `n_scenes` generated training scenes (seeds disjoint from
-# the test scenes of the experiments):
+# kind gets. Statistics over {glue:md}`stat_scenes` generated training scenes (seeds
+# disjoint from the test scenes of the experiments): per object, how many pixels it gets
+# (median, 10th and 90th percentile) and how many of its surfaces are visible; per
+# surface, the same for the pixels.
 
 # %%
 scans = list(load_or_simulate(train_seeds(n_scenes), cfg))
 surfaces = surface_statistics(scans)
 per_object, per_surface = summarize(surfaces)
-display(per_object.round(1))
-display(per_surface.round(1))
-fig = plots.pixels_by_primitive(surfaces)
+names = {"count": "seen", "median_pixels": "median pixels", "p10_pixels": "10th pct", "p90_pixels": "90th pct",
+         "mean_visible_surfaces": "visible surfaces (mean)"}
+display(per_object.set_index("object_primitive").rename(columns=names).rename_axis("object").round(1))
+display(per_surface.set_index("surface_primitive").rename(columns=names).rename_axis("surface").round(1))
+prose.glue(stat_scenes=prose.num(n_scenes))
 per_surface.assign(table="per surface").to_csv(out / "scan_statistics_surfaces.csv", index=False)
 per_object.assign(table="per object").to_csv(out / "scan_statistics_objects.csv", index=False)
+
+# %% mystnb={"figure": {"caption": "How many pixels the sensor gives each surface (left, by surface primitive, log scale) and each object (right, by object primitive) over the generated training scenes. Boxes: the middle half of the surfaces or objects, the line inside the median, whiskers to 1.5 box lengths (outliers not drawn).", "name": "fig-pixels"}, "image": {"alt": "Two box plots of visible pixels per surface and per object, by primitive."}}
+fig = plots.pixels_by_primitive(surfaces)
 fig.savefig(out / "scan_statistics.png", dpi=120)
 
 # %% [markdown]

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 2. Segmentation: desk, objects, surfaces (Figure 5)
+# # Segmentation: desk, objects, surfaces (Figure 5)
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -81,8 +81,9 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # The paper gives no threshold values. Ours were chosen on training scenes (seeds 100–109)
 # and checked on seeds 110–129; the sweeps below show how the scores move around them.
 
-# %%
+# %% tags=["hide-input"]
 import warnings
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -102,7 +103,10 @@ out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
 warnings.simplefilter("ignore", SegmentationWarning)   # the notes stay in seg.warnings
 cfg = SegmentationConfig()
-print(cfg)
+
+# %% tags=["hide-output"]
+# every setting of the segmentation (SegmentationConfig's defaults, the paper's where it gives one)
+display(pd.Series({k: str(v) for k, v in asdict(cfg).items()}, name="value").rename_axis("setting").to_frame())
 
 # %% [markdown]
 # ## Figure 5: step 1 and step 2 on a hexahedron, a cylinder and a sphere
@@ -110,7 +114,7 @@ print(cfg)
 # Noisy simulated Kinect V2 scans of one object each (the cylinder lies on its side so
 # that its curved surface faces the sensor).
 
-# %%
+# %% mystnb={"figure": {"caption": "Paper's Figure 5, ours: the two steps of the surface segmentation on a box, a lying cylinder and a sphere, each scanned alone with noise. Top row: the step-1 segments (region growing on depth and normal continuity); bottom row: after step 2 (patches merged across boundaries that are not creases). One colour per segment; the colours carry no meaning across panels.", "name": "fig-5"}, "image": {"alt": "Six label images: step-1 and step-2 segments of a box, a lying cylinder and a sphere."}}
 lying = Rotation.from_euler("y", 90, degrees=True).as_matrix()
 turned = Rotation.from_euler("z", -5, degrees=True).as_matrix()
 specs = [single_object(ObjectPrimitive.HEXAHEDRON, (0.20, 0.15, 0.12), turned),
@@ -137,7 +141,7 @@ fig.savefig(out / "fig5_segmentation.png", dpi=110)
 # holds at least 90 % of its assigned pixels and is at least 90 % pure. The bottom 8 mm
 # of every object is lost to the support band; `object_pixels_assigned` measures that.
 
-# %%
+# %% tags=["hide-input"]
 test_scans = list(load_or_simulate(test_seeds(n_test_scenes), SceneConfig()))
 summary, surfaces = segscores.evaluate_segmentation(test_scans, cfg, progress=True)
 table = pd.DataFrame({
@@ -154,7 +158,7 @@ table = pd.DataFrame({
                summary["surfaces_interior"], summary["found_interior"]],
     "target": ["", ">= 0.95", "", "", "", "", "", ">= 0.98", "", "", ""],
 })
-display(table.round(3))
+display(prose.tidy(table.set_index("measure").rename(columns={"target": "our target"})))
 table.to_csv(out / "segmentation_scores.csv", index=False)
 by_class = surfaces.groupby("surface_primitive").agg(surfaces=("found", "size"), found=("found", "mean"),
                                                       over=("over", "mean"), under=("under", "mean"))
@@ -185,18 +189,20 @@ print(f"{len(missed)} surfaces missed; {int((missed.interior < segscores.MIN_INT
 # points but costs several times our whole segmentation). The last rows of the table count the surfaces with at least 50
 # interior pixels separately: they are found almost always, and what misses are left are
 # mostly the thinnest slivers, whose few returns still split or join their neighbour.
-# The target counts every surface of 100 pixels or more: the "found as one segment" row.
+# Our targets (the `our target` column: 95 % of the surfaces found as one segment, 98 % of
+# the objects separated, so that the network sees whole surfaces and the fit whole
+# objects) count every surface of 100 pixels or more: the "found as one segment" row.
 #
 # ## How the scores move with the thresholds
 #
 # One threshold at a time around our choice (dotted line), on training scenes only.
 
-# %%
+# %% mystnb={"figure": {"caption": "How the segmentation's scores on the tuning scenes move with each threshold, one at a time, the others at our choice (dotted line): visible surfaces found as one segment, over-segmented and under-segmented, in percent.", "name": "fig-sweeps"}, "image": {"alt": "Five line plots of segmentation scores against each threshold."}}
 tune_scans = list(load_or_simulate(train_seeds(n_tune_scenes, start=100), SceneConfig()))
 sweeps = {name: segscores.segmentation_sweep(tune_scans, name, values, cfg)
           for name, values in (("t_d", sweep_t_d), ("t_n", sweep_t_n), ("merge_ratio", sweep_merge_ratio),
                                ("boundary_angle", sweep_boundary_angle), ("lone_knn", sweep_lone_knn))}
-fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps}, figsize=(16, 3.6))
+fig = plots.sweeps(sweeps, {k: getattr(cfg, k) for k in sweeps})
 fig.savefig(out / "segmentation_sweeps.png", dpi=110)
 pd.concat(sweeps.values()).to_csv(out / "segmentation_sweeps.csv", index=False)
 found_at = lambda name, v: sweeps[name].found[sweeps[name].value == v]  # noqa: E731
@@ -223,12 +229,17 @@ prose.glue(sweep_scenes=prose.num(n_tune_scenes),
 # The two Point Cloud Library scans (a Kinect-class sensor on a floor, a stereo camera
 # on a table). Nothing was tuned on them.
 
-# %%
-for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textured.pcd"):
-    real = io.load_scan(paths.data_dir() / "real" / name)
-    seg = segment(real, cfg)
-    print(f"{name}: {seg.n_objects} objects, support normal {np.round(seg.plane[:3], 3)}, notes: {seg.warnings}")
-    fig = plots.segmentation_overlay(real, seg)
+# %% mystnb={"figure": {"caption": "The floor scan of the Point Cloud Library (a Kinect-class sensor): its colour image, the objects the split finds (one colour each) and their surface segments; the support plane is grey.", "name": "fig-seg-real-floor"}, "image": {"alt": "Floor scan with a milk carton, a jug and a bottle: colour image, objects and surface segments."}}
+real_floor = io.load_scan(paths.data_dir() / "real" / "milk_cartoon_all_small_clorox.pcd")
+seg_floor = segment(real_floor, cfg)
+print(f"floor scan: {seg_floor.n_objects} objects found")
+fig = plots.segmentation_overlay(real_floor, seg_floor)
+
+# %% mystnb={"figure": {"caption": "The stereo scan of a mug on a table (Point Cloud Library): objects and surface segments as in the previous figure.", "name": "fig-seg-real-mug"}, "image": {"alt": "Stereo scan of a mug on a table: objects and surface segments."}}
+real_mug = io.load_scan(paths.data_dir() / "real" / "table_scene_mug_stereo_textured.pcd")
+seg_mug = segment(real_mug, cfg)
+print(f"stereo scan of the mug: {seg_mug.n_objects} objects found")
+fig = plots.segmentation_overlay(real_mug, seg_mug)
 
 # %% [markdown]
 # On the floor scan the milk carton, the Clorox jug and the detergent bottle come out as
@@ -268,7 +279,7 @@ for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textur
 # contact test scenes only report. It is not yet the default: the rest of the book runs
 # the paper's split.
 
-# %%
+# %% tags=["hide-input"]
 from repro.contact import simulate_contact
 from repro.data import mosd
 from repro.data.seeds import CONTACT_TEST
@@ -290,18 +301,26 @@ object_split_real.to_csv(out / "object_split_real.csv", index=False)
 test_table = object_split_real[object_split_real.split == "test"]
 groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
           if g in set(test_table.group)]
+# found whole and under-segmented, by scene group (all columns: results/object_split_real.csv)
+display(test_table.pivot(index="group", columns="method", values=["objects", "found_whole", "under_segmented"])
+        .reindex(groups).round(3))
+
+# %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the two object splits."}}
 fig = split_rates(test_table, groups, list(splits), "mOSD test split: objects found whole, by scene group")
 fig.savefig(out / "object_split_real.png", dpi=110)
-display(test_table.drop(columns="split").round(3))
+
+# %%
 
 contact_scans = [simulate_contact(s) for s in CONTACT_TEST.seeds(n_contact_scenes)]
 contact_rows = [split_table(evaluate_split(contact_scans, c), by="kind").assign(method=m) for m, c in splits.items()]
 object_split_contact = pd.concat(contact_rows, ignore_index=True)[
     ["method", "kind", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
 object_split_contact.to_csv(out / "object_split_contact.csv", index=False)
-display(object_split_contact.round(3))
+# by kind of contact scene (all columns: results/object_split_contact.csv)
+display(object_split_contact.pivot(index="kind", columns="method", values=["objects", "found_whole", "under_segmented"])
+        .round(3))
 
-# %%
+# %% tags=["hide-input"]
 def rate(table, method, group, col="found_whole", key="group"):
     row = table[(table.method == method) & (table[key] == group)]
     return float(row[col].iloc[0]) if len(row) else float("nan")
@@ -346,7 +365,7 @@ prose.glue(
 # Some hard cases of the real test split, side by side (colour: the recording's own
 # image; then each split's objects, one colour each):
 
-# %%
+# %% mystnb={"figure": {"caption": "Hard cases of the real mOSD test split, one scene a row: the recording's colour image, then the objects of Euclidean clustering and of the convexity split (one colour per estimated object; white: support and background; below each panel the number of objects found).", "name": "fig-split-examples"}, "image": {"alt": "Rows of mOSD scenes: colour image and the object labels of the two splits."}}
 hard = ["test17", "test19", "test44", "test50", "test60"]
 hard = [n for n in hard if n in mosd.scenes("test")][:mosd_scenes or None] or mosd.scenes("test")[:2]
 rows = []

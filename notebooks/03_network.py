@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 3. The 3D-DNN: classifying surface segments
+# # The 3D-DNN: classifying surface segments
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -72,7 +72,7 @@ from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
-display(network.architecture_table(network.ShapeNets3D()))
+display(network.architecture_table(network.ShapeNets3D()).set_index("layer"))
 
 # %% [markdown]
 # ## Training data
@@ -86,14 +86,13 @@ display(network.architecture_table(network.ShapeNets3D()))
 data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
 train_cfg = network.TrainConfig(epochs=epochs)
 net, history, (val_grids, val_labels, val_table) = train_or_load(data, train_cfg)
-meta = getattr(net, "meta", {})
-print(f"training segments: {meta.get('n_train_segments', '?')}, validation segments: {len(val_grids)}")
-print("validation segments per class:", dict(zip(network.CLASS_NAMES, np.bincount(val_labels, minlength=4))))
+per_class = ", ".join(f"{int(k)} {name}" for name, k in zip(network.CLASS_NAMES, np.bincount(val_labels, minlength=4)))
+print(f"training segments: {net.meta['n_train_segments']}; validation segments: {len(val_grids)} ({per_class})")
 
 # %% [markdown]
 # One validation segment of each kind, as the network sees it:
 
-# %%
+# %% mystnb={"figure": {"caption": "One validation segment of each surface primitive as the network sees it: its points voxelized into the 30 \u00d7 30 \u00d7 30 occupancy grid (filled voxels drawn), in the grid's own frame.", "name": "fig-voxels"}, "image": {"alt": "Four 3-D voxel grids, one per surface primitive."}}
 examples = [int(np.flatnonzero(val_labels == c)[np.argmax(val_table.points.to_numpy()[val_labels == c])])
             for c in range(4) if (val_labels == c).any()]
 fig = plots.voxel_grids([val_grids[i] for i in examples], [network.CLASS_NAMES[val_labels[i]] for i in examples])
@@ -102,8 +101,7 @@ fig.savefig(out / "voxel_examples.png", dpi=100)
 # %% [markdown]
 # ## Training curves
 
-# %%
-display(history.round(4))
+# %% mystnb={"figure": {"caption": "Training of the surface network, epoch by epoch: cross-entropy (left) and accuracy (right) on the training segments and on the held-out validation segments.", "name": "fig-training"}, "image": {"alt": "Two line plots: loss and accuracy against epoch for training and validation."}}
 fig = plots.training_curves(history)
 fig.savefig(out / "network_training.png", dpi=110)
 
@@ -117,13 +115,18 @@ cm = rates.confusion_matrix(val_labels, pred, 4)
 accuracy = float((pred == val_labels).mean())
 lo, hi = rates.wilson_interval(int((pred == val_labels).sum()), len(val_labels))
 prose.glue(paper7_proposed=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["proposed"]))
-fig = plots.confusion(cm, network.CLASS_NAMES, f"validation: {100 * accuracy:.1f} % right")
-fig.savefig(out / "network_confusion.png", dpi=110)
 row = {"n": len(val_labels), "accuracy": accuracy, "ci_low": lo, "ci_high": hi,
        **rates.per_class_rates(cm, network.CLASS_NAMES)}
 table = pd.DataFrame([row])
-display(table.round(4))
+display(pd.Series({"validation segments right": f"{int((pred == val_labels).sum())} of {len(val_labels)}: "
+                                                f"{prose.pct(accuracy)} (95 % interval {prose.pct(lo)} – {prose.pct(hi)})",
+                   **{f"right, {c}": prose.pct(row[f"rate_{c.replace(' ', '_')}"]) for c in network.CLASS_NAMES}},
+                  name="validation").to_frame())
 table.to_csv(out / "network_validation.csv", index=False)
+
+# %% mystnb={"figure": {"caption": "The network's answers on the validation segments: rows are the true surface primitive, columns the predicted one; each cell gives the count and the share of its row (the diagonal is right).", "name": "fig-val-confusion"}, "image": {"alt": "Four-by-four confusion matrix of the surface network on validation segments."}}
+fig = plots.confusion(cm, network.CLASS_NAMES, f"validation: {100 * accuracy:.1f} % right")
+fig.savefig(out / "network_confusion.png", dpi=110)
 
 # %% [markdown]
 # The validation accuracy is measured on *segments*, whatever their quality: a segment

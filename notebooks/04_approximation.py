@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 4. Object primitives: fusion and fitting (Figure 9 a, b)
+# # Object primitives: fusion and fitting (Figure 9 a, b)
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -88,12 +88,12 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
 #
 # Input (the colour image the simulator renders beside the depth), and the fitted
 # primitives drawn as points on their surfaces: red hexahedra, green cylinders, blue
-# spheres, as in the paper.
+# spheres, as in the paper. Panel (c), the grasps, is drawn in chapter 5.
 
-# %%
+# %% mystnb={"figure": {"caption": "Paper's Figure 9 (a, b), ours, on three simulated test scenes (one a row, cut to the objects): (a) the input colour image; (b) each object's fitted primitive, its surface sampled as points over a pale copy of the image, coloured by object primitive (red hexahedron, green cylinder, blue sphere).", "name": "fig-9ab"}, "image": {"alt": "Three rows of desk scenes: input image and fitted primitives drawn in colour over it."}}
 scans = list(load_or_simulate(test_seeds(n_test_scenes)))
 results = [approximate(s, net) for s in scans]
-fig = plots.figure9(scans[:figure_scenes], results[:figure_scenes])
+fig = plots.figure9(scans[:figure_scenes], results[:figure_scenes], panels="ab")
 fig.savefig(out / "fig9_approximation.png", dpi=100)
 
 # %% [markdown]
@@ -101,7 +101,7 @@ fig.savefig(out / "fig9_approximation.png", dpi=100)
 #
 # Every true object is matched with the estimate that covers most of its pixels.
 
-# %%
+# %% tags=["hide-input"]
 matches = pd.concat([matching.match_objects(s, r).assign(scene=i) for i, (s, r) in enumerate(zip(scans, results))],
                     ignore_index=True)
 n, k = len(matches), int(matches.correct.sum())
@@ -116,11 +116,20 @@ summary = pd.DataFrame([{
     "median_center_error_m": matches.center_error.median(),
     "median_cylinder_axis_error_deg": matches.axis_error_deg.median(),
     **rates.per_class_rates(cm, names)}])
-display(summary.T.rename(columns={0: "value"}).round(4))
 summary.to_csv(out / "approximation_scores.csv", index=False)
+r = summary.iloc[0]
+display(pd.Series({
+    "objects right": f"{k} of {n}: {prose.pct(k / n)} (95 % interval {prose.pct(lo)} – {prose.pct(hi)}; paper {prose.pct(r.paper_rate)})",
+    "objects not found": str(int(r.not_found)),
+    "right, by primitive": ", ".join(f"{c} {prose.pct(r[f'rate_{c}'])}" for c in names),
+    "size error, median / 90th percentile": f"{1000 * r.median_size_error_m:.1f} / {1000 * r.p90_size_error_m:.1f} mm",
+    "centre error, median": f"{1000 * r.median_center_error_m:.1f} mm",
+    "cylinder axis error, median": f"{r.median_cylinder_axis_error_deg:.2f}°"}, name="test scenes").to_frame())
 prose.glue(approx_rate=prose.pct(k / n), approx_size=f"{1000 * matches.size_error.median():.1f} mm",
            paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]))
-fig = plots.confusion(cm, names, f"object primitive: {100 * k / n:.1f} % right (paper 94.7 %)")
+
+# %% mystnb={"figure": {"caption": "Object primitives of every test object: rows are the true primitive, columns the one the method chose (an object not found counts as a hexahedron miss); each cell gives the count and the share of its row.", "name": "fig-object-confusion"}, "image": {"alt": "Three-by-three confusion matrix of object primitives on the test scenes."}}
+fig = plots.confusion(cm, names, f"object primitive: {prose.pct(k / n)} right")
 fig.savefig(out / "approximation_confusion.png", dpi=110)
 
 # %% [markdown]
@@ -133,11 +142,20 @@ fig.savefig(out / "approximation_confusion.png", dpi=110)
 # artefacts) our model does not have. Chapter 6 puts this number beside the paper's
 # baselines.
 #
-# Fit errors by primitive (metres; axis error in degrees):
+# Fit errors of the objects whose primitive is right, by primitive: the size error is the
+# largest difference of an extent (millimetres), the centre error the distance of the
+# centres, the axis error the angle between a cylinder's fitted and true axes (cylinders
+# only: a box's or a sphere's orientation error is not an axis).
 
 # %%
-display(matches[matches.correct].groupby("true")[["size_error", "center_error", "axis_error_deg"]]
-        .describe(percentiles=[0.5, 0.9]).T.round(4))
+ok = matches[matches.correct]
+fit_errors = ok.groupby("true").agg(
+    objects=("size_error", "size"),
+    **{"median size error (mm)": ("size_error", lambda v: 1000 * v.median()),
+       "90th pct size error (mm)": ("size_error", lambda v: 1000 * v.quantile(0.9)),
+       "median centre error (mm)": ("center_error", lambda v: 1000 * v.median())}).rename_axis("primitive")
+fit_errors["median axis error (°)"] = ok.groupby("true").axis_error_deg.median().where(fit_errors.index == "cylinder", float("nan"))
+display(fit_errors.round(1).astype(object).where(fit_errors.notna(), "—"))
 
 # %% [markdown]
 # ## How to integrate the likelihoods
@@ -158,27 +176,72 @@ fusion_table.to_csv(out / "fusion_comparison.csv", index=False)
 # %% [markdown]
 # ## Real scans it has never seen
 #
-# The floor scan with the milk carton (a hexahedron), the Clorox jug (a cylinder with a
-# handle) and the detergent bottle (ambiguous), and the stereo scan of a mug (a cylinder
-# with a handle). Nothing was tuned on them; the network never saw a real scan.
+# Two scans from the Point Cloud Library's test data, neither used to train or tune
+# anything: a floor seen by a Kinect-class sensor with a milk carton (a box), a Clorox jug
+# (a cylinder with a handle) and a detergent bottle (no primitive fits it well), and a
+# stereo scan of a mug on a table (a cylinder with a handle). The network has never seen a
+# real scan. Each table names the objects by our annotation of the images
+# (`data/real/objects.json`: a pixel inside each object and the primitive a person would
+# give it); `segments` is how many surface segments the object was cut into.
 
-# %%
-real_results = {}
+# %% tags=["hide-input"]
+from repro.data.real import object_table
+
+real_tables, real_scans, real_results = {}, {}, {}
 for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textured.pcd"):
-    real = io.load_scan(paths.data_dir() / "real" / name)
-    res = approximate(real, net)
-    real_results[name] = res
-    big = [o for o in res.objects if o.points >= 3000]
-    display(pd.DataFrame([{"object": o.object_label, "points": o.points, "primitive": o.primitive.label,
-                           **{k: round(v, 3) for k, v in o.likelihoods.items()},
-                           "extents (cm)": " × ".join(f"{100 * x:.1f}" for x in o.fit.extents) if o.fit else ""}
-                          for o in big]))
-    fig = plots.figure9([real], [res], figsize=(15, 4.2))
+    real_scans[name] = io.load_scan(paths.data_dir() / "real" / name)
+    real_results[name] = approximate(real_scans[name], net)
+    real_tables[name] = object_table(name, real_results[name])
+floor, mug = real_tables["milk_cartoon_all_small_clorox.pcd"], real_tables["table_scene_mug_stereo_textured.pcd"]
+row = lambda t, name: t[t.object == name].iloc[0]  # noqa: E731
+carton, jug, bottle, cup = row(floor, "milk carton"), row(floor, "Clorox jug"), row(floor, "detergent bottle"), row(mug, "mug")
+clutter = floor[floor.object.str.startswith("not a desk object")]
+said = lambda r: f"{'an' if r['found as'][0] in 'aeiou' else 'a'} {r['found as']} of {r['extents (cm)']} cm"  # noqa: E731
+prose.glue(
+    real_carton=said(carton), real_carton_right="right" if carton.right == "yes" else "wrong",
+    real_carton_why=("its visible faces and its gabled top came out as one surface segment, bent across the "
+                     "creases, and a bent surface is what the network knows as a cylindrical surface; the "
+                     "cylinder fitted to that one segment lies on the floor, as wide as the carton's outline"
+                     if carton.segments == 1 and carton["found as"] == "cylinder" else
+                     f"it was cut into {carton.segments} segments"),
+    real_jug=said(jug), real_jug_right="right" if jug.right == "yes" else "wrong",
+    real_bottle=said(bottle), real_mug=said(cup), real_mug_right="right" if cup.right == "yes" else "wrong",
+    real_clutter=(f"{prose.num(len(clutter))} more estimated object{'s' if len(clutter) > 1 else ''} at the image "
+                  f"border (furniture cut by the edge of the view: {', '.join(said(r) for _, r in clutter.iterrows())}) "
+                  f"{'are' if len(clutter) > 1 else 'is'} approximated too, as nothing marks "
+                  f"{'them' if len(clutter) > 1 else 'it'} as not on the floor") if len(clutter) else
+                 "nothing else of 3000 points or more is approximated")
 
 # %% [markdown]
-# The three large objects on the floor are found and fitted; small clusters at the top
-# border (furniture cut by the image edge) are approximated too, as nothing marks them
-# as not-desk-objects. See the chapter text of the book for our reading of each case.
+# **The floor scan** (a Kinect-class structured-light sensor, 640 × 480):
+
+# %%
+display(floor.set_index("object"))
+
+# %% mystnb={"figure": {"caption": "The floor scan: (a) the recording's colour image, (b) the primitive fitted to each estimated object, drawn as in Figure 9 (red hexahedron, green cylinder, blue sphere). The view is cut to the estimated objects, which include the furniture at the top border.", "name": "fig-real-floor"}, "image": {"alt": "Floor scan with a milk carton, a jug and a bottle; fitted primitives drawn over the image."}}
+fig = plots.figure9([real_scans["milk_cartoon_all_small_clorox.pcd"]], [real_results["milk_cartoon_all_small_clorox.pcd"]],
+                    panels="ab")
+
+# %% [markdown]
+# The Clorox jug becomes {glue:md}`real_jug` ({glue:md}`real_jug_right`), the detergent
+# bottle {glue:md}`real_bottle`. The milk carton becomes {glue:md}`real_carton`, which is
+# {glue:md}`real_carton_right`: {glue:md}`real_carton_why`. On our simulated scans a box's
+# faces meet at sharp creases and step 2 keeps them apart (chapter 2); this old sensor's
+# depth is coarser and smoother across a crease seen obliquely, and the carton is not a
+# box at the top. Also, {glue:md}`real_clutter`.
+#
+# **The stereo scan of a mug** (a textured stereo camera, much noisier than a Kinect):
+
+# %%
+display(mug.set_index("object"))
+
+# %% mystnb={"figure": {"caption": "The stereo scan of a mug: (a) the colour image as stored in the file (the table carries the projected texture that stereo matching needs), (b) the fitted primitive of each estimated object.", "name": "fig-real-mug"}, "image": {"alt": "Stereo scan of a mug on a table with the fitted cylinder drawn over it."}}
+fig = plots.figure9([real_scans["table_scene_mug_stereo_textured.pcd"]], [real_results["table_scene_mug_stereo_textured.pcd"]],
+                    panels="ab")
+
+# %% [markdown]
+# The mug becomes {glue:md}`real_mug` ({glue:md}`real_mug_right`); its handle stays part
+# of the object, as no primitive has one.
 #
 # ## Turn it yourself
 #

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 5. Grasp parameters by the paper's rules (Figure 3, Figure 9 c)
+# # Grasp parameters by the paper's rules (Figure 3, Figure 9 c)
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -55,7 +55,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # above (the paper's Figure 12 shows side approaches to low objects hitting the desk),
 # then the narrower.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import numpy as np
@@ -63,12 +63,12 @@ import pandas as pd
 from IPython.display import display
 from scipy.spatial.transform import Rotation
 
-from repro import network, paths, plots
+from repro import network, paths, plots, plots_grasping
 from repro.data.scans import load_or_simulate
 from repro.data.seeds import test_seeds
 from repro.data.segments import DataConfig
 from repro.fitting import fit_primitive
-from repro.grasp import GraspConfig, grasps
+from repro.grasp import GraspConfig, grasps, rule_name
 from repro.pipeline import PipelineConfig, approximate
 from repro.primitives import ObjectPrimitive as OP
 from repro.scene import Renderer, SceneConfig, render_scan, single_object
@@ -86,7 +86,7 @@ gcfg = GraspConfig(max_opening=max_opening)
 # primitive; every candidate grasp is drawn (thick: the best ranked): the arrow is the
 # approach, the teal bar the closing direction and width.
 
-# %%
+# %% tags=["hide-input"]
 lying = Rotation.from_euler("yz", [90, 30], degrees=True).as_matrix()   # laid down, then turned
 yaw = Rotation.from_euler("z", 30, degrees=True).as_matrix()
 canon = [("standing cylinder", OP.CYLINDER, (0.10, 0.10, 0.15), None),
@@ -108,11 +108,21 @@ with Renderer() as r:
             rows.append({"object": title, "rank": rank + 1, "surface": g.surface, "rule": g.rule,
                          "width (cm)": round(100 * g.width, 1), "from above": round(g.from_above, 2),
                          "feasible": g.feasible})
-fig = plots.grasp_rules(cases)
-fig.savefig(out / "grasp_rules.png", dpi=110)
 table = pd.DataFrame(rows)
-display(table)
 table.to_csv(out / "grasp_rules.csv", index=False)
+
+# %% mystnb={"figure": {"caption": "The paper's grasp rules (its Figure 3) on five canonical objects, each scanned alone and fitted with its true primitive. Every candidate grasp is drawn: an arrow for the approach, ending at the approach position on the surface, and a teal bar for the closing direction, as long as the opening the grasp needs; the best-ranked candidate is the thick orange arrow. The fitted surface is sampled as points in the primitive's colour.", "name": "fig-grasp-rules"}, "image": {"alt": "Five 3-D panels: a standing and a lying cylinder, a flat and a tall box and a sphere, each with its candidate approach arrows and closing bars."}}
+fig = plots_grasping.grasp_rules(cases)
+fig.savefig(out / "grasp_rules.png", dpi=110)
+
+# %% [markdown]
+# The candidates, best first per object (`rule`: which of the rules above set the closing
+# direction; `from above`: the cosine between the approach and straight down; a grasp is
+# feasible when its width fits the opening). The full listing is in
+# `results/grasp_rules.csv`.
+
+# %%
+display(table.assign(rule=table.rule.map(rule_name)).set_index(["object", "rank"]))
 
 # %% [markdown]
 # What to look for: the standing cylinder's top disk is approached from straight above
@@ -124,22 +134,31 @@ table.to_csv(out / "grasp_rules.csv", index=False)
 #
 # ## Figure 9 (c): grasp parameters on the test scenes
 #
-# The best-ranked grasp of every object (arrow: approach, ending at the approach
-# position; bar: closing direction and width; grey: wider than the gripper).
+# The best-ranked grasp of every object on the three scenes of chapter 4's Figure 9 (a, b).
+# Most of them are grey: the test scenes draw objects from the paper's whole size range
+# (chapter 1), and most of those are wider than the hand's opening in every direction the
+# rules offer, so even their best candidate is infeasible. Chapter 7 grasps objects drawn
+# from the part of the range that fits the hand.
 
 # %%
 net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                           network.TrainConfig(epochs=epochs))
 scans = list(load_or_simulate(test_seeds(figure_scenes)))
 results = [approximate(s, net, PipelineConfig(grasp=gcfg)) for s in scans]
-fig = plots.figure9(scans, results)
+
+# %% mystnb={"figure": {"caption": "Paper's Figure 9 (c), ours: the best-ranked grasp of every object in the three test scenes (cut to the objects). Yellow arrow: the approach, ending at the approach position; cyan bar: the closing direction and the width the grasp needs; grey arrow and bar: the best candidate is still wider than the hand opens, so the object would not be attempted.", "name": "fig-9c"}, "image": {"alt": "Three desk scenes with approach arrows and closing bars drawn on each object, most of them grey."}}
+fig = plots.figure9(scans, results, panels="c")
 fig.savefig(out / "fig9_grasps.png", dpi=100)
+
+# %%
 best = pd.DataFrame([{"scene": i, "object": o.object_label, "primitive": o.primitive.label,
                       "surface": o.grasps[0].surface, "rule": o.grasps[0].rule,
                       "width (cm)": round(100 * o.grasps[0].width, 1), "feasible": o.grasps[0].feasible}
                      for i, r in enumerate(results) for o in r.objects if o.grasps])
-display(best)
-print("rules used by the best grasps:", best.rule.value_counts().to_dict())
+best["rule"] = best.rule.map(rule_name)
+# the best grasps of the figure's objects, counted by primitive and by the rule that set the roll
+display(best.groupby(["primitive", "rule"]).agg(objects=("feasible", "size"), feasible=("feasible", "sum"),
+                                                 **{"median width (cm)": ("width (cm)", "median")}))
 
 # %% [markdown]
 # The grasping experiment (chapter 7) executes these grasps with a simulated Kinova JACO2

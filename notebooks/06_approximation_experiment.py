@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 6. The approximation experiment: Figures 7 and 8
+# # The approximation experiment: Figures 7 and 8
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -61,8 +61,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # RANSAC** (Schnabel, Wahl and Klein 2007) as implemented in CGAL. The chapter ends with
 # ablations: step 2 of the segmentation, the grid size N, the sensor noise and the
 # training-set size. `scripts/regress.sh` regenerates every result of the book and
-# compares it with `results/`; CI runs it (the README says how and within which
-# tolerance).
+# compares it with `results/` (the Reproducibility chapter gives the tolerances).
 #
 # **Protocol.** The 30 test scenes (10 objects each, seeds disjoint from every training
 # and validation scene), Kinect V2 noise on; segments of at least 30 points from the
@@ -85,7 +84,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # random generator cannot be seeded from Python, so this row moves by a few segments
 # (one or two points) between runs.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import pandas as pd
@@ -122,16 +121,21 @@ print(f"{len(pred)} segments from {len(scans)} test scenes")
 fig7 = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], paper.FIG7_SURFACE_PRIMITIVE)
 display(fig7.round(4))
 fig7[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig7.csv", index=False)
+
+# %% mystnb={"figure": {"caption": "Paper's Figure 7, ours: the share of test segments whose surface primitive each method names right, our run (red) beside the paper's reported rate (grey). Error bars: 95 % Wilson intervals of our rates; the paper gives no intervals, and no bar where it gives no number.", "name": "fig-7"}, "image": {"alt": "Bar chart of surface-primitive success per method, ours beside the paper's."}}
 fig = plots.bars_vs_paper(fig7, "Figure 7: surface primitive success")
 fig.savefig(out / "fig7.png", dpi=120)
 
-# %%
+# %% mystnb={"figure": {"caption": "Where each method errs on the test segments: one confusion matrix per method, rows the true surface primitive, columns the named one, each cell the count and the share of its row. Segments in which CGAL detects no shape are left out of its matrix.", "name": "fig-7-confusion"}, "image": {"alt": "Three four-by-four confusion matrices of surface primitives: proposed, RANSAC, CGAL."}}
 labels = [s.label for s in SurfacePrimitive]
+matrices = []
 for m in ("proposed", "RANSAC", CGAL_METHOD):
     ok = pred[m] != ""
-    cm = rates.confusion_matrix([labels.index(t) for t in pred.truth[ok]],
-                                     [labels.index(p) for p in pred[m][ok]], 4)
-    fig = plots.confusion(cm, labels, f"{m}: surface primitives of the test segments")
+    matrices.append((m.split(" (")[0], rates.confusion_matrix([labels.index(t) for t in pred.truth[ok]],
+                                                              [labels.index(p) for p in pred[m][ok]], 4)))
+fig = plots.confusions(matrices, labels)
+
+# %%
 print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of {len(pred)}")
 # the methods see the same segments: a paired test says more than two overlapping intervals
 paired = pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC", CGAL_METHOD)])
@@ -235,20 +239,23 @@ objects = object_predictions(scans, net, e2e, curv)
 fig8 = object_success_table(objects, ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"], paper.FIG8_OBJECT_PRIMITIVE)
 display(fig8.round(4))
 fig8[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig8.csv", index=False)
-fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
-fig.savefig(out / "fig8.png", dpi=120)
 prose.glue(fig8_n=prose.num(len(objects)), fig8_proposed=prose.num(fig8.successes.iloc[-1]),
            fig8_e2e=prose.num(fig8.successes[fig8.method == "end-to-end 3D ShapeNets"].iloc[0]),
            paper8_lead=prose.points(paper.FIG8_OBJECT_PRIMITIVE["proposed"]
                                     - paper.FIG8_OBJECT_PRIMITIVE["end-to-end 3D ShapeNets"]))
 
-# %%
+# %% mystnb={"figure": {"caption": "Paper's Figure 8, ours: the share of test objects whose object primitive each method names right, our run (red) beside the paper's reported rate (grey; the paper's text gives no number for the curvature method, and CGAL is not in the paper). Error bars: 95 % Wilson intervals of our rates; the paper gives no intervals, and no bar where it gives no number.", "name": "fig-8"}, "image": {"alt": "Bar chart of object-primitive success per method, ours beside the paper's."}}
+fig = plots.bars_vs_paper(fig8, "Figure 8: object primitive success")
+fig.savefig(out / "fig8.png", dpi=120)
+
+# %% mystnb={"figure": {"caption": "Where the baselines err on the test objects: rows the true object primitive, columns the named one, each cell the count and the share of its row (the proposed method's matrix is chapter 4's).", "name": "fig-8-confusion"}, "image": {"alt": "Three three-by-three confusion matrices of object primitives: curvature, CGAL, end-to-end."}}
 onames = [o.label for o in ObjectPrimitive]
+matrices = []
 for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
     ok = objects[m] != ""
-    cm = rates.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
-                                     [onames.index(p) for p in objects[m][ok]], 3)
-    fig = plots.confusion(cm, onames, f"{m}: object primitives of the test objects")
+    matrices.append((m.split(" (")[0], rates.confusion_matrix([onames.index(t) for t in objects.truth[ok]],
+                                                              [onames.index(p) for p in objects[m][ok]], 3)))
+fig = plots.confusions(matrices, onames)
 
 # %% [markdown]
 # **How this compares with the paper.** The order of the baselines is the paper's:
@@ -287,7 +294,7 @@ for m in ("curvature", CGAL_METHOD, "end-to-end 3D ShapeNets"):
 #   layer has a 4³ kernel that needs 26 voxels a side to fit; at N = 20 it shrinks to the
 #   2³ that is left (the padding of the grid scales with N: 2, 3, 4 voxels).
 
-# %%
+# %% tags=["hide-input"]
 rows = [{"ablation": "reference", "setting": "chapter 3 network", **proposed_scores(scans, net),
          "ransac_surface_rate": float((pred.RANSAC == pred.truth).mean())}]
 rows.append({"ablation": "segmentation", "setting": "step 1 only (step 2 off)",
@@ -330,8 +337,18 @@ for k in ablation_train_sizes:
     net_k, _, _ = train_or_load(data, small)
     rows.append({"ablation": "training scenes", "setting": f"{k} scenes (N = 30)", **proposed_scores(scans, net_k)})
 ablations = pd.DataFrame(rows)
-display(ablations.round(4))
+display(ablations.set_index("setting").drop(columns=["ablation", "objects"])
+        .rename(columns={"surface_rate": "surfaces right", "object_rate": "objects right",
+                         "ransac_surface_rate": "RANSAC: surfaces right",
+                         "ransac_scaled_surface_rate": "RANSAC, 8 mm: surfaces right"})
+        .map(lambda v: v if isinstance(v, str) else ("" if v != v else (prose.pct(v) if v <= 1 else prose.num(v)))))
 ablations.to_csv(out / "ablations.csv", index=False)
+
+# %% mystnb={"figure": {"caption": "The ablations at a glance: for each setting, the share of test segments whose surface primitive the proposed method names right (red) and of test objects whose object primitive it names right (blue); the black tick is our RANSAC on the same segments, where the row measured it. The first row is the full method; the small-protocol rows are networks trained on fewer scenes and epochs (see the text).", "name": "fig-ablations"}, "image": {"alt": "Horizontal bar chart of surface and object success per ablation setting, with RANSAC ticks."}}
+fig = plots.ablation_bars(ablations)
+fig.savefig(out / "ablations.png", dpi=110)
+
+# %% tags=["hide-input"]
 
 
 def ablation(setting, column):

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 7. The grasping experiment (Figures 10, 11 and 12)
+# # The grasping experiment (Figures 10, 11 and 12)
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -72,13 +72,13 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # waypoint of the straight approach, the hand at the grasp pose stays clear of the desk,
 # and RRTConnect finds a path. Both rolls of the two-finger hand are tried.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import pandas as pd
 from IPython.display import display
 
-from repro import network, paper, paths, plots, prose
+from repro import network, paper, paths, plots_grasping, prose
 from repro.eval.rates import wilson_interval
 from repro.data.segments import DataConfig
 from repro.sim import experiment as grasp_experiment
@@ -138,8 +138,10 @@ for prim, v in share.items():
 cfg = trial_settings.TrialConfig(opening=opening)
 seed = grasp_experiment.TRIAL_SEED_BASE
 first = trial.run_trial(seed, "hexahedron", net, cfg, frames=True)
-print(first.row())
-fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
+display(grasp_experiment.trial_summary(first.row()))
+
+# %% mystnb={"figure": {"caption": "Paper's Figure 10, ours: one grasp trial in pybullet, stage by stage, seen by the scene camera: the object on the desk, the JACO2 hand approaching along the chosen approach direction, closing, lifting and holding. The caption above each frame names the stage.", "name": "fig-10"}, "image": {"alt": "A strip of simulator frames of the JACO2 arm grasping and lifting a box."}}
+fig = plots_grasping.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 
 # %% [markdown]
 # ## Figure 11: grasp success per object primitive
@@ -152,13 +154,14 @@ fig = plots.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
 # %%
 trials, frames = grasp_experiment.run_experiment(n_per_primitive, net, cfg)
 fig11 = grasp_experiment.fig11_table(trials)
-display(fig11.round(4))
+display(grasp_experiment.setting_summary(fig11, trials))
 fig11.to_csv(out / "fig11.csv", index=False)
 trials.to_csv(out / "grasp_trials.csv", index=False)
-fig = plots.figure11(fig11)
+print(f"{len(trials)} trials, {100 * trials.success.mean():.1f} % lifted overall")
+
+# %% mystnb={"figure": {"caption": "Paper's Figure 11, ours: the share of trials in which the JACO2 lifts and holds the object, per object primitive, our run (red) beside the paper's (grey). Error bars: 95 % Wilson intervals of our rates.", "name": "fig-11"}, "image": {"alt": "Bar chart of grasp success per object primitive, ours beside the paper's."}}
+fig = plots_grasping.figure11(fig11)
 fig.savefig(out / "fig11.png", dpi=120)
-print(f"{len(trials)} trials in {trials.wall_time.sum():.0f} s "
-      f"({trials.sim_time.sum():.0f} s simulated); overall success {100 * trials.success.mean():.1f} %")
 
 # %% [markdown]
 # ## Why trials fail (Figure 12)
@@ -173,22 +176,35 @@ print(f"{len(trials)} trials in {trials.wall_time.sum():.0f} s "
 failures = grasp_experiment.failure_table(trials)
 display(failures)
 failures.to_csv(out / "fig11_failures.csv")
-for title, shots in grasp_experiment.failure_examples(trials, frames):
-    plots.trial_frames(shots, title)
+
+# %% mystnb={"figure": {"caption": "One failed trial of Figure 11 for each kind of failure that occurred, a row each (its title: the primitive, the trial's seed, the failure and the grasped surface), stage by stage as in Figure 10. No picture where every trial succeeded.", "name": "fig-11-failures"}, "image": {"alt": "Rows of simulator frames of failed grasp trials."}}
+fig = plots_grasping.trial_strips(grasp_experiment.failure_examples(trials, frames))
 
 # %% [markdown]
-# **Figure 12 A/B: the desk.** Our ranking already prefers approaches from above, and the
-# feasibility check drops grasps whose hand would touch the desk. Switching that check
-# off executes the best-ranked reachable grasp as the paper did; the table shows how
-# often the desk is then hit.
+# **Figure 12: the desk.** The paper's Figure 12 shows two failed grasps (A, B: side
+# approaches to a low object, the hand meeting the desk) beside the ideal one (C, from
+# above). Our ranking already prefers approaches from above, and the feasibility check
+# drops grasps whose hand would touch the desk. Switching that check off executes the
+# best-ranked reachable grasp as the paper did; the table shows how often the desk is
+# then hit, and the figure below puts the first such trial beside the same trial with the
+# check on.
 
 # %%
 no_check = trial_settings.TrialConfig(opening=opening, desk_check=False)
 table_nc, trials_nc, frames_nc = grasp_experiment.run_setting("no desk check", n_per_primitive, net, no_check)
-display(table_nc.round(4))
-display(grasp_experiment.failure_table(trials_nc))
-for title, shots in grasp_experiment.failure_examples(trials_nc, frames_nc, ["desk collision on approach"]):
-    plots.trial_frames(shots, title)
+display(grasp_experiment.setting_summary(table_nc, trials_nc))
+
+# %% mystnb={"figure": {"caption": "Paper's Figure 12, ours: the first trial without the desk check in which the hand hits the desk on its approach (top row, the paper's A/B), and the same object, pose and scan with the check on (bottom row), where the ranking moves on to a grasp the hand can reach (the paper's ideal C). Stage by stage as in Figure 10; no picture when no trial hit the desk.", "name": "fig-12"}, "image": {"alt": "Two rows of simulator frames: a grasp whose hand hits the desk, and the same object grasped from above."}}
+strips = []
+for r in trials_nc[trials_nc.failure == "desk collision on approach"].head(1).itertuples():
+    again = trial.run_trial(int(r.seed), r.primitive, net, cfg, frames=True)     # the same trial, check on
+    checked = again.row()
+    strips = [(f"no desk check: {r.primitive} (seed {r.seed}), grasp on its {r.surface}: the arm touches the desk on the approach",
+               frames_nc[(r.primitive, r.seed)]),
+              (f"desk check on: grasp on its {checked['surface']}: "
+               f"{'lifted' if checked['success'] else checked['failure']}",
+               again.frames)]
+fig = plots_grasping.trial_strips(strips)
 
 # %% [markdown]
 # ## Perception against the robot
@@ -200,8 +216,7 @@ for title, shots in grasp_experiment.failure_examples(trials_nc, frames_nc, ["de
 # %%
 gt = trial_settings.TrialConfig(opening=opening, perception="ground_truth")
 table_gt, trials_gt, _ = grasp_experiment.run_setting("true shape", n_per_primitive, None, gt)
-display(table_gt.round(4))
-display(grasp_experiment.failure_table(trials_gt))
+display(grasp_experiment.setting_summary(table_gt, trials_gt))
 
 # %% [markdown]
 # ## The paper's whole size range
@@ -212,10 +227,12 @@ display(grasp_experiment.failure_table(trials_gt))
 # %%
 full = trial_settings.TrialConfig(opening=opening, graspable_only=False)
 table_full, trials_full, frames_full = grasp_experiment.run_setting("whole size range", n_per_primitive, net, full)
-display(table_full.round(4))
-display(grasp_experiment.failure_table(trials_full))
-for title, shots in grasp_experiment.failure_examples(trials_full, frames_full, ["wider than the opening"]):
-    plots.trial_frames(shots, title)
+display(grasp_experiment.setting_summary(table_full, trials_full))
+
+# %% mystnb={"figure": {"caption": "An object of the paper's whole size range that the pipeline does not attempt: every grasp candidate of its fitted primitive is wider than the hand opens (title: its fitted extents).", "name": "fig-too-wide"}, "image": {"alt": "Simulator frame of an object too wide for the hand."}}
+fig = plots_grasping.trial_strips(grasp_experiment.failure_examples(trials_full, frames_full, ["wider than the opening"]))
+
+# %%
 all_trials = pd.concat([trials, trials_nc, trials_gt, trials_full])
 never = [f for f in trial_settings.FAILURES if f not in set(all_trials.failure)]
 print("failure kinds that did not occur in any run of this chapter:", ", ".join(never) or "none")
@@ -231,7 +248,7 @@ settings.to_csv(out / "grasp_settings.csv", index=False)
 # slower. Both lose grasps: a slower lift holds the object longer in a grip that slowly
 # slides (the open V of the fingers also pushes the object out as they close).
 
-# %%
+# %% tags=["hide-input"]
 dev = []
 for name, c in (("chosen settings", cfg),
                 ("tips at half the proximal angle", trial_settings.TrialConfig(

@@ -14,7 +14,7 @@
 # ---
 
 # %% [markdown]
-# # 8. Beyond the paper: everyday objects
+# # Beyond the paper: everyday objects
 
 # %% tags=["parameters", "hide-cell"]
 # Parameters of the full profile (the paper-sized run). papermill overrides them; the
@@ -75,7 +75,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # curvature method, end-to-end 3D ShapeNets and CGAL on every object. These scenes were
 # used for nothing else: not for training, not for choosing a threshold.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -83,7 +83,7 @@ import numpy as np
 import pandas as pd
 from IPython.display import display
 
-from repro import network, paths, plots, prose
+from repro import network, paths, plots, plots_grasping, prose
 from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
                                             success_table, surface_predictions)
 from repro.baselines import curvature, end_to_end
@@ -113,9 +113,9 @@ display(pd.DataFrame({f"x{x}": pd.Series([o["mesh"] for s in scans for o in s.me
 # scene): the rendered view, the ground-truth surfaces (grey: object pixels without a
 # surface primitive, the rounded edges and rims) and the segmentation.
 
-# %%
+# %% mystnb={"figure": {"caption": "The first everyday scene of each size, one a row: the rendered view of the YCB meshes on the desk; their ground-truth surface primitives (grey: object pixels with no primitive, such as rounded edges and rims); and the segments our segmentation finds (one colour each).", "name": "fig-everyday-scenes"}, "image": {"alt": "Rows of everyday-object scenes: rendered view, true surface primitives, found segments."}}
 examples = [sets[x][0] for x in scales]
-fig = plots.everyday_examples(examples, [segment(s) for s in examples])
+fig = plots_grasping.everyday_examples(examples, [segment(s) for s in examples])
 fig.savefig(out / "everyday_examples.png", dpi=110)
 
 # %% [markdown]
@@ -124,7 +124,7 @@ fig.savefig(out / "everyday_examples.png", dpi=110)
 # The tables of Figures 7 and 8, on the segments and objects of the everyday scenes, at
 # each size; then the object rates per mesh.
 
-# %%
+# %% tags=["hide-input"]
 methods = ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"]
 surf_rows, obj_rows, mesh_rows, paired = [], [], [], []
 for scale, scans in sets.items():
@@ -151,22 +151,26 @@ by_mesh = pd.DataFrame(mesh_rows)
 surf[first].to_csv(out / "everyday_surfaces.csv", index=False)
 objs[first].to_csv(out / "everyday_objects.csv", index=False)
 by_mesh.drop(columns=f"{CGAL_METHOD} rate").to_csv(out / "everyday_by_object.csv", index=False)
-display(surf.round(4))
-display(pd.DataFrame(paired).round(4))
-display(objs.round(4))
-display(by_mesh.round(3))
+# the rates with their 95 % intervals, one column per size (per-class rates: results/everyday_*.csv)
+display(prose.rate_table(surf.assign(scale=surf.scale.map(lambda x: f"surfaces, size ×{x:g}")), columns="scale"))
+display(pd.DataFrame(paired).assign(scale=lambda d: d.scale.map(lambda x: f"×{x:g}"))
+        .rename(columns={"items": "segments", "a_only": "only proposed right", "b_only": "only the other right",
+                         "p_value": "p (exact McNemar)"}).set_index(["methods", "scale"]).round(3))
+display(prose.rate_table(objs.assign(scale=objs.scale.map(lambda x: f"objects, size ×{x:g}")), columns="scale"))
+display(by_mesh.assign(scale=by_mesh.scale.map(lambda x: f"×{x:g}")).set_index(["mesh", "primitive", "scale"])
+        .rename(columns=lambda c: c.removesuffix(" rate")).round(3))
 
 # %% [markdown]
 # Beside the primitive test scenes of chapter 6 (the tables that chapter wrote in this
 # run, or the committed ones when this notebook runs alone):
 
-# %%
+# %% tags=["hide-input"]
 fig7, fig8 = (pd.read_csv(out / f if (out / f).is_file() else paths.results_dir() / f) for f in ("fig7.csv", "fig8.csv"))
+figures = {}
 for name, ref, ours in (("surfaces", fig7, surf), ("objects", fig8, objs)):
     tables = {"primitive test scenes (chapter 6)": ref}
     tables.update({f"everyday objects, size x{x}": ours[ours.scale == x] for x in scales})
-    fig = plots.rates_side_by_side(tables, f"{name.capitalize()}: exact primitives against everyday objects")
-    fig.savefig(out / f"everyday_{name}.png", dpi=120)
+    figures[name] = tables
 
 P7, P8, E2E = "proposed (3D ShapeNets surfaces)", "proposed (surfaces + fusion)", "end-to-end 3D ShapeNets"
 cell = lambda t, scale, method, col="rate": float(t[(t.scale == scale) & (t.method == method)][col].iloc[0])  # noqa: E731
@@ -190,7 +194,17 @@ prose.glue(
     ev_ransac_disk=both(surf, "RANSAC", "rate_disk"),
     ev_obj_e2e=both(objs, E2E), ev_obj_proposed=both(objs, P8), ev_obj_curv=both(objs, "curvature"),
     ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"),
-    ev_halfwidth=prose.points(((surf.ci_high - surf.ci_low) / 2).median()))
+    ev_halfwidth=prose.points(((surf.ci_high - surf.ci_low) / 2).median()),
+    ev_scale_gains=", ".join(f"{m.split(' (')[0]} {prose.points(cell(objs, scales[-1], m) - cell(objs, scales[0], m))}"
+                             for m in dict.fromkeys(objs.method)) if len(scales) > 1 else "one size only in this run")
+
+# %% mystnb={"figure": {"caption": "Figure 7's measure on everyday objects: the share of segments whose surface primitive each method names right, on chapter 6's exact primitives (first bar of each group) and on the YCB meshes at each size. Error bars: 95 % Wilson intervals.", "name": "fig-everyday-surfaces"}, "image": {"alt": "Grouped bar chart of surface-primitive success per method, primitives against everyday objects."}}
+fig = plots_grasping.rates_side_by_side(figures["surfaces"], "Surfaces: exact primitives against everyday objects")
+fig.savefig(out / "everyday_surfaces.png", dpi=120)
+
+# %% mystnb={"figure": {"caption": "Figure 8's measure on everyday objects: the share of objects whose object primitive each method names right, on chapter 6's exact primitives and on the YCB meshes at each size. Error bars: 95 % Wilson intervals.", "name": "fig-everyday-objects"}, "image": {"alt": "Grouped bar chart of object-primitive success per method, primitives against everyday objects."}}
+fig = plots_grasping.rates_side_by_side(figures["objects"], "Objects: exact primitives against everyday objects")
+fig.savefig(out / "everyday_objects.png", dpi=120)
 
 # %% [markdown]
 # ## What this shows
@@ -232,8 +246,8 @@ prose.glue(
 #   learnt on the exact primitives of the training scenes, 10 to 31 cm across, and the
 #   small everyday objects, with their creases and bevels, are more curved than any
 #   training box or cylinder, so it names most of them spheres (it has no notion of size
-#   apart from curvature). Scaling the meshes up into the trained size range helps it,
-#   and the proposed fusion, most.
+#   apart from curvature). Scaling the meshes up into the trained size range helps it
+#   most ({glue:md}`ev_scale_gains`, objects right at ×1.5 minus ×1).
 #
 # ## Grasping them
 #
@@ -248,7 +262,7 @@ prose.glue(
 # friction are chapter 7's, so the comparison isolates the shapes. All five fit the
 # 12 cm hand at their real sizes, so no draw is rejected.
 
-# %%
+# %% tags=["hide-input"]
 from repro.everyday import GRASP_OBJECTS
 from repro.sim import experiment as grasp_experiment
 
@@ -259,9 +273,13 @@ grasp_trials, grasp_frames = grasp_experiment.run_experiment(n_grasp_trials, net
 grasps = grasp_experiment.mesh_grasp_table(grasp_trials, reference=fig11)
 grasps.to_csv(out / "everyday_grasps.csv", index=False)
 grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
-display(grasps.round(3))
+summary = grasp_experiment.setting_summary(grasps, grasp_trials, by="mesh")
+summary.insert(0, "primitive", grasps.set_index("mesh").primitive)
+summary.insert(1, "seen as (hexahedron / cylinder / sphere / nothing)", [
+    " / ".join(str(int(r[f"predicted_{k}"])) for k in ("hexahedron", "cylinder", "sphere", "nothing"))
+    for _, r in grasps.iterrows()])
+display(summary)
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
-display(fails)
 g = grasps.set_index("mesh")
 lifted = lambda m: f"{int(g.successes[m])} of {int(g.trials[m])}"  # noqa: E731
 prim_trials = fig11.set_index("primitive")
@@ -278,14 +296,16 @@ prose.glue(
     gr_bottle_cyl=prose.num(g.predicted_cylinder["YcbMustardBottle"]),
     gr_bottle_wide=prose.num(fails.loc["wider than the opening", "YcbMustardBottle"]),
     gr_halfwidth=prose.points(((grasps.ci_high - grasps.ci_low) / 2).median()))
-fig = plots.mesh_grasps(grasps)
+
+# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets); the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object."}}
+fig = plots_grasping.mesh_grasps(grasps)
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
 # %% [markdown]
 # The first trial of every mesh, on the desk and at the last stage it reached (the
 # primitive the method chose, and the outcome, above each picture):
 
-# %%
+# %% mystnb={"figure": {"caption": "The first trial of every everyday object, two frames each: the object on the desk (above it: the primitive the method chose) and the last stage the trial reached (above it: the outcome and that stage).", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: on the desk, and the last stage reached."}}
 shots = []
 for m in GRASP_OBJECTS:
     frames = dict(grasp_frames[(m, grasp_experiment.MESH_TRIAL_SEED_BASE)])
@@ -294,7 +314,8 @@ for m in GRASP_OBJECTS:
     shots.append((f"{name}: {row.predicted or 'nothing found'}", frames["on the desk"]))
     last = list(frames)[-1]                      # the last stage the trial reached
     shots.append((f"{'lifted' if row.success else row.failure} ({last})", frames[last]))
-fig = plots.trial_frames(shots, "First trial of each everyday object: on the desk, and its last stage", ncols=6)
+fig = plots_grasping.trial_frames(shots, "First trial of each everyday object: on the desk, and its last stage", ncols=2,
+                         figsize_per=(plots.PAGE_WIDTH / 2, 2.7))
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
 # %% [markdown]

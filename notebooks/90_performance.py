@@ -37,8 +37,10 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 }
 
 # %% [markdown]
-# Every speed target of the project is checked here, by measurement on the machine that
-# builds the book (never by a timed unit test). Each row gives the figure and its target.
+# Every speed target we set ourselves is checked here, by measurement on the machine that
+# builds the book (never by a timed unit test): a reader who reruns the book on a laptop
+# should wait minutes, not hours, and a robot in a grasping loop should not wait on the
+# perception. Each row gives the figure measured and, where we set one, our target.
 
 # %%
 from pathlib import Path
@@ -53,6 +55,7 @@ from repro.training import train_or_load
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
 print("machine:", benchmarks.machine())
+
 net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes),
                           network.TrainConfig(epochs=epochs))
 
@@ -64,7 +67,7 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
 
 # %%
 scans = benchmarks.bench_scans(n=n_bench)
-display(scans)
+display(benchmarks.shown(scans))
 
 # %% [markdown]
 # ## Segmentation (chapter 2)
@@ -76,7 +79,7 @@ display(scans)
 
 # %%
 segmentation = benchmarks.bench_segmentation(n=n_bench)
-display(segmentation)
+display(benchmarks.shown(segmentation))
 
 # %% [markdown]
 # ## Network (chapter 3)
@@ -88,7 +91,7 @@ display(segmentation)
 
 # %%
 net_bench = benchmarks.bench_network()
-display(net_bench)
+display(benchmarks.shown(net_bench))
 
 # %% [markdown]
 # ## The whole method on one frame (chapters 4 and 5)
@@ -107,7 +110,7 @@ display(net_bench)
 
 # %%
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
-display(approx)
+display(benchmarks.shown(approx))
 
 # %% [markdown]
 # ## The grasping experiment (chapter 7)
@@ -126,7 +129,7 @@ display(approx)
 previous = out / "grasp_trials.csv"
 grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net,
                                         trials=pd.read_csv(previous) if previous.is_file() else None)
-display(grasp_bench)
+display(benchmarks.shown(grasp_bench))
 
 # %%
 table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench], ignore_index=True)

@@ -19,12 +19,13 @@ LAYERS = [
     {"repro.data.scans", "repro.data.segments", "repro.data.statistics", "repro.eval.matching",
      "repro.eval.segmentation", "repro.baselines.ransac", "repro.baselines.efficient_ransac",
      "repro.baselines.curvature", "repro.baselines.end_to_end", "repro.training", "repro.everyday",
-     "repro.pipeline", "repro.data.mosd", "repro.eval.objects", "repro.user_mesh"},
+     "repro.pipeline", "repro.data.mosd", "repro.eval.objects", "repro.user_mesh", "repro.data.real"},
     # 3: experiments
     {"repro.approximation_experiment", "repro.sim.settings", "repro.sim.world", "repro.sim.trial",
      "repro.sim.experiment", "repro.benchmarks"},
     # 4: what people run and look at
-    {"repro.plots", "repro.cli", "repro.reproduce", "repro.regress", "repro.status", "repro.prose", "repro.plots_split"},
+    {"repro.plots", "repro.cli", "repro.reproduce", "repro.regress", "repro.status", "repro.prose", "repro.plots_split",
+     "repro.plots_grasping"},
 ]
 
 LONG_MODULES = {

@@ -103,3 +103,66 @@ def test_book_builds_offline(executed, tmp_path):
         assert "injected-parameters" not in body and "Injected" not in body, page.name
         # each chapter opens with its title, before any code
         assert body.index("<h1") < body.index("cell docutils container"), page.name
+    for page in sorted((index.parent / "notebooks").glob("*.html")) + [index]:
+        problems = reader_problems(page)
+        assert not problems, f"{page.name}: {problems}"
+
+
+FIGURE = re.compile(r"<figure\b.*?</figure>", re.S)
+
+
+def reader_problems(page) -> list[str]:
+    """What a reader should not meet on a built page: a figure without a caption or with a
+    hash for alt text, words of the project's process, or a page heavier than 3 MB (images
+    included; the page with the interactive 3-D view may be heavier)."""
+    text = page.read_text()
+    body = text[text.index("<main"):] if "<main" in text else text
+    problems = []
+    figures = FIGURE.findall(body)
+    problems += [f"figure without a caption: {f[:120]}" for f in figures if "<figcaption" not in f]
+    loose = FIGURE.sub("", body)
+    if "<img" in loose:
+        problems.append(f"an image outside a captioned figure: {loose[loose.index('<img'):][:160]}")
+    problems += [f"alt text is a file name or a hash: {a}" for a in re.findall(r'<img[^>]*alt="([^"]*)"', body)
+                 if re.fullmatch(r"(\.\./)*(_images/)?[0-9a-f]{16,}(\.\w+)?", a) or not a.strip()]
+    prose_text = re.sub(r"<script\b.*?</script>", "", body, flags=re.S)
+    prose_text = re.sub(r"<div class=\"cell_input.*?</div>\s*</div>", "", prose_text, flags=re.S)
+    prose_text = re.sub(r"<[^>]+>", " ", prose_text)
+    for words in ("the issue", "issue's", "in CI ", "CI runs"):
+        if words.lower() in prose_text.lower():
+            problems.append(f"process words in the reading text: {words!r}")
+    weight = page.stat().st_size + sum((page.parent / src).resolve().stat().st_size
+                                       for src in set(re.findall(r'<img[^>]+src="([^"]+)"', body))
+                                       if (page.parent / src).resolve().is_file())
+    if weight > 3e6 and "plotly" not in text:
+        problems.append(f"page weight {weight / 1e6:.1f} MB > 3 MB")
+    return problems
+
+
+def test_reader_checks_catch_what_they_look_for(tmp_path):
+    bad = tmp_path / "bad.html"
+    bad.write_text('<main><figure><img alt="0123456789abcdef0123" src="x.png"></figure>'
+                   '<p>As the issue says.</p><img src="y.png"></main>')
+    problems = reader_problems(bad)
+    assert any("without a caption" in p for p in problems)
+    assert any("outside a captioned figure" in p for p in problems)
+    assert any("hash" in p for p in problems)
+    assert any("process words" in p for p in problems)
+    good = tmp_path / "good.html"
+    good.write_text('<main><figure><img alt="a bar chart" src="x.png"><figcaption>Bars.</figcaption></figure></main>')
+    assert reader_problems(good) == []
+
+
+def test_outputs_hold_no_warnings_or_progress_bars(executed):
+    """The executed notebooks (what the book shows) print no warnings, machine paths or tqdm bars."""
+    out, _ = executed
+    for nb in reproduce.notebooks():
+        done = nbformat.read(out / nb.name, as_version=4)
+        for c in done.cells:
+            if c.cell_type != "code":
+                continue
+            for o in c.outputs:
+                text = o.get("text", "") + "".join(str(v) for k, v in o.get("data", {}).items()
+                                                   if k in ("text/plain", "text/markdown"))
+                assert not re.search(r"\w+Warning\b|/tmp/|\d+%\||it/s\]", text), (nb.name, text[:300])
+                assert "np.int64(" not in text and "np.float64(" not in text, (nb.name, text[:300])

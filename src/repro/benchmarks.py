@@ -180,3 +180,9 @@ def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataF
 BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network": bench_network,
               "approximate": bench_approximate, "grasping": bench_grasping}
 """Name -> benchmark function (``repro bench NAME``)."""
+
+
+def shown(table):
+    """A benchmark table as the book shows it: indexed by benchmark and measure, empty cells
+    blank (not NaN), the ``target`` column named ``our target``."""
+    return table.rename(columns={"target": "our target"}).set_index(["benchmark", "measure"]).fillna("")

@@ -124,10 +124,10 @@ def _grasp(args) -> int:
     else:
         r = run_trial(args.seed, what, net, cfg, frames=bool(args.frames))
     if args.frames:
-        from . import plots
+        from . import plots_grasping
 
         title = what.name if args.mesh else what
-        plots.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
+        plots_grasping.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
     print(json.dumps(r.row(), default=float))
     return 0
 

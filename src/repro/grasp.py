@@ -133,6 +133,22 @@ def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None) -> l
     return out
 
 
+ROLL_RULE_NAMES = {"cylindrical surface": "c-1", "touches the desk": "c-2", "free surface": "c-3"}
+"""The paper's name (Figure 3) of each roll rule, by the start of a grasp's ``rule`` text."""
+
+
+def rule_name(rule: str) -> str:
+    """The paper's short name of a grasp's roll rule, e.g. ``"c-2 (touches the desk)"``.
+
+    Examples
+    --------
+    >>> rule_name("touches the desk: close parallel to the desk")
+    'c-2 (touches the desk)'
+    """
+    head = rule.split(":")[0]
+    return f"{ROLL_RULE_NAMES[head]} ({head})" if head in ROLL_RULE_NAMES else rule
+
+
 def grasp_for(surface: Surface, fit: Fit, plane: np.ndarray, cfg: GraspConfig = GraspConfig(), frame=None) -> Grasp:
     """Apply the roll rules of Figure 3 to one surface (``frame``: ``support_frame(plane)``, if known)."""
     frame = support_frame(plane) if frame is None else frame

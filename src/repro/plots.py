@@ -12,6 +12,14 @@ from matplotlib.colors import ListedColormap
 from .camera import axial_sigma
 from .primitives import ObjectPrimitive, SurfacePrimitive
 
+plt.rcParams.update({"font.size": 13, "axes.titlesize": 13, "axes.labelsize": 13, "legend.fontsize": 12,
+                     "xtick.labelsize": 12, "ytick.labelsize": 12, "figure.titlesize": 14})
+"""The book's figures are read at page width (about 700 px): figures at most 7.5 inches
+wide (750 px at the notebook's 100 dpi) and 12-14 pt text, so that no label is much
+smaller than the body text."""
+PAGE_WIDTH = 7.5
+"""Width of a full-width figure in inches."""
+
 SURFACE_COLORS = {SurfacePrimitive.RECTANGLE: "#d62728", SurfacePrimitive.DISK: "#2ca02c",
                   SurfacePrimitive.CYLINDRICAL_SURFACE: "#ff7f0e", SurfacePrimitive.SPHERICAL_CAP: "#1f77b4"}
 """Colour of each surface primitive in every figure of the book."""
@@ -30,27 +38,29 @@ def _legend(ax, colors: dict, **kw):
     ax.legend(handles=[Patch(color=c, label=k.label) for k, c in colors.items()], **kw)
 
 
-def scan_overview(scan, figsize=(15, 4.2)):
-    """Colour image, depth image and surface-primitive ground truth of one scan, side by side."""
-    fig, axes = plt.subplots(1, 3, figsize=figsize, constrained_layout=True)
+def scan_overview(scan, figsize=(PAGE_WIDTH, 6.6)):
+    """Colour image, depth image and surface-primitive ground truth of one scan (2 x 2, the legend in the fourth cell)."""
+    fig, axes = plt.subplots(2, 2, figsize=figsize, constrained_layout=True)
+    axes = axes.ravel()
     if scan.rgb is not None:
         axes[0].imshow(scan.rgb)
-    axes[0].set_title("colour (pybullet TinyRenderer)")
+    axes[0].set_title("colour")
     im = axes[1].imshow(scan.points[..., 2], cmap="viridis")
     fig.colorbar(im, ax=axes[1], label="depth z [m]", shrink=0.8)
     axes[1].set_title("depth (white: no return)")
     sp = scan.labels.get("surface_primitive")
     if sp is not None:
         axes[2].imshow(sp.astype(int) + 1, cmap=_surface_cmap(), vmin=0, vmax=4, interpolation="nearest")
-        _legend(axes[2], SURFACE_COLORS, loc="lower right", fontsize=8)
-    axes[2].set_title("ground truth: surface primitive")
-    for a in axes:
+    axes[2].set_title("true surface primitive")
+    axes[3].axis("off")
+    _legend(axes[3], SURFACE_COLORS, loc="center", frameon=False, title="surface primitive")
+    for a in axes[:3]:
         a.set_xticks([])
         a.set_yticks([])
     return fig
 
 
-def point_cloud(scan, stride: int = 3, figsize=(8, 6), elev: float = 35, azim: float = -60):
+def point_cloud(scan, stride: int = 3, figsize=(7, 5.6), elev: float = 35, azim: float = -60):
     """The scan's points in the world frame, coloured by surface primitive (desk grey)."""
     pts = scan.points[::stride, ::stride].reshape(-1, 3).astype(np.float64)
     sp = scan.labels["surface_primitive"][::stride, ::stride].ravel()
@@ -76,30 +86,30 @@ def point_cloud(scan, stride: int = 3, figsize=(8, 6), elev: float = 35, azim: f
         ax.set_zlim(-0.02, max(hi[2], 0.3))
         ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], max(hi[2], 0.3) + 0.02))
     ax.view_init(elev=elev, azim=azim)
-    ax.legend(loc="upper left", markerscale=6, fontsize=8)
-    ax.set_title("point cloud (world frame), coloured by surface primitive")
+    ax.legend(loc="upper left", markerscale=6)
+    ax.set_title("points in the desk's frame")
     return fig
 
 
-def noise_model(z=np.linspace(0.5, 4.5, 100), thetas_deg=(0, 30, 50, 65, 75), figsize=(6, 4)):
+def noise_model(z=np.linspace(0.5, 4.5, 100), thetas_deg=(0, 30, 50, 65, 75), figsize=(6.5, 4.3)):
     """Axial noise of the Kinect V2 model against depth, one curve per incidence angle."""
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     for t in thetas_deg:
         ax.plot(z, 1e3 * axial_sigma(z, math.radians(t)), label=f"θ = {t}°")
     ax.set_xlabel("depth z [m]")
     ax.set_ylabel("axial σ [mm]")
-    ax.set_title("Kinect V2 axial noise (Fankhauser et al. 2015)")
+    ax.set_title("axial noise (Fankhauser et al. 2015)")
     ax.legend()
     ax.grid(alpha=0.3)
     return fig
 
 
-def pixels_by_primitive(surfaces, figsize=(11, 4)):
+def pixels_by_primitive(surfaces, figsize=(PAGE_WIDTH, 4.4)):
     """Box plots of visible pixels per surface (by surface primitive) and per object (by object primitive)."""
     fig, axes = plt.subplots(1, 2, figsize=figsize, constrained_layout=True)
     order = [s.label for s in SurfacePrimitive]
     data = [surfaces.loc[surfaces.surface_primitive == k, "pixels"] for k in order]
-    axes[0].boxplot(data, tick_labels=order, showfliers=False)
+    axes[0].boxplot(data, tick_labels=[textwrap.fill(o, 11) for o in order], showfliers=False)
     axes[0].set_ylabel("pixels per visible surface")
     axes[0].set_yscale("log")
     per_obj = surfaces.groupby(["scene", "object_id", "object_primitive"])["pixels"].sum().reset_index()
@@ -130,7 +140,7 @@ def _crop(mask: np.ndarray, pad: int = 8):
     return (slice(max(rows[0] - pad, 0), rows[-1] + pad + 1), slice(max(cols[0] - pad, 0), cols[-1] + pad + 1))
 
 
-def figure5(scans, segs, titles=("hexahedron", "cylinder", "sphere"), figsize=(11, 7.5)):
+def figure5(scans, segs, titles=("hexahedron", "cylinder", "sphere"), figsize=(PAGE_WIDTH, 5.6)):
     """The paper's Figure 5: step-1 (top row) and step-2 (bottom row) segments, one object per column."""
     fig, axes = plt.subplots(2, len(scans), figsize=figsize, constrained_layout=True)
     for j, (scan, seg, title) in enumerate(zip(scans, segs, titles)):
@@ -139,17 +149,20 @@ def figure5(scans, segs, titles=("hexahedron", "cylinder", "sphere"), figsize=(1
             ax = axes[i, j]
             ax.imshow(label_image(labels)[crop], interpolation="nearest")
             n = len(np.unique(labels[labels >= 0]))
-            ax.set_title(f"{title}: {step} ({n} segments)")
+            ax.set_title(f"{title}\n{step}: {n} segments" if i == 0 else f"{step}: {n} segments")
             ax.set_xticks([])
             ax.set_yticks([])
     return fig
 
 
-def segmentation_overlay(scan, seg, figsize=(14, 5)):
+def segmentation_overlay(scan, seg, figsize=None):
     """Colour image (if any), objects and surface segments of one scan; the support is grey."""
     has_rgb = scan.rgb is not None and scan.organized
     n = 3 if has_rgb else 2
-    fig, axes = plt.subplots(1, n, figsize=figsize, constrained_layout=True)
+    rows = 2 if has_rgb else 1
+    fig, axes = plt.subplots(rows, 2, figsize=figsize or (PAGE_WIDTH, 3.3 * rows), constrained_layout=True,
+                             squeeze=False)
+    axes = axes.ravel()
     k = 0
     if has_rgb:
         axes[0].imshow(scan.rgb)
@@ -159,17 +172,23 @@ def segmentation_overlay(scan, seg, figsize=(14, 5)):
         img = label_image(labels)
         img[seg.support] = (0.75, 0.75, 0.75)
         ax.imshow(img, interpolation="nearest")
-        ax.set_title(f"{title} ({len(np.unique(labels[labels >= 0]))}); support grey")
-    for a in axes:
+        ax.set_title(f"{title} ({len(np.unique(labels[labels >= 0]))})")
+    for a in axes[:n]:
         a.set_xticks([])
         a.set_yticks([])
+    for a in axes[n:]:
+        a.axis("off")
+        a.text(0.05, 0.5, "grey: the support plane\none colour per object\nor segment", va="center")
     return fig
 
 
-def sweeps(tables: dict, chosen: dict, figsize=(14, 3.6)):
-    """One panel per swept threshold: share of surfaces found, over- and under-segmented."""
-    fig, axes = plt.subplots(1, len(tables), figsize=figsize, constrained_layout=True, squeeze=False)
-    for ax, (name, df) in zip(axes[0], tables.items()):
+def sweeps(tables: dict, chosen: dict, figsize=None, ncols: int = 3):
+    """One panel per swept threshold (``ncols`` a row): share of surfaces found, over- and under-segmented."""
+    rows = -(-(len(tables) + 1) // ncols)
+    fig, axes = plt.subplots(rows, ncols, figsize=figsize or (PAGE_WIDTH, 2.8 * rows), constrained_layout=True,
+                             squeeze=False, sharey=True)
+    axes = axes.ravel()
+    for ax, (name, df) in zip(axes, tables.items()):
         ax.plot(df.value, 100 * df.found, "o-", label="found (step 2)")
         ax.plot(df.value, 100 * df.over_segmented, "s--", label="over-segmented")
         ax.plot(df.value, 100 * df.under_segmented, "^--", label="under-segmented")
@@ -177,16 +196,22 @@ def sweeps(tables: dict, chosen: dict, figsize=(14, 3.6)):
         ax.set_xlabel(name)
         ax.set_ylim(0, 100)
         ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel("% of visible surfaces")
-    axes[0, 0].legend(fontsize=8)
+    for k in range(0, len(axes), ncols):
+        axes[k].set_ylabel("% of surfaces")
+    handles, labels = axes[0].get_legend_handles_labels()
+    for ax in axes[len(tables):]:
+        ax.axis("off")
+    axes[len(tables)].legend(handles + [plt.Line2D([], [], color="k", lw=0.8, ls=":")], labels + ["our choice"],
+                             loc="center", frameon=False)
     return fig
 
 
-def voxel_grids(grids, titles, figsize=(13, 3.6)):
-    """3-D renderings of a few occupancy grids side by side."""
-    fig = plt.figure(figsize=figsize, constrained_layout=True)
+def voxel_grids(grids, titles, figsize=None, ncols: int = 2):
+    """3-D renderings of a few occupancy grids, ``ncols`` a row."""
+    rows = -(-len(grids) // ncols)
+    fig = plt.figure(figsize=figsize or (6.4, 3.3 * rows), constrained_layout=True)
     for i, (g, t) in enumerate(zip(grids, titles)):
-        ax = fig.add_subplot(1, len(grids), i + 1, projection="3d")
+        ax = fig.add_subplot(rows, ncols, i + 1, projection="3d")
         ax.voxels(np.asarray(g, bool), facecolors="#4c72b0", edgecolor="#1a2a44", linewidth=0.2)
         ax.set_title(t)
         ax.set_axis_off()
@@ -194,7 +219,7 @@ def voxel_grids(grids, titles, figsize=(13, 3.6)):
     return fig
 
 
-def training_curves(history, figsize=(11, 3.6)):
+def training_curves(history, figsize=(PAGE_WIDTH, 3.4)):
     """Loss and accuracy per epoch, training and validation."""
     fig, axes = plt.subplots(1, 2, figsize=figsize, constrained_layout=True)
     axes[0].plot(history.epoch, history.loss, "o-", label="training")
@@ -212,21 +237,39 @@ def training_curves(history, figsize=(11, 3.6)):
     return fig
 
 
-def confusion(cm, names, title="", figsize=(5.2, 4.4)):
-    """Confusion matrix (rows: truth, columns: prediction) with counts and row shares."""
+def _confusion_on(ax, cm, names, title=""):
     cm = np.asarray(cm)
     share = cm / np.maximum(cm.sum(1, keepdims=True), 1)
-    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
     for i in range(cm.shape[0]):
         for j in range(cm.shape[1]):
             ax.text(j, i, f"{cm[i, j]}\n{100 * share[i, j]:.0f}%", ha="center", va="center",
-                    color="white" if share[i, j] > 0.6 else "black", fontsize=8)
-    ax.set_xticks(range(len(names)), names, rotation=30, ha="right")
-    ax.set_yticks(range(len(names)), names)
+                    color="white" if share[i, j] > 0.6 else "black", fontsize=11)
+    wrapped = [textwrap.fill(n, 11) for n in names]
+    ax.set_xticks(range(len(names)), wrapped, fontsize=11)
+    ax.set_yticks(range(len(names)), wrapped, fontsize=11)
     ax.set_xlabel("predicted")
     ax.set_ylabel("true")
     ax.set_title(title)
+
+
+def confusion(cm, names, title="", figsize=(5.4, 4.6)):
+    """Confusion matrix (rows: truth, columns: prediction) with counts and row shares."""
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    _confusion_on(ax, cm, names, title)
+    return fig
+
+
+def confusions(matrices, names, size=(PAGE_WIDTH / 2, 3.9), ncols: int = 2):
+    """Several confusion matrices, ``ncols`` a row: ``matrices`` is a list of ``(title, cm)``."""
+    rows = -(-len(matrices) // ncols)
+    fig, axes = plt.subplots(rows, ncols, figsize=(size[0] * ncols, size[1] * rows),
+                             constrained_layout=True, squeeze=False)
+    axes = axes.ravel()
+    for ax, (title, cm) in zip(axes, matrices):
+        _confusion_on(ax, cm, names, title)
+    for ax in axes[len(matrices):]:
+        ax.axis("off")
     return fig
 
 
@@ -283,25 +326,63 @@ def draw_grasps(ax, scan, result, length=0.08, best_only=True):
             ax.plot(q[:, 0], q[:, 1], "-", color="cyan" if g.feasible else "grey", lw=2)
 
 
-def figure9(scans, results, figsize=None):
-    """The paper's Figure 9: (a) input, (b) fitted primitives superimposed, (c) grasp parameters; one row per scene."""
-    n = len(scans)
-    fig, axes = plt.subplots(n, 3, figsize=figsize or (15, 3.9 * n), constrained_layout=True, squeeze=False)
+FIGURE9_PANELS = {"a": "(a) input", "b": "(b) object primitives", "c": "(c) grasp parameters"}
+"""The panels of the paper's Figure 9, by letter."""
+
+
+def _object_window(scan, results_objects_mask, pad: int = 24):
+    """Rows and columns of the image around the objects (the whole image where none is found)."""
+    if results_objects_mask is None or not np.any(results_objects_mask):
+        return 0, scan.points.shape[0], 0, scan.points.shape[1]
+    rows, cols = np.flatnonzero(results_objects_mask.any(1)), np.flatnonzero(results_objects_mask.any(0))
+    h, w = results_objects_mask.shape
+    return max(rows[0] - pad, 0), min(rows[-1] + pad, h), max(cols[0] - pad, 0), min(cols[-1] + pad, w)
+
+
+def figure9(scans, results, figsize=None, panels: str = "abc", crop: bool = True):
+    """The paper's Figure 9, one row per scene: (a) input, (b) fitted primitives superimposed,
+    (c) grasp parameters; ``panels`` picks the columns (e.g. ``"ab"``).
+
+    With ``crop`` each scene is shown around its objects (the desk's far end and the room
+    take most of a 512 x 424 frame); a panel with a single column lays the scenes side by side.
+    """
+    n, cols = len(scans), list(panels)
+    side_by_side = len(cols) == 1
+    nrows, ncols = (-(-n // 2), min(n, 2)) if side_by_side else (n, len(cols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=figsize or (PAGE_WIDTH * max(ncols, 2) / 2, 3.0 * nrows + 0.8),
+                             constrained_layout=True, squeeze=False)
+    axes_flat = axes.ravel()
+    for ax in axes_flat[n:] if side_by_side else ():
+        ax.axis("off")
     for i, (scan, res) in enumerate(zip(scans, results)):
         bg = _background(scan)
-        axes[i, 0].imshow(scan.rgb if scan.rgb is not None else bg)
-        axes[i, 1].imshow(bg)
-        draw_primitives(axes[i, 1], scan, res)
-        axes[i, 2].imshow(bg)
-        draw_grasps(axes[i, 2], scan, res)
-        for j, t in enumerate(("(a) input", "(b) object primitives", "(c) grasp parameters")):
-            axes[i, j].set_title(f"scene {i + 1}: {t}", fontsize=10)
-            axes[i, j].set_xticks([])
-            axes[i, j].set_yticks([])
-            h, w = bg.shape[:2]
-            axes[i, j].set_xlim(0, w)
-            axes[i, j].set_ylim(h, 0)
-    _legend(axes[0, 1], OBJECT_COLORS, loc="lower right", fontsize=8)
+        labels = res.segmentation.object_label
+        r0, r1, c0, c1 = _object_window(scan, labels >= 0 if crop and scan.organized else None)
+        for j, letter in enumerate(cols):
+            ax = axes_flat[i] if side_by_side else axes[i, j]
+            if letter == "a":
+                ax.imshow(scan.rgb if scan.rgb is not None else bg)
+            else:
+                ax.imshow(bg)
+                (draw_primitives if letter == "b" else draw_grasps)(ax, scan, res)
+            ax.set_title(f"scene {i + 1}" if side_by_side else
+                         (f"scene {i + 1}: {FIGURE9_PANELS[letter]}" if n > 1 else FIGURE9_PANELS[letter]))
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_xlim(c0, c1)
+            ax.set_ylim(r1, r0)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = []
+    if "b" in cols:
+        handles += [Patch(color=c, label=k.label) for k, c in OBJECT_COLORS.items()]
+    if "c" in cols:
+        handles += [Line2D([], [], color="gold", lw=2, marker=">", label="approach"),
+                    Line2D([], [], color="cyan", lw=2.5, label="closing direction, width"),
+                    Line2D([], [], color="grey", lw=2, label="too wide for the hand")]
+    if handles:
+        fig.legend(handles=handles, loc="outside lower center", ncol=3, frameon=False)
     return fig
 
 
@@ -342,37 +423,7 @@ def interactive_view(scan, result, stride: int = 3, spacing: float = 0.01):
     return fig
 
 
-def grasp_rules(cases, figsize=(16, 3.8)):
-    """Figure 3 on canonical objects: every grasp candidate as an approach arrow and a closing bar (3-D)."""
-    from .fitting import sample_surface
-
-    fig = plt.figure(figsize=figsize, constrained_layout=True)
-    for k, (title, fit, grasps, T) in enumerate(cases):
-        ax = fig.add_subplot(1, len(cases), k + 1, projection="3d")
-
-        def w(p):
-            return np.asarray(p, float) @ T[:3, :3].T + T[:3, 3]
-
-        s = w(sample_surface(fit, 0.012))
-        ax.scatter(*s.T, s=1, c=OBJECT_COLORS[fit.primitive], alpha=0.25)
-        for i, g in enumerate(grasps):
-            p0, p1 = w(g.position - 0.09 * g.approach), w(g.position)
-            ax.plot(*np.stack([p0, p1]).T, color="gold" if i else "darkorange", lw=2.5 if i == 0 else 1.4)
-            c = w(np.stack([g.position - g.closing * g.width / 2, g.position + g.closing * g.width / 2]))
-            ax.plot(*c.T, color="teal", lw=2.5 if i == 0 else 1.0)
-        lo, hi = s.min(0) - 0.09, s.max(0) + 0.09
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(0, hi[2])
-        ax.set_box_aspect(hi - np.r_[lo[:2], 0])
-        ax.set_title(title, fontsize=10)
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_zticks([])
-    return fig
-
-
-def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
+def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.8, 4.6)):
     """Our rates (with 95 % Wilson intervals) beside the paper's, one pair of bars per method."""
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     x = np.arange(len(table))
@@ -382,119 +433,33 @@ def bars_vs_paper(table, title, ylabel="success rate [%]", figsize=(6.5, 4)):
     ax.bar(x - 0.2, ours, 0.4, yerr=err, capsize=4, color="#c44e52", label="this reproduction")
     ax.bar(x + 0.2, 100 * table.paper_rate.to_numpy(), 0.4, color="#8c8c8c", label="paper")
     for i, (a, top, b) in enumerate(zip(ours, 100 * table.ci_high.to_numpy(), 100 * table.paper_rate.to_numpy())):
-        ax.text(i - 0.2, top + 1, f"{a:.1f}", ha="center", fontsize=8)
+        ax.text(i - 0.2, top + 1, f"{a:.1f}", ha="center", fontsize=11)
         if np.isfinite(b):
-            ax.text(i + 0.2, b + 1, f"{b:.1f}", ha="center", fontsize=8)
+            ax.text(i + 0.2, b + 1, f"{b:.1f}", ha="center", fontsize=11)
     ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 14) for m in table.method])
     ax.set_ylim(0, 108)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     wrapped = any("\n" in t.get_text() for t in ax.get_xticklabels())
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17 if wrapped else -0.1), ncol=2, fontsize=8, frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17 if wrapped else -0.1), ncol=2, fontsize=11, frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig
 
 
-def trial_frames(frames, title: str = "", figsize_per=(3.2, 2.5), ncols: int | None = None):
-    """One grasp trial as an image sequence: ``frames`` is a list of ``(caption, rgb)``,
-    drawn in rows of ``ncols`` (default: all in one row)."""
-    n = max(len(frames), 1)
-    cols = min(n, ncols or n)
-    rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(figsize_per[0] * cols, figsize_per[1] * rows),
-                             constrained_layout=True)
-    axes = np.atleast_1d(axes).ravel()
-    for ax, (caption, img) in zip(axes, frames):
-        ax.imshow(img)
-        ax.set_title(caption, fontsize=9)
-    for ax in axes:
-        ax.axis("off")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return fig
-
-
-def figure11(table, title="Figure 11: grasp success per object primitive"):
-    """Figure 11: our grasp success (95 % Wilson intervals) beside the paper's bars."""
-    return bars_vs_paper(table.rename(columns={"primitive": "method"}), title)
-
-
-def everyday_examples(scans, segs, figsize_per=(4.6, 3.4)):
-    """Everyday-object scans, one row each: rendered view, surface ground truth, segments.
-
-    Ground truth in the surface-primitive colours; object pixels without a surface
-    primitive (rounded edges, rims) grey. All three panels are cropped to the objects.
-    """
-    n = len(scans)
-    fig, axes = plt.subplots(n, 3, figsize=(3 * figsize_per[0], n * figsize_per[1]), constrained_layout=True,
-                             squeeze=False)
-    cmap = _surface_cmap()
-    for row, scan, seg in zip(axes, scans, segs):
-        obj = scan.labels["object_id"] >= 0
-        crop = _crop(obj | (seg.object_label >= 0), pad=12)
-        truth = np.where(obj, scan.labels["surface_primitive"] + 1, -1).astype(float)
-        truth[truth < 0] = np.nan
-        row[0].imshow(scan.rgb[crop])
-        row[0].set_title("rendered view (YCB meshes)")
-        row[1].imshow(np.full(truth.shape, 1.0)[crop], cmap="gray", vmin=0, vmax=1)
-        row[1].imshow(truth[crop], cmap=cmap, vmin=-0.5, vmax=4.5, interpolation="nearest")
-        row[1].set_title("surface ground truth (grey: none)")
-        row[2].imshow(label_image(seg.segment_label)[crop], interpolation="nearest")
-        row[2].set_title(f"segments ({len(np.unique(seg.segment_label[seg.segment_label >= 0]))})")
-        for a in row:
-            a.set_xticks([])
-            a.set_yticks([])
-    _legend(axes[0, 1], SURFACE_COLORS, fontsize=7, loc="upper right")
-    return fig
-
-
-def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(7, 4)):
-    """Success rates (95 % Wilson intervals) of the same methods on several test sets.
-
-    ``tables`` maps a test-set name to a table with ``method, rate, ci_low, ci_high``
-    rows; methods are matched by name and drawn in the order of the first table.
-    """
-    names = list(tables)
-    methods = list(tables[names[0]].method)
+def ablation_bars(table, figsize=(PAGE_WIDTH, 7)):
+    """The ablation table as horizontal bars: surface and object success per setting, with our
+    RANSAC's surface rate on the same segments as a black tick where it was measured."""
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
-    width = 0.8 / len(names)
-    x = np.arange(len(methods))
-    colours = ("#8c8c8c", "#c44e52", "#4c72b0", "#55a868")
-    for k, name in enumerate(names):
-        t = tables[name].set_index("method").reindex(methods)
-        r = 100 * t.rate.to_numpy()
-        err = np.clip(np.nan_to_num(np.vstack([r - 100 * t.ci_low.to_numpy(), 100 * t.ci_high.to_numpy() - r])), 0, None)
-        pos = x - 0.4 + width * (k + 0.5)
-        ax.bar(pos, r, width, yerr=err, capsize=3, color=colours[k % len(colours)], label=name)
-        for p, v, top in zip(pos, r, 100 * t.ci_high.to_numpy()):
-            if np.isfinite(v):
-                ax.text(p, (top if np.isfinite(top) else v) + 1, f"{v:.1f}", ha="center", fontsize=7)
-    ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 14) for m in methods])
-    ax.set_ylim(0, 108)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.17), ncol=len(names), fontsize=8, frameon=False)
-    ax.grid(alpha=0.3, axis="y")
-    return fig
-
-
-def mesh_grasps(table, title="Grasping everyday objects (YCB meshes, pybullet, JACO2)", figsize=(7, 4)):
-    """Grasp success per mesh (95 % Wilson intervals); a black tick marks the rate of the
-    primitive the mesh is scored as in chapter 7's Figure 11 (``primitive_rate``)."""
-    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
-    x = np.arange(len(table))
-    r = 100 * table.rate.to_numpy()
-    err = np.clip(np.vstack([r - 100 * table.ci_low.to_numpy(), 100 * table.ci_high.to_numpy() - r]), 0, None)
-    ax.bar(x, r, 0.6, yerr=err, capsize=4, color="#dd8452", label="everyday object")
-    if "primitive_rate" in table:
-        ref = 100 * table.primitive_rate.to_numpy()
-        ax.scatter(x, ref, marker="_", s=900, color="k", zorder=3, label="its primitive in Figure 11 (chapter 7)")
-    for i, (v, top) in enumerate(zip(r, 100 * table.ci_high.to_numpy())):
-        ax.text(i, top + 1, f"{v:.0f}", ha="center", fontsize=8)
-    ax.set_xticks(x, [f"{m.removeprefix('Ycb')}\n({p})" for m, p in zip(table["mesh"], table.primitive)], fontsize=8)
-    ax.set_ylim(0, 110)
-    ax.set_ylabel("grasp success [%]")
-    ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=8, frameon=False)
-    ax.grid(alpha=0.3, axis="y")
+    y = np.arange(len(table))[::-1]
+    ax.barh(y + 0.2, 100 * table.surface_rate, 0.4, color="#c44e52", label="surface primitives right")
+    ax.barh(y - 0.2, 100 * table.object_rate, 0.4, color="#4c72b0", label="object primitives right")
+    if "ransac_surface_rate" in table:
+        r = 100 * table.ransac_surface_rate.to_numpy(float)
+        ok = np.isfinite(r)
+        ax.plot(r[ok], y[ok] + 0.2, "k|", ms=16, mew=2.5, label="our RANSAC, same segments")
+    ax.set_yticks(y, [textwrap.fill(s, 30) for s in table.setting])
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("success rate [%]")
+    ax.grid(alpha=0.3, axis="x")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.3, -0.09), ncol=1, frameon=False)
     return fig

@@ -11,41 +11,41 @@ SPLIT_COLOURS = ("#8c8c8c", "#1f77b4")
 
 def split_rates(table, groups, methods, title: str, measure: str = "found_whole"):
     """Grouped bars: ``measure`` of each method in each group (a table from :func:`repro.eval.objects.split_table`)."""
-    fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
     x = np.arange(len(groups))
     w = 0.8 / len(methods)
     for i, (m, colour) in enumerate(zip(methods, SPLIT_COLOURS)):
         t = table[table.method == m].set_index("group")
         vals = [100 * float(t[measure].get(g, np.nan)) for g in groups]
         bars = ax.bar(x + (i - (len(methods) - 1) / 2) * w, vals, w, color=colour, label=m)
-        ax.bar_label(bars, fmt="%.0f", fontsize=8, padding=1)
-    labels = [f"{g}\n({int(table[(table.group == g)].objects.iloc[0])})" for g in groups]
-    ax.set_xticks(x, labels, fontsize=9)
+        ax.bar_label(bars, fmt="%.0f", fontsize=10.5, padding=1)
+    labels = [f"{g.replace(' ', chr(10))}\n({int(table[(table.group == g)].objects.iloc[0])})" for g in groups]
+    ax.set_xticks(x, labels)
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
     ax.set_ylim(0, 110)
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=len(methods), fontsize=9, frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods), frameon=False)
     fig.tight_layout()
     return fig
 
 
 def split_examples(rows, titles=("colour", "Euclidean clustering", "convexity split")):
     """One row per scene: an image and the object labels of each split (``rows``: ``(name, image, labels...)``)."""
-    fig, axes = plt.subplots(len(rows), len(titles), figsize=(3.3 * len(titles), 2.6 * len(rows)), squeeze=False)
+    fig, axes = plt.subplots(len(rows), len(titles), figsize=(2.5 * len(titles), 2.2 * len(rows) + 0.4), squeeze=False)
     cmap = plt.get_cmap("tab10")
     for r, (name, image, *labels) in enumerate(rows):
         axes[r, 0].imshow(image)
-        axes[r, 0].set_ylabel(name, fontsize=10)
+        axes[r, 0].set_ylabel(name, fontsize=11)
         for c, lab in enumerate(labels, start=1):
             lab = np.asarray(lab, float)
             shown = np.where(lab >= 0, lab % 10, np.nan)
             axes[r, c].imshow(shown, cmap=cmap, vmin=0, vmax=9, interpolation="nearest")
             axes[r, c].set_xlabel(f"{int(np.nanmax(lab)) + 1 if np.isfinite(np.nanmax(lab)) else 0} objects",
-                                  fontsize=9)
+                                  fontsize=11)
         for c in range(len(titles)):
             axes[r, c].set_xticks([])
             axes[r, c].set_yticks([])
             if r == 0:
-                axes[r, c].set_title(titles[c], fontsize=10)
+                axes[r, c].set_title(titles[c].replace(" ", "\n", 1) if len(titles[c]) > 16 else titles[c], fontsize=12)
     fig.tight_layout()
     return fig

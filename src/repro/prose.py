@@ -53,3 +53,40 @@ def glue(**texts: str) -> None:
 
     for name, text in texts.items():
         _glue(name, Markdown(str(text)), display=False)
+
+
+def tidy(table, digits: int = 3):
+    """A table as the book shows it: whole numbers without decimals, other numbers rounded
+    to ``digits``, missing values blank.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> tidy(pd.DataFrame({"a": [35.0, 0.94321], "b": [None, "x"]})).to_dict("list")
+    {'a': ['35', '0.943'], 'b': ['', 'x']}
+    """
+    def cell(v):
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return ""
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return f"{int(round(v))}" if float(v).is_integer() else f"{v:.{digits}f}"
+        return v
+
+    return table.map(cell)
+
+
+def rate_table(table, index: str = "method", columns: str | None = None):
+    """Rates as the book shows them: ``"98.7 % (97.4–99.4)"`` (the rate and its 95 % interval)
+    per ``index`` row, pivoted over ``columns`` (one column per value) where given.
+
+    ``table`` has the columns ``rate``, ``ci_low`` and ``ci_high`` (and ``successes``, ``n``
+    where known), as :func:`repro.eval.rates.rate_row` writes them.
+    """
+    t = table.copy()
+    t["right (95 % interval)"] = [f"{100 * r:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
+                                  for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
+    if columns is None:
+        keep = [c for c in ("n", "successes") if c in t] + ["right (95 % interval)"]
+        return t.set_index(index)[keep]
+    return t.pivot(index=index, columns=columns, values="right (95 % interval)").reindex(
+        list(dict.fromkeys(t[index])))

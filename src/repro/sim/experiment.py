@@ -240,3 +240,43 @@ def failure_examples(trials, frames, kinds=None, per_kind: int = 1) -> list:
             what = f"grasp: {r.surface}" if r.surface else f"extents {r.extents} m, not attempted"
             out.append((f"{prim}, seed {seed}: {r.failure} ({what})", shots))
     return out
+
+
+def trial_summary(row: dict):
+    """One trial (a :meth:`TrialResult.row`) as the book shows it: what the object was,
+    what the method saw, the grasp executed and the outcome, in words and centimetres."""
+    import pandas as pd
+
+    from ..grasp import rule_name
+
+    cm = lambda x: f"{100 * float(x):.1f} cm"  # noqa: E731
+    size = " × ".join(cm(x).removesuffix(" cm") for x in str(row["extents"]).split()) + " cm"
+    grasp = (f"on its {row['surface']}, {rule_name(row['rule'])}, {cm(row['width'])} wide"
+             if row.get("surface") else "none executed")
+    return pd.Series({"object": f"{row.get('mesh') or row['primitive']}, {size}",
+                      "seen as": row["predicted"] or "nothing found",
+                      "grasp": grasp,
+                      "candidates tried": str(row["candidates_tried"]),
+                      "outcome": f"lifted by {cm(row['lifted'])} and held" if row["success"] else row["failure"]},
+                     name=f"trial {row['seed']}").to_frame()
+
+
+def setting_summary(table, trials, by: str = "primitive"):
+    """A grasp run as the book shows it: per primitive (or mesh), trials lifted, the rate with
+    its 95 % Wilson interval and the paper's rate where it has one, then how many trials
+    failed in each way (only the failure kinds that occurred).
+
+    ``table`` is :func:`fig11_table` (or ``mesh_grasp_table``) of ``trials``.
+    """
+    import pandas as pd
+
+    t = table.set_index(by)
+    out = pd.DataFrame(index=t.index)
+    out["lifted"] = [f"{int(s)} of {int(n)}" for s, n in zip(t.successes, t.trials)]
+    out["rate (95 % interval)"] = [f"{100 * r:.0f} % ({100 * lo:.0f}–{100 * hi:.0f})"
+                                   for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
+    if "paper_rate" in t and t.paper_rate.notna().any():
+        out["paper"] = [f"{100 * p:.1f} %" if p == p else "" for p in t.paper_rate]
+    fails = failure_table(trials, by=by).T.reindex(out.index)
+    fails = fails.loc[:, fails.sum() > 0]
+    return pd.concat([out, fails.rename(columns=lambda f: f"failed: {f}")], axis=1).rename_axis(by)
