@@ -59,6 +59,20 @@ def test_planner_path_is_collision_free_and_ends_at_the_goal(world):
     world.arm.set_kinematic(HOME)
 
 
+def test_a_plan_depends_on_its_inputs_not_on_the_plans_before_it():
+    """OMPL seeds each generator it creates from one process-wide sequence; every plan
+    restarts that sequence, so a trial's path is the same whichever trials its worker ran
+    before (it was not: the no-desk-check table moved with the worker schedule)."""
+    from ompl import util as ou
+
+    planning._ompl(1)
+    first = ou.RNG().uniform01()               # what the plan's first generator draws
+    for _ in range(3):
+        ou.RNG().uniform01()                   # generators of earlier plans in this process
+    planning._ompl(1)
+    assert ou.RNG().uniform01() == first
+
+
 def test_planner_refuses_a_goal_inside_the_desk(world):
     R = trial.tool_rotation([0, 0, -1], [0, 1, 0])
     q = world.arm.ik([0.0, 0.0, 0.0], R, seed=HOME)      # tool origin on the desk top: fingertips in it

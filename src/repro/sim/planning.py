@@ -30,17 +30,21 @@ class PlannerConfig:
     seed: int = 1
 
 
-_SEEDED = []
-
-
 def _ompl(seed: int = 1):
-    """OMPL's modules, quiet; its process-wide generator is seeded once, before first use."""
+    """OMPL's modules, quiet, with its seed generator set to ``seed`` again.
+
+    OMPL gives every random generator it creates (a planner's sampler, the path
+    simplifier's) the next seed of one process-wide sequence. Seeded once per process,
+    a plan would depend on how many plans that process had made before, so a trial's
+    outcome on which worker ran it and after which trials. :func:`plan` creates all its
+    OMPL objects after this call, so each plan depends on its inputs alone. (OMPL logs an
+    error when the sequence is set again after use; it is muted for that call.)
+    """
     from ompl import base as ob, geometric as og, util as ou
 
+    ou.setLogLevel(ou.LOG_NONE)
+    ou.RNG.setSeed(int(seed))
     ou.setLogLevel(ou.LOG_WARN)
-    if not _SEEDED:
-        ou.RNG.setSeed(int(seed))
-        _SEEDED.append(int(seed))
     return ob, og, ou
 
 
