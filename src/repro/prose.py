@@ -82,9 +82,10 @@ def rate_table(table, index: str = "method", columns: str | None = None):
     ``table`` has the columns ``rate``, ``ci_low`` and ``ci_high`` (and ``successes``, ``n``
     where known), as :func:`repro.eval.rates.rate_row` writes them.
     """
+    from .eval.rates import rate_text
+
     t = table.copy()
-    t["right (95 % interval)"] = [f"{100 * r:.1f} % ({100 * lo:.1f}–{100 * hi:.1f})"
-                                  for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
+    t["right (95 % interval)"] = [rate_text(r, lo, hi) for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
     if columns is None:
         keep = [c for c in ("n", "successes") if c in t] + ["right (95 % interval)"]
         return t.set_index(index)[keep]

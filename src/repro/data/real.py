@@ -25,11 +25,12 @@ def annotation(name: str) -> list[dict]:
 def _label_at(labels: np.ndarray, pixel, reach: int = 12) -> int:
     """The object label at ``pixel``, or the nearest labelled pixel within ``reach`` pixels (-1: none)."""
     r, c = pixel
-    win = labels[max(r - reach, 0):r + reach + 1, max(c - reach, 0):c + reach + 1]
+    r0, c0 = max(r - reach, 0), max(c - reach, 0)          # the window's corner in the image
+    win = labels[r0:r + reach + 1, c0:c + reach + 1]
     rows, cols = np.nonzero(win >= 0)
     if rows.size == 0:
         return -1
-    k = np.argmin((rows + max(r - reach, 0) - r) ** 2 + (cols + max(c - reach, 0) - c) ** 2)
+    k = np.argmin((rows + r0 - r) ** 2 + (cols + c0 - c) ** 2)
     return int(win[rows[k], cols[k]])
 
 

@@ -43,6 +43,17 @@ def rate_row(successes: int, n: int) -> dict:
     return {"successes": int(successes), "rate": successes / n if n else math.nan, "ci_low": lo, "ci_high": hi}
 
 
+def rate_text(rate: float, ci_low: float, ci_high: float, digits: int = 1) -> str:
+    """A rate and its 95 % interval as the book prints them.
+
+    Examples
+    --------
+    >>> rate_text(0.9815, 0.9664, 0.9899), rate_text(0.8, 0.627, 0.905, 0)
+    ('98.2 % (96.6–99.0)', '80 % (63–90)')
+    """
+    return f"{100 * rate:.{digits}f} % ({100 * ci_low:.{digits}f}–{100 * ci_high:.{digits}f})"
+
+
 def confusion_matrix(truth, predicted, n_classes: int) -> np.ndarray:
     """Counts ``cm[true, predicted]``."""
     cm = np.zeros((n_classes, n_classes), np.int64)

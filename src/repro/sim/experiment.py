@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import paper
 from ..data.seeds import GRASP_TRIALS, MESH_TRIALS
-from ..eval.rates import rate_row
+from ..eval.rates import rate_row, rate_text
 from ..primitives import ObjectPrimitive
 from ..scene import sample_shape
 from ..workers import cluster_address, default_workers, imap
@@ -250,7 +250,7 @@ def trial_summary(row: dict):
     from ..grasp import rule_name
 
     cm = lambda x: f"{100 * float(x):.1f} cm"  # noqa: E731
-    size = " × ".join(cm(x).removesuffix(" cm") for x in str(row["extents"]).split()) + " cm"
+    size = " × ".join(f"{100 * float(x):.1f}" for x in str(row["extents"]).split()) + " cm"
     grasp = (f"on its {row['surface']}, {rule_name(row['rule'])}, {cm(row['width'])} wide"
              if row.get("surface") else "none executed")
     return pd.Series({"object": f"{row.get('mesh') or row['primitive']}, {size}",
@@ -273,8 +273,7 @@ def setting_summary(table, trials, by: str = "primitive"):
     t = table.set_index(by)
     out = pd.DataFrame(index=t.index)
     out["lifted"] = [f"{int(s)} of {int(n)}" for s, n in zip(t.successes, t.trials)]
-    out["rate (95 % interval)"] = [f"{100 * r:.0f} % ({100 * lo:.0f}–{100 * hi:.0f})"
-                                   for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
+    out["rate (95 % interval)"] = [rate_text(r, lo, hi, digits=0) for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
     if "paper_rate" in t and t.paper_rate.notna().any():
         out["paper"] = [f"{100 * p:.1f} %" if p == p else "" for p in t.paper_rate]
     fails = failure_table(trials, by=by).T.reindex(out.index)
