@@ -18,6 +18,10 @@ sphinx:
     html_static_path: ["_static"]
     html_css_files: ["custom.css"]
     numfig: true
+    # Tables are prose.table objects: their Markdown form (a numbered MyST table with its
+    # caption) is what the book shows; JupyterLab shows their HTML form.
+    nb_mime_priority_overrides: [["html", "text/markdown", 25]]
+    nb_render_markdown_format: "myst"
     numfig_format:
       figure: "Figure %s"
       table: "Table %s"

@@ -114,10 +114,14 @@ fig = plots.scan_overview(scan)
 # %% mystnb={"figure": {"caption": "The same scan as a point cloud in the desk's frame (every third pixel), the objects' points coloured by their true surface primitive as in the previous figure, the desk grey.", "name": "fig-point-cloud"}, "image": {"alt": "3-D scatter plot of the scene's points, object surfaces coloured by surface primitive."}}
 fig = plots.point_cloud(scan)
 
-# %%
+# %% tags=["hide-input"]
 objects = pd.DataFrame(scan.meta["objects"])[["primitive", "extents"]]
 objects["extents (cm)"] = objects.pop("extents").map(lambda e: " × ".join(f"{100 * x:.1f}" for x in e))
-display(objects)
+objects.index = pd.RangeIndex(1, len(objects) + 1, name="object")
+display(prose.table(objects, name="tab-scene-objects", caption=(
+    "The objects of the scene above: their object primitive and their size along their own "
+    "axes in centimetres (a box's three edges; a cylinder's diameter twice, then its length; "
+    "a sphere's diameter three times).")))
 
 # %% [markdown]
 # ## How much of each surface the sensor sees
@@ -128,14 +132,22 @@ display(objects)
 # (median, 10th and 90th percentile) and how many of its surfaces are visible; per
 # surface, the same for the pixels.
 
-# %%
+# %% tags=["hide-input"]
 scans = list(load_or_simulate(train_seeds(n_scenes), cfg))
 surfaces = surface_statistics(scans)
 per_object, per_surface = summarize(surfaces)
 names = {"count": "seen", "median_pixels": "median pixels", "p10_pixels": "10th pct", "p90_pixels": "90th pct",
          "mean_visible_surfaces": "visible surfaces (mean)"}
-display(per_object.set_index("object_primitive").rename(columns=names).rename_axis("object").round(1))
-display(per_surface.set_index("surface_primitive").rename(columns=names).rename_axis("surface").round(1))
+display(prose.table(prose.tidy(per_object.set_index("object_primitive").rename(columns=names)
+                               .rename_axis("object").round(1), 1), name="tab-pixels-objects", caption=(
+    "Pixels per object over the training scenes, by object primitive. *seen*: how many objects "
+    "of the kind the scenes hold; *median pixels*, *10th pct*, *90th pct*: the median and the "
+    "10th and 90th percentiles of the pixels an object gets; *visible surfaces (mean)*: how "
+    "many of its surfaces show at least one pixel, on average.")))
+display(prose.table(prose.tidy(per_surface.set_index("surface_primitive").rename(columns=names)
+                               .rename_axis("surface").round(1), 1), name="tab-pixels-surfaces", caption=(
+    "Pixels per visible surface over the same scenes, by surface primitive; the columns as in "
+    "the previous table.")))
 prose.glue(stat_scenes=prose.num(n_scenes))
 per_surface.assign(table="per surface").to_csv(out / "scan_statistics_surfaces.csv", index=False)
 per_object.assign(table="per object").to_csv(out / "scan_statistics_objects.csv", index=False)

@@ -50,6 +50,9 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # The paper (Sec. 3.2) segments in two steps; before them the desk has to go and the
 # objects have to be told apart.
 #
+# ~~~{table} The stages of the segmentation, in the order they run: what each does and the function of `repro.segmentation` that does it.
+# :name: tab-segmentation-stages
+#
 # | stage | what we do | module function |
 # |---|---|---|
 # | support plane | our seeded RANSAC plane fit (200 hypotheses from a numpy generator; Open3D's threaded one gave slightly different planes from run to run) on every tenth valid point, refitted by least squares to its inliers; points within 8 mm, and behind it, are support | `segmentation.fit_support_plane`, `ransac_plane`, `refine_plane` |
@@ -58,6 +61,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # | objects | Euclidean clustering: connected components of pixel neighbours closer than 2 cm (compiled union-find) | `segmentation.segment` |
 # | step 1 | region growing with the paper's Eq. 1 | `segmentation.region_growing` |
 # | step 2 | merge neighbours whose boundary normals agree | `segmentation.merge_segments` |
+# ~~~
 #
 # **Step 1** grows a segment from the smoothest free point. A neighbour $j$ of the current
 # point $h$ joins when $\|p_h - p_j\| < t_d$ and its normal is close to the segment's
@@ -106,7 +110,10 @@ cfg = SegmentationConfig()
 
 # %% tags=["hide-output"]
 # every setting of the segmentation (SegmentationConfig's defaults, the paper's where it gives one)
-display(pd.Series({k: str(v) for k, v in asdict(cfg).items()}, name="value").rename_axis("setting").to_frame())
+display(prose.table(pd.Series({k: str(v) for k, v in asdict(cfg).items()}, name="value").rename_axis("setting"),
+                    name="tab-segmentation-settings", caption=(
+    "Every setting of the segmentation, as `SegmentationConfig` holds it (the paper's value "
+    "where the paper gives one; lengths in metres, angles in degrees).")))
 
 # %% [markdown]
 # ## Figure 5: step 1 and step 2 on a hexahedron, a cylinder and a sphere
@@ -158,16 +165,34 @@ table = pd.DataFrame({
                summary["surfaces_interior"], summary["found_interior"]],
     "target": ["", ">= 0.95", "", "", "", "", "", ">= 0.98", "", "", ""],
 })
-display(prose.tidy(table.set_index("measure").rename(columns={"target": "our target"})))
+display(prose.table(prose.tidy(table.set_index("measure").rename(columns={"target": "our target"})),
+                    name="tab-segmentation-scores", caption=(
+    "The segmentation scored on the simulated test scenes, after step 1 (smooth regions) "
+    "and after step 2 (regions merged into surfaces). Counts are numbers of surfaces, "
+    "segments or objects; the other rows are shares of the count above them (0.95 = 95 %). "
+    "*our target*: the share we aim for (surfaces found whole feed the network one surface "
+    "at a time; a merged object spoils every later stage).")))
 table.to_csv(out / "segmentation_scores.csv", index=False)
 by_class = surfaces.groupby("surface_primitive").agg(surfaces=("found", "size"), found=("found", "mean"),
                                                       over=("over", "mean"), under=("under", "mean"))
-display(by_class.round(3))
-by_size = surfaces.groupby(pd.cut(surfaces.pixels, [100, 300, 1000, 3000, 1e6]), observed=True).found.agg(["size", "mean"])
-display(by_size.rename(columns={"size": "surfaces", "mean": "found"}).round(3))
-by_interior = surfaces.groupby(pd.cut(surfaces.interior, [-1, 0, 10, 49, 200, 1e6]),
+display(prose.table(prose.tidy(by_class.rename_axis("surface primitive")), name="tab-segmentation-by-class",
+                    caption=("Step 2 by surface primitive: *surfaces*, how many visible surfaces of the "
+                             "kind the test scenes hold; *found*, *over*, *under*: the shares found "
+                             "as one segment, split into several, and merged with another.")))
+by_size = surfaces.groupby(pd.cut(surfaces.pixels, [100, 300, 1000, 3000, 1e6],
+                                  labels=["101–300", "301–1000", "1001–3000", "over 3000"]),
+                           observed=True).found.agg(["size", "mean"])
+display(prose.table(prose.tidy(by_size.rename(columns={"size": "surfaces", "mean": "found"})
+                               .rename_axis("pixels")), name="tab-segmentation-by-size", caption=(
+    "Step 2 by the size of the surface in pixels: how many surfaces fall in each band and the "
+    "share of them found as one segment.")))
+by_interior = surfaces.groupby(pd.cut(surfaces.interior, [-1, 0, 10, 49, 200, 1e6],
+                                      labels=["0", "1–10", "11–49", "50–200", "over 200"]),
                                observed=True).found.agg(["size", "mean"])
-display(by_interior.rename(columns={"size": "surfaces", "mean": "found"}).rename_axis("interior pixels").round(3))
+display(prose.table(prose.tidy(by_interior.rename(columns={"size": "surfaces", "mean": "found"})
+                               .rename_axis("interior pixels")), name="tab-segmentation-by-interior", caption=(
+    "Step 2 by the number of interior pixels of the surface (pixels whose neighbours all lie on "
+    "the same surface): how many surfaces fall in each band and the share found as one segment.")))
 missed = surfaces[~surfaces.found]
 print(f"{len(missed)} surfaces missed; {int((missed.interior < segscores.MIN_INTERIOR).sum())} of them have "
       f"fewer than {segscores.MIN_INTERIOR} interior pixels")
@@ -283,7 +308,7 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 from repro.contact import simulate_contact
 from repro.data import mosd
 from repro.data.seeds import CONTACT_TEST
-from repro.eval.objects import evaluate_split, split_table
+from repro.eval.objects import evaluate_split, side_by_side, split_table
 from repro.plots_split import split_examples, split_rates
 
 splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity")}
@@ -301,24 +326,27 @@ object_split_real.to_csv(out / "object_split_real.csv", index=False)
 test_table = object_split_real[object_split_real.split == "test"]
 groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
           if g in set(test_table.group)]
-# found whole and under-segmented, by scene group (all columns: results/object_split_real.csv)
-display(test_table.pivot(index="group", columns="method", values=["objects", "found_whole", "under_segmented"])
-        .reindex(groups).round(3))
+display(prose.table(side_by_side(test_table, order=groups), name="tab-split-real", caption=(
+    "The two object splits on the real mOSD test recordings, by scene group. *objects*: the "
+    "labelled objects of the group; *found whole*: the share that one estimated object covers "
+    "(at least 80 % of its points, at most 20 % of the estimate from other labels); *under-"
+    "segmented*: the share merged with another object. Every column, over-segmentation and the "
+    "weighted overlap included, for both splits of mOSD: `results/object_split_real.csv`.")))
 
 # %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the two object splits."}}
 fig = split_rates(test_table, groups, list(splits), "mOSD test split: objects found whole, by scene group")
 fig.savefig(out / "object_split_real.png", dpi=110)
 
-# %%
+# %% tags=["hide-input"]
 
 contact_scans = [simulate_contact(s) for s in CONTACT_TEST.seeds(n_contact_scenes)]
 contact_rows = [split_table(evaluate_split(contact_scans, c), by="kind").assign(method=m) for m, c in splits.items()]
 object_split_contact = pd.concat(contact_rows, ignore_index=True)[
     ["method", "kind", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
 object_split_contact.to_csv(out / "object_split_contact.csv", index=False)
-# by kind of contact scene (all columns: results/object_split_contact.csv)
-display(object_split_contact.pivot(index="kind", columns="method", values=["objects", "found_whole", "under_segmented"])
-        .round(3))
+display(prose.table(side_by_side(object_split_contact, by="kind"), name="tab-split-contact", caption=(
+    "The two object splits on simulated scenes whose objects touch, by kind of contact; the "
+    "columns as in the previous table (all columns: `results/object_split_contact.csv`).")))
 
 # %% tags=["hide-input"]
 def rate(table, method, group, col="found_whole", key="group"):

@@ -58,7 +58,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # and needs no pre-training data. On CPUs with native bfloat16 the arithmetic runs in
 # bfloat16 (PyTorch autocast), which doubles the speed here; accuracy is unchanged.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import numpy as np
@@ -72,7 +72,10 @@ from repro.training import train_or_load
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
 out.mkdir(parents=True, exist_ok=True)
-display(network.architecture_table(network.ShapeNets3D()).set_index("layer"))
+display(prose.table(network.architecture_table(network.ShapeNets3D()).set_index("layer"), name="tab-architecture",
+                    caption=("The network, layer by layer: *output shape*, the channels and the "
+                             "voxel grid each layer hands on (channels × depth × height × width); "
+                             "*parameters*, its learnt weights and biases.")))
 
 # %% [markdown]
 # ## Training data
@@ -108,7 +111,7 @@ fig.savefig(out / "network_training.png", dpi=110)
 # %% [markdown]
 # ## Validation
 
-# %%
+# %% tags=["hide-input"]
 proba = network.predict_proba(net, val_grids)
 pred = proba.argmax(1)
 cm = rates.confusion_matrix(val_labels, pred, 4)
@@ -118,10 +121,11 @@ prose.glue(paper7_proposed=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["proposed"]))
 row = {"n": len(val_labels), "accuracy": accuracy, "ci_low": lo, "ci_high": hi,
        **rates.per_class_rates(cm, network.CLASS_NAMES)}
 table = pd.DataFrame([row])
-display(pd.Series({"validation segments right": f"{int((pred == val_labels).sum())} of {len(val_labels)}: "
-                                                f"{prose.pct(accuracy)} (95 % interval {prose.pct(lo)} – {prose.pct(hi)})",
-                   **{f"right, {c}": prose.pct(row[f"rate_{c.replace(' ', '_')}"]) for c in network.CLASS_NAMES}},
-                  name="validation").to_frame())
+display(prose.table(rates.class_rate_table(cm, network.CLASS_NAMES, total="all segments").rename_axis(
+    "true surface primitive"), name="tab-validation", caption=(
+    "The network on the validation segments, by true surface primitive and over all: *n*, the "
+    "segments; *right*, those it names right; then the share right with its 95 % Wilson "
+    "interval in brackets.")))
 table.to_csv(out / "network_validation.csv", index=False)
 
 # %% mystnb={"figure": {"caption": "The network's answers on the validation segments: rows are the true surface primitive, columns the predicted one; each cell gives the count and the share of its row (the diagonal is right).", "name": "fig-val-confusion"}, "image": {"alt": "Four-by-four confusion matrix of the surface network on validation segments."}}

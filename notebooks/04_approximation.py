@@ -118,14 +118,15 @@ summary = pd.DataFrame([{
     **rates.per_class_rates(cm, names)}])
 summary.to_csv(out / "approximation_scores.csv", index=False)
 r = summary.iloc[0]
-display(pd.Series({
-    "objects right": f"{k} of {n}: {prose.pct(k / n)} (95 % interval {prose.pct(lo)} – {prose.pct(hi)}; paper {prose.pct(r.paper_rate)})",
-    "objects not found": str(int(r.not_found)),
-    "right, by primitive": ", ".join(f"{c} {prose.pct(r[f'rate_{c}'])}" for c in names),
-    "size error, median / 90th percentile": f"{1000 * r.median_size_error_m:.1f} / {1000 * r.p90_size_error_m:.1f} mm",
-    "centre error, median": f"{1000 * r.median_center_error_m:.1f} mm",
-    "cylinder axis error, median": f"{r.median_cylinder_axis_error_deg:.2f}°"}, name="test scenes").to_frame())
-prose.glue(approx_rate=prose.pct(k / n), approx_size=f"{1000 * matches.size_error.median():.1f} mm",
+not_found = int(r.not_found)
+display(prose.table(rates.class_rate_table(cm, names, total="all objects").rename_axis("true object primitive"),
+                    name="tab-object-primitives", caption=(
+    f"Object primitives on the test scenes, by true primitive and over all: *n*, the objects; "
+    f"*right*, those whose object primitive the method names right; then the share right with "
+    f"its 95 % Wilson interval in brackets (the paper reports {prose.pct(r.paper_rate)} on its "
+    f"real recordings). {'No' if not not_found else prose.num(not_found)} true object"
+    f"{'' if not_found == 1 else 's'} went unfound; an unfound object counts as wrong.")))
+prose.glue(approx_rate=prose.pct(k / n),
            paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]))
 
 # %% mystnb={"figure": {"caption": "Object primitives of every test object: rows are the true primitive, columns the one the method chose (an object not found counts as a hexahedron miss); each cell gives the count and the share of its row.", "name": "fig-object-confusion"}, "image": {"alt": "Three-by-three confusion matrix of object primitives on the test scenes."}}
@@ -136,7 +137,7 @@ fig.savefig(out / "approximation_confusion.png", dpi=110)
 # Our targets were at least 95 % of the objects right (the paper reports
 # {glue:md}`paper8_proposed`) and a median size error of at most 1 cm (small against the
 # hand's 12 cm opening); here {glue:md}`approx_rate` are right and the median size error
-# is {glue:md}`approx_size`. Our test
+# of those is {glue:md}`approx_size`. Our test
 # scenes are simulated with the noise model of chapter 1; the paper's were recorded with a
 # real Kinect V2, whose errors (multipath on concave corners, reflective materials, edge
 # artefacts) our model does not have. Chapter 6 puts this number beside the paper's
@@ -147,7 +148,7 @@ fig.savefig(out / "approximation_confusion.png", dpi=110)
 # centres, the axis error the angle between a cylinder's fitted and true axes (cylinders
 # only: a box's or a sphere's orientation error is not an axis).
 
-# %%
+# %% tags=["hide-input"]
 ok = matches[matches.correct]
 fit_errors = ok.groupby("true").agg(
     objects=("size_error", "size"),
@@ -155,14 +156,22 @@ fit_errors = ok.groupby("true").agg(
        "90th pct size error (mm)": ("size_error", lambda v: 1000 * v.quantile(0.9)),
        "median centre error (mm)": ("center_error", lambda v: 1000 * v.median())}).rename_axis("primitive")
 fit_errors["median axis error (°)"] = ok.groupby("true").axis_error_deg.median().where(fit_errors.index == "cylinder", float("nan"))
-display(fit_errors.round(1).astype(object).where(fit_errors.notna(), "—"))
+fit_errors.loc["all"] = [len(ok), 1000 * ok.size_error.median(), 1000 * ok.size_error.quantile(0.9),
+                         1000 * ok.center_error.median(), float("nan")]
+display(prose.table(prose.tidy(fit_errors.round(1), 1), name="tab-fit-errors", caption=(
+    "Fit errors of the objects whose primitive is right, by primitive and over all: *objects*, "
+    "how many; *size error*, the largest difference of an extent (median and 90th percentile, "
+    "millimetres); *centre error*, the distance between the fitted and the true centre; *axis "
+    "error*, the angle between a cylinder's fitted and true axes (empty for the other "
+    "primitives, whose orientation is not an axis).")))
+prose.glue(approx_size=f"{fit_errors.loc['all', 'median size error (mm)']:.1f} mm")
 
 # %% [markdown]
 # ## How to integrate the likelihoods
 #
 # The same segments and likelihoods, fused by each rule of `repro.fusion`:
 
-# %%
+# %% tags=["hide-input"]
 rows = []
 for method in fusion.METHODS:
     cfg = PipelineConfig(fusion=method)
@@ -170,7 +179,13 @@ for method in fusion.METHODS:
     m = pd.concat([matching.match_objects(s, r) for s, r in zip(scans, res)])
     rows.append({"fusion": method, "objects": len(m), "correct": int(m.correct.sum()), "rate": m.correct.mean()})
 fusion_table = pd.DataFrame(rows)
-display(fusion_table.round(4))
+shown = pd.DataFrame([{"integration rule": fusion.DESCRIPTIONS[r.fusion], "n": r.objects,
+                       **rates.rate_row(r.correct, r.objects)} for r in fusion_table.itertuples()])
+display(prose.table(prose.rate_table(shown, index="integration rule").rename(
+    columns={"n": "objects", "successes": "right"}), name="tab-fusion", caption=(
+    "The object primitive by each way of integrating the segments' likelihoods, on the same "
+    "test segments: *objects*, the test objects; *right*, those named right; then the share "
+    "right with its 95 % Wilson interval in brackets.")))
 fusion_table.to_csv(out / "fusion_comparison.csv", index=False)
 
 # %% [markdown]
@@ -182,7 +197,7 @@ fusion_table.to_csv(out / "fusion_comparison.csv", index=False)
 # stereo scan of a mug on a table (a cylinder with a handle). The network has never seen a
 # real scan. Each table names the objects by our annotation of the images
 # (`data/real/objects.json`: a pixel inside each object and the primitive a person would
-# give it); `segments` is how many surface segments the object was cut into.
+# give it).
 
 # %% tags=["hide-input"]
 from repro.data.real import object_table
@@ -192,6 +207,7 @@ for name in ("milk_cartoon_all_small_clorox.pcd", "table_scene_mug_stereo_textur
     real_scans[name] = io.load_scan(paths.data_dir() / "real" / name)
     real_results[name] = approximate(real_scans[name], net)
     real_tables[name] = object_table(name, real_results[name])
+real_columns = ("*true primitive*: the primitive a person would give the object (our annotation); *found as*: the object primitive the method chose; *points*: the estimated object's points; *segments*: the surface segments it was cut into; *extents*: the fitted primitive's size (centimetres, as in chapter 1); *right*: whether the primitive is the annotated one (empty where no primitive fits).")
 floor, mug = real_tables["milk_cartoon_all_small_clorox.pcd"], real_tables["table_scene_mug_stereo_textured.pcd"]
 row = lambda t, name: t[t.object == name].iloc[0]  # noqa: E731
 carton, jug, bottle, cup = row(floor, "milk carton"), row(floor, "Clorox jug"), row(floor, "detergent bottle"), row(mug, "mug")
@@ -215,8 +231,9 @@ prose.glue(
 # %% [markdown]
 # **The floor scan** (a Kinect-class structured-light sensor, 640 × 480):
 
-# %%
-display(floor.set_index("object"))
+# %% tags=["hide-input"]
+display(prose.table(floor.set_index("object"), name="tab-real-floor", caption=(
+    "The objects estimated in the floor scan. " + real_columns)))
 
 # %% mystnb={"figure": {"caption": "The floor scan: (a) the recording's colour image, (b) the primitive fitted to each estimated object, drawn as in Figure 9 (red hexahedron, green cylinder, blue sphere). The view is cut to the estimated objects, which include the furniture at the top border.", "name": "fig-real-floor"}, "image": {"alt": "Floor scan with a milk carton, a jug and a bottle; fitted primitives drawn over the image."}}
 fig = plots.figure9([real_scans["milk_cartoon_all_small_clorox.pcd"]], [real_results["milk_cartoon_all_small_clorox.pcd"]],
@@ -232,8 +249,9 @@ fig = plots.figure9([real_scans["milk_cartoon_all_small_clorox.pcd"]], [real_res
 #
 # **The stereo scan of a mug** (a textured stereo camera, much noisier than a Kinect):
 
-# %%
-display(mug.set_index("object"))
+# %% tags=["hide-input"]
+display(prose.table(mug.set_index("object"), name="tab-real-mug", caption=(
+    "The objects estimated in the stereo scan of the mug; the columns as in the floor scan's table.")))
 
 # %% mystnb={"figure": {"caption": "The stereo scan of a mug: (a) the colour image as stored in the file (the table carries the projected texture that stereo matching needs), (b) the fitted primitive of each estimated object.", "name": "fig-real-mug"}, "image": {"alt": "Stereo scan of a mug on a table with the fitted cylinder drawn over it."}}
 fig = plots.figure9([real_scans["table_scene_mug_stereo_textured.pcd"]], [real_results["table_scene_mug_stereo_textured.pcd"]],

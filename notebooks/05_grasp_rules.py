@@ -63,7 +63,7 @@ import pandas as pd
 from IPython.display import display
 from scipy.spatial.transform import Rotation
 
-from repro import network, paths, plots, plots_grasping
+from repro import network, paths, plots, plots_grasping, prose
 from repro.data.scans import load_or_simulate
 from repro.data.seeds import test_seeds
 from repro.data.segments import DataConfig
@@ -116,13 +116,16 @@ fig = plots_grasping.grasp_rules(cases)
 fig.savefig(out / "grasp_rules.png", dpi=110)
 
 # %% [markdown]
-# The candidates, best first per object (`rule`: which of the rules above set the closing
-# direction; `from above`: the cosine between the approach and straight down; a grasp is
-# feasible when its width fits the opening). The full listing is in
-# `results/grasp_rules.csv`.
+# The candidates, best first per object (the full listing is in `results/grasp_rules.csv`):
 
-# %%
-display(table.assign(rule=table.rule.map(rule_name)).set_index(["object", "rank"]))
+# %% tags=["hide-input"]
+display(prose.table(prose.tidy(table.assign(rule=table.rule.map(rule_name), **{
+    "from above": table["from above"] + 0.0, "feasible": table.feasible.map({True: "yes", False: "no"})})
+    .set_index(["object", "rank"]), 2), name="tab-grasp-candidates", caption=(
+    "Every candidate grasp of the five objects, best first: *surface*, the fitted surface it "
+    "approaches; *rule*, which of the paper's rules set the closing direction; *width*, the "
+    "opening the grasp needs; *from above*, the cosine between the approach and straight down "
+    "(1 from above, 0 from the side); *feasible*, whether the width fits the hand's opening.")))
 
 # %% [markdown]
 # What to look for: the standing cylinder's top disk is approached from straight above
@@ -150,15 +153,18 @@ results = [approximate(s, net, PipelineConfig(grasp=gcfg)) for s in scans]
 fig = plots.figure9(scans, results, panels="c")
 fig.savefig(out / "fig9_grasps.png", dpi=100)
 
-# %%
+# %% tags=["hide-input"]
 best = pd.DataFrame([{"scene": i, "object": o.object_label, "primitive": o.primitive.label,
                       "surface": o.grasps[0].surface, "rule": o.grasps[0].rule,
                       "width (cm)": round(100 * o.grasps[0].width, 1), "feasible": o.grasps[0].feasible}
                      for i, r in enumerate(results) for o in r.objects if o.grasps])
 best["rule"] = best.rule.map(rule_name)
-# the best grasps of the figure's objects, counted by primitive and by the rule that set the roll
-display(best.groupby(["primitive", "rule"]).agg(objects=("feasible", "size"), feasible=("feasible", "sum"),
-                                                 **{"median width (cm)": ("width (cm)", "median")}))
+display(prose.table(prose.tidy(best.groupby(["primitive", "rule"]).agg(
+    objects=("feasible", "size"), feasible=("feasible", "sum"),
+    **{"median width (cm)": ("width (cm)", "median")}), 1), name="tab-best-grasps", caption=(
+    "The best-ranked grasps of the figure's objects, counted by object primitive and by the rule "
+    "that set the closing direction: *objects*, how many; *feasible*, how many of those fit the "
+    "hand's opening; *median width*, the median opening they need.")))
 
 # %% [markdown]
 # The grasping experiment (chapter 7) executes these grasps with a simulated Kinova JACO2

@@ -117,9 +117,14 @@ scans = list(load_or_simulate(test_seeds(n_test_scenes)))
 pred = surface_predictions(scans, net, ransac_variants=RANSAC_VARIANTS)
 print(f"{len(pred)} segments from {len(scans)} test scenes")
 
-# %%
+# %% tags=["hide-input"]
 fig7 = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], paper.FIG7_SURFACE_PRIMITIVE)
-display(fig7.round(4))
+display(prose.table(prose.method_table(fig7, per_class=False), name="tab-fig7", caption=(
+    "Surface primitives on the test segments (the numbers of Figure 7 below): *n*, the "
+    "segments; *right*, those whose surface primitive the method names right; then the share "
+    "right with its 95 % Wilson interval in brackets; *paper*, the rate the paper reports on "
+    "its real recordings (empty where it gives none). The rates per true surface primitive are "
+    "in the confusion matrices of Figure 7's errors below.")))
 fig7[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig7.csv", index=False)
 
 # %% mystnb={"figure": {"caption": "Paper's Figure 7, ours: the share of test segments whose surface primitive each method names right, our run (red) beside the paper's reported rate (grey). Error bars: 95 % Wilson intervals of our rates; the paper gives no intervals, and no bar where it gives no number.", "name": "fig-7"}, "image": {"alt": "Bar chart of surface-primitive success per method, ours beside the paper's."}}
@@ -135,11 +140,16 @@ for m in ("proposed", "RANSAC", CGAL_METHOD):
                                                               [labels.index(p) for p in pred[m][ok]], 4)))
 fig = plots.confusions(matrices, labels)
 
-# %%
+# %% tags=["hide-input"]
 print(f"segments CGAL detected no shape in: {(pred[CGAL_METHOD] == '').sum()} of {len(pred)}")
-# the methods see the same segments: a paired test says more than two overlapping intervals
 paired = pd.DataFrame([paired_comparison(pred, "proposed", m) for m in ("RANSAC", CGAL_METHOD)])
-display(paired.round(4))
+display(prose.table(prose.tidy(paired.set_index("methods").rename(columns={
+    "items": "segments", "a_only": "only the proposed right", "b_only": "only the other right",
+    "p_value": "p (exact McNemar)"})), name="tab-fig7-paired", caption=(
+    "The proposed method against each baseline on the same segments: how many segments only one "
+    "of the two names right, and the two-sided p-value of the exact McNemar test on those "
+    "(the segments both name right, or both wrong, say nothing about which is better). A paired "
+    "test says more than two overlapping intervals.")))
 rate7 = dict(zip(fig7.method, fig7.rate))
 prose.glue(fig7_proposed=prose.pct(fig7.rate[0]), fig7_ransac=prose.pct(rate7["RANSAC"]),
            fig7_cgal=prose.pct(rate7[CGAL_METHOD]), fig7_gap=prose.points(fig7.rate[0] - rate7["RANSAC"]),
@@ -180,7 +190,7 @@ prose.glue(fig7_proposed=prose.pct(fig7.rate[0]), fig7_ransac=prose.pct(rate7["R
 # **CGAL's Efficient RANSAC**, run as it comes at our thresholds, is below our own RANSAC
 # ({glue:md}`fig7_cgal` here; its generator is seeded from the clock, so this moves by a
 # point or two from run to run). Its mistakes are spread over
-# rectangles, disks and cylindrical surfaces (see the per-class rates). We think this is
+# rectangles, disks and cylindrical surfaces (see its confusion matrix). We think this is
 # because it is built to split large scans into many shapes: on one segment it may
 # explain the points by several, and the largest of them, a part of the face, then
 # stands for the whole segment. It was not tuned, on purpose; it stands for what an
@@ -193,9 +203,11 @@ prose.glue(fig7_proposed=prose.pct(fig7.rate[0]), fig7_ransac=prose.pct(rate7["R
 # its RANSAC chose; the plainest reading is "the model with most inliers names the
 # surface". The same segments, with both safeguards taken away:
 
-# %%
+# %% tags=["hide-input"]
 variants = success_table(pred, ["RANSAC", *RANSAC_VARIANTS], {})
-display(variants.round(4))
+display(prose.table(prose.method_table(variants, per_class=False), name="tab-ransac-variants", caption=(
+    "Our RANSAC with and without its safeguards, on the same segments; the columns as in the "
+    "Figure 7 table.")))
 prose.glue(plain_ransac=prose.pct(variants.rate.iloc[-1]), full_ransac=prose.pct(variants.rate.iloc[0]))
 variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out / "fig7_ransac_variants.csv",
                                                                           index=False)
@@ -226,7 +238,7 @@ variants[["method", "n", "successes", "rate", "ci_low", "ci_high"]].to_csv(out /
 #
 # All four methods share the segmentation's desk removal and object split.
 
-# %%
+# %% tags=["hide-input"]
 from repro.approximation_experiment import object_predictions, object_success_table
 from repro.baselines import curvature, end_to_end
 from repro.data.seeds import train_seeds
@@ -237,7 +249,11 @@ e2e, e2e_history, e2e_val = end_to_end.train_or_load(DataConfig(n_train_scenes=n
                                                      network.TrainConfig(epochs=epochs))
 objects = object_predictions(scans, net, e2e, curv)
 fig8 = object_success_table(objects, ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"], paper.FIG8_OBJECT_PRIMITIVE)
-display(fig8.round(4))
+display(prose.table(prose.method_table(fig8, per_class=False), name="tab-fig8", caption=(
+    "Object primitives of the test objects (the numbers of Figure 8 below): *n*, the objects; "
+    "*right*, those whose object primitive the method names right; then the share right with its "
+    "95 % Wilson interval in brackets; *paper*, the rate the paper reports (empty where it gives "
+    "none). The rates per true primitive are in the confusion matrices below.")))
 fig8[["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]].to_csv(out / "fig8.csv", index=False)
 prose.glue(fig8_n=prose.num(len(objects)), fig8_proposed=prose.num(fig8.successes.iloc[-1]),
            fig8_e2e=prose.num(fig8.successes[fig8.method == "end-to-end 3D ShapeNets"].iloc[0]),
@@ -268,7 +284,7 @@ fig = plots.confusions(matrices, onames)
 # refute it. The paper's reason for the advantage (a
 # surface is a simpler shape to learn than a whole object) would matter most where the
 # data are hardest, which ours are not. The curvature method names spheres reliably and
-# does worst on cylinders (see its per-class rates and confusion matrix): its curvature
+# does worst on cylinders (see its confusion matrix): its curvature
 # proxies come from normals whose noise, at the Kinect's millimetre level, is of the same
 # order as a large cylinder's curvature, and box creases inflate a box's curvature.
 
@@ -284,9 +300,8 @@ fig = plots.confusions(matrices, onames)
 #   Kinect V2 model's axial and lateral spread doubled (`KinectV2Noise(scale=2)`); the
 #   network is the one of chapter 3, trained with the noise on. Two more rows meet the
 #   doubled noise with small-protocol networks (below) trained at the normal and at the
-#   doubled noise. `ransac_surface_rate` is our RANSAC on the same segments;
-#   `ransac_scaled_surface_rate`, at doubled noise, the same with its 4 mm inlier
-#   distance doubled as well.
+#   doubled noise. RANSAC runs on the same segments, at doubled noise also with its 4 mm
+#   inlier distance doubled.
 # * **Grid size N** and **training-set size**: networks trained again on the first
 #   training scenes with the smaller protocol set at the top of this notebook (fewer scenes
 #   and epochs than chapter 3, so that four more trainings take minutes, not an hour);
@@ -337,11 +352,17 @@ for k in ablation_train_sizes:
     net_k, _, _ = train_or_load(data, small)
     rows.append({"ablation": "training scenes", "setting": f"{k} scenes (N = 30)", **proposed_scores(scans, net_k)})
 ablations = pd.DataFrame(rows)
-display(ablations.set_index("setting").drop(columns=["ablation", "objects"])
+display(prose.table(ablations.set_index("setting").drop(columns=["ablation", "objects"])
         .rename(columns={"surface_rate": "surfaces right", "object_rate": "objects right",
                          "ransac_surface_rate": "RANSAC: surfaces right",
                          "ransac_scaled_surface_rate": "RANSAC, 8 mm: surfaces right"})
-        .map(lambda v: v if isinstance(v, str) else ("" if v != v else (prose.pct(v) if v <= 1 else prose.num(v)))))
+        .map(lambda v: v if isinstance(v, str) else ("" if v != v else (prose.pct(v) if v <= 1 else prose.num(v)))),
+    name="tab-ablations", caption=(
+    "The ablations, one setting a row: *segments*, the test segments the setting's segmentation "
+    "gives; *surfaces right* and *objects right*, the shares of test segments and test objects "
+    "the proposed method names right; *RANSAC: surfaces right*, our RANSAC on the same segments "
+    "where the row measured it, and *RANSAC, 8 mm*, the same with its inlier distance doubled "
+    "(doubled noise only). Rows marked with a scene count use the small training protocol.")))
 ablations.to_csv(out / "ablations.csv", index=False)
 
 # %% mystnb={"figure": {"caption": "The ablations at a glance: for each setting, the share of test segments whose surface primitive the proposed method names right (red) and of test objects whose object primitive it names right (blue); the black tick is our RANSAC on the same segments, where the row measured it. The first row is the full method; the small-protocol rows are networks trained on fewer scenes and epochs (see the text).", "name": "fig-ablations"}, "image": {"alt": "Horizontal bar chart of surface and object success per ablation setting, with RANSAC ticks."}}

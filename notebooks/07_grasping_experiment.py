@@ -134,11 +134,15 @@ for prim, v in share.items():
 #
 # ## The set-up (Figure 10) and one trial
 
-# %%
+# %% tags=["hide-input"]
 cfg = trial_settings.TrialConfig(opening=opening)
 seed = grasp_experiment.TRIAL_SEED_BASE
 first = trial.run_trial(seed, "hexahedron", net, cfg, frames=True)
-display(grasp_experiment.trial_summary(first.row()))
+display(prose.table(grasp_experiment.trial_summary(first.row()).rename_axis(""), name="tab-first-trial", caption=(
+    "The first trial of the experiment in words: the object drawn (primitive and true size), the "
+    "primitive the method saw, the grasp it executed (the surface approached, the rule that set "
+    "the closing direction, the opening needed), how many ranked candidates it went through, "
+    "and the outcome.")))
 
 # %% mystnb={"figure": {"caption": "Paper's Figure 10, ours: one grasp trial in pybullet, stage by stage, seen by the scene camera: the object on the desk, the JACO2 hand approaching along the chosen approach direction, closing, lifting and holding. The caption above each frame names the stage.", "name": "fig-10"}, "image": {"alt": "A strip of simulator frames of the JACO2 arm grasping and lifting a box."}}
 fig = plots_grasping.trial_frames(first.frames, f"one trial: a hexahedron (seed {seed})")
@@ -151,10 +155,12 @@ fig = plots_grasping.trial_frames(first.frames, f"one trial: a hexahedron (seed 
 # table is the same with one worker, to the last digit; only the chapter takes half as
 # long.
 
-# %%
+# %% tags=["hide-input"]
 trials, frames = grasp_experiment.run_experiment(n_per_primitive, net, cfg)
 fig11 = grasp_experiment.fig11_table(trials)
-display(grasp_experiment.setting_summary(fig11, trials))
+display(prose.table(grasp_experiment.setting_summary(fig11, trials), name="tab-fig11", caption=(
+    "Grasp trials per object primitive (the numbers of Figure 11 below). "
+    + grasp_experiment.SETTING_COLUMNS)))
 fig11.to_csv(out / "fig11.csv", index=False)
 trials.to_csv(out / "grasp_trials.csv", index=False)
 print(f"{len(trials)} trials, {100 * trials.success.mean():.1f} % lifted overall")
@@ -172,9 +178,11 @@ fig.savefig(out / "fig11.png", dpi=120)
 # planning); the arm touching the desk during the approach (Figure 12 A/B); no finger
 # touching the object after closing; the object slipping out during the lift or hold.
 
-# %%
+# %% tags=["hide-input"]
 failures = grasp_experiment.failure_table(trials)
-display(failures)
+display(prose.table(failures, name="tab-fig11-failures", caption=(
+    "The failed trials of Figure 11 counted by the first thing that went wrong (rows, in the "
+    "order a trial meets them) and by object primitive (columns).")))
 failures.to_csv(out / "fig11_failures.csv")
 
 # %% mystnb={"figure": {"caption": "One failed trial of Figure 11 for each kind of failure that occurred, a row each (its title: the primitive, the trial's seed, the failure and the grasped surface), stage by stage as in Figure 10. No picture where every trial succeeded.", "name": "fig-11-failures"}, "image": {"alt": "Rows of simulator frames of failed grasp trials."}}
@@ -189,10 +197,12 @@ fig = plots_grasping.trial_strips(grasp_experiment.failure_examples(trials, fram
 # then hit, and the figure below puts the first such trial beside the same trial with the
 # check on.
 
-# %%
+# %% tags=["hide-input"]
 no_check = trial_settings.TrialConfig(opening=opening, desk_check=False)
 table_nc, trials_nc, frames_nc = grasp_experiment.run_setting("no desk check", n_per_primitive, net, no_check)
-display(grasp_experiment.setting_summary(table_nc, trials_nc))
+display(prose.table(grasp_experiment.setting_summary(table_nc, trials_nc), name="tab-no-desk-check", caption=(
+    "The Figure 11 trials again with the desk check off (the same seeds, objects and scans). "
+    + grasp_experiment.SETTING_COLUMNS)))
 
 # %% mystnb={"figure": {"caption": "Paper's Figure 12, ours: the first trial without the desk check in which the hand hits the desk on its approach (top row, the paper's A/B), and the same object, pose and scan with the check on (bottom row), where the ranking moves on to a grasp the hand can reach (the paper's ideal C). Stage by stage as in Figure 10; no picture when no trial hit the desk.", "name": "fig-12"}, "image": {"alt": "Two rows of simulator frames: a grasp whose hand hits the desk, and the same object grasped from above."}}
 strips = []
@@ -213,10 +223,13 @@ fig = plots_grasping.trial_strips(strips)
 # what is left are the robot's own failures. The difference to Figure 11 is what
 # perception costs.
 
-# %%
+# %% tags=["hide-input"]
 gt = trial_settings.TrialConfig(opening=opening, perception="ground_truth")
 table_gt, trials_gt, _ = grasp_experiment.run_setting("true shape", n_per_primitive, None, gt)
-display(grasp_experiment.setting_summary(table_gt, trials_gt))
+display(prose.table(grasp_experiment.setting_summary(table_gt, trials_gt), name="tab-true-shape", caption=(
+    "The Figure 11 trials again with the true primitive, size and pose in place of the "
+    "estimated ones (the grasp rules and the hand unchanged). "
+    + grasp_experiment.SETTING_COLUMNS)))
 
 # %% [markdown]
 # ## The paper's whole size range
@@ -224,10 +237,12 @@ display(grasp_experiment.setting_summary(table_gt, trials_gt))
 # The same trials with objects from the paper's whole range, most of them wider than the
 # hand. The pipeline reports such objects as too wide instead of attempting them.
 
-# %%
+# %% tags=["hide-input"]
 full = trial_settings.TrialConfig(opening=opening, graspable_only=False)
 table_full, trials_full, frames_full = grasp_experiment.run_setting("whole size range", n_per_primitive, net, full)
-display(grasp_experiment.setting_summary(table_full, trials_full))
+display(prose.table(grasp_experiment.setting_summary(table_full, trials_full), name="tab-whole-range", caption=(
+    "Trials with objects drawn from the paper's whole size range, including those wider than "
+    "the hand opens. " + grasp_experiment.SETTING_COLUMNS)))
 
 # %% mystnb={"figure": {"caption": "An object of the paper's whole size range that the pipeline does not attempt: every grasp candidate of its fitted primitive is wider than the hand opens (title: its fitted extents).", "name": "fig-too-wide"}, "image": {"alt": "Simulator frame of an object too wide for the hand."}}
 fig = plots_grasping.trial_strips(grasp_experiment.failure_examples(trials_full, frames_full, ["wider than the opening"]))
@@ -257,7 +272,10 @@ for name, c in (("chosen settings", cfg),
     t, _ = grasp_experiment.run_experiment(n_per_primitive, net, c, seed0=0, progress=False)
     dev.append(grasp_experiment.fig11_table(t).assign(setting=name))
 dev = pd.concat(dev, ignore_index=True)
-display(dev.pivot(index="setting", columns="primitive", values="rate").round(3))
+display(prose.table(prose.rate_table(dev, index="setting", columns="primitive"), name="tab-hand-settings",
+                    caption=("The share of development trials lifted and held, per object primitive "
+                             "(95 % Wilson interval in brackets), with the chosen hand settings and "
+                             "with each of two settings changed alone.")))
 
 
 def failures_of(t, kind=None):

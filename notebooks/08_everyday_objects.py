@@ -105,8 +105,11 @@ for scale in scales:
     cfg = EverydayConfig(scale=scale)
     sets[scale] = [simulate_everyday(s, cfg) for s in bar(range(n_scenes), desc=f"everyday scenes x{scale}",
                                                         mininterval=5.0)]
-display(pd.DataFrame({f"x{x}": pd.Series([o["mesh"] for s in scans for o in s.meta["objects"]]).value_counts()
-                      for x, scans in sets.items()}).rename_axis("objects"))
+display(prose.table(pd.DataFrame({f"size ×{x:g}": pd.Series([o["mesh"] for s in scans for o in s.meta["objects"]])
+                                  .value_counts() for x, scans in sets.items()}).rename_axis("YCB object"),
+                    name="tab-everyday-counts", caption=(
+    "How many copies of each YCB object the everyday scenes hold, per size (×1: the object's "
+    "real size; other columns: the meshes scaled by that factor).")))
 
 # %% [markdown]
 # The first scene of each size (the placement draws differ, so they are not the same
@@ -151,14 +154,28 @@ by_mesh = pd.DataFrame(mesh_rows)
 surf[first].to_csv(out / "everyday_surfaces.csv", index=False)
 objs[first].to_csv(out / "everyday_objects.csv", index=False)
 by_mesh.drop(columns=f"{CGAL_METHOD} rate").to_csv(out / "everyday_by_object.csv", index=False)
-# the rates with their 95 % intervals, one column per size (per-class rates: results/everyday_*.csv)
-display(prose.rate_table(surf.assign(scale=surf.scale.map(lambda x: f"surfaces, size ×{x:g}")), columns="scale"))
-display(pd.DataFrame(paired).assign(scale=lambda d: d.scale.map(lambda x: f"×{x:g}"))
-        .rename(columns={"items": "segments", "a_only": "only proposed right", "b_only": "only the other right",
-                         "p_value": "p (exact McNemar)"}).set_index(["methods", "scale"]).round(3))
-display(prose.rate_table(objs.assign(scale=objs.scale.map(lambda x: f"objects, size ×{x:g}")), columns="scale"))
-display(by_mesh.assign(scale=by_mesh.scale.map(lambda x: f"×{x:g}")).set_index(["mesh", "primitive", "scale"])
-        .rename(columns=lambda c: c.removesuffix(" rate")).round(3))
+display(prose.table(prose.rate_table(surf.assign(scale=surf.scale.map(lambda x: f"size ×{x:g}")), columns="scale"),
+                    name="tab-everyday-surfaces", caption=(
+    "Surface primitives on the segments of the everyday scenes (as Figure 7): the share of "
+    "segments whose surface primitive each method names right, one column per size, with its "
+    "95 % Wilson interval in brackets (the per-class rates: `results/everyday_surfaces.csv`).")))
+display(prose.table(prose.tidy(pd.DataFrame(paired).assign(scale=lambda d: d.scale.map(lambda x: f"×{x:g}"))
+                               .rename(columns={"items": "segments", "a_only": "only proposed right",
+                                                "b_only": "only the other right", "p_value": "p (exact McNemar)"})
+                               .set_index(["methods", "scale"])), name="tab-everyday-paired", caption=(
+    "The proposed method against each baseline on the same everyday segments, per size: how "
+    "many segments only one of the two names right, and the two-sided p-value of the exact "
+    "McNemar test on those.")))
+display(prose.table(prose.rate_table(objs.assign(scale=objs.scale.map(lambda x: f"size ×{x:g}")), columns="scale"),
+                    name="tab-everyday-objects", caption=(
+    "Object primitives of the everyday objects (as Figure 8): the share each method names "
+    "right, one column per size, with its 95 % Wilson interval in brackets.")))
+display(prose.table(prose.tidy(by_mesh.assign(scale=by_mesh.scale.map(lambda x: f"×{x:g}"))
+                               .set_index(["mesh", "primitive", "scale"])
+                               .rename(columns=lambda c: c.removesuffix(" rate"))), name="tab-everyday-by-mesh",
+                    caption=(
+    "The object primitive per YCB object and size: *primitive*, the one a person would give it; "
+    "*n*, the copies in the scenes; then the share of them each method names right (1 = all).")))
 
 # %% [markdown]
 # Beside the primitive test scenes of chapter 6 (the tables that chapter wrote in this
@@ -278,7 +295,10 @@ summary.insert(0, "primitive", grasps.set_index("mesh").primitive)
 summary.insert(1, "seen as (hexahedron / cylinder / sphere / nothing)", [
     " / ".join(str(int(r[f"predicted_{k}"])) for k in ("hexahedron", "cylinder", "sphere", "nothing"))
     for _, r in grasps.iterrows()])
-display(summary)
+display(prose.table(summary, name="tab-everyday-grasps", caption=(
+    "Grasp trials per YCB object at its real size: *primitive*, the one a person would give it "
+    "(*any*: none fits, every grasp that lifts counts); *seen as*, in how many trials the method "
+    "saw each object primitive or nothing. " + grasp_experiment.SETTING_COLUMNS)))
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
 g = grasps.set_index("mesh")
 lifted = lambda m: f"{int(g.successes[m])} of {int(g.trials[m])}"  # noqa: E731

@@ -48,7 +48,7 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import display
 
-from repro import benchmarks, network, paths
+from repro import benchmarks, network, paths, prose
 from repro.data.segments import DataConfig
 from repro.training import train_or_load
 
@@ -65,9 +65,11 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
 # Sampling a 10-object scene, rendering it, exact ground truth and noise.
 # Target: at least 10 scans per second on 2 cores.
 
-# %%
+# %% tags=["hide-input"]
 scans = benchmarks.bench_scans(n=n_bench)
-display(benchmarks.shown(scans))
+display(prose.table(benchmarks.shown(scans), name="tab-bench-scans", caption=(
+    "Generating one 10-object scan: the median milliseconds to sample the scene, to render it with its ground truth and noise, and in all, and the scans per second."
+    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
 # %% [markdown]
 # ## Segmentation (chapter 2)
@@ -77,9 +79,11 @@ display(benchmarks.shown(scans))
 # For scale, PCL 1.13's own path (plane RANSAC, k-NN normals, RegionGrowing on the object
 # points) takes 340–550 ms on the 640 × 480 real scans of chapter 2.
 
-# %%
+# %% tags=["hide-input"]
 segmentation = benchmarks.bench_segmentation(n=n_bench)
-display(benchmarks.shown(segmentation))
+display(prose.table(benchmarks.shown(segmentation), name="tab-bench-segmentation", caption=(
+    "Segmenting one 512 × 424 frame, stage by stage (mean milliseconds) and per frame (median and 90th percentile)."
+    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
 # %% [markdown]
 # ## Network (chapter 3)
@@ -89,9 +93,11 @@ display(benchmarks.shown(segmentation))
 # segments per second for inference; training of the full profile within 10 minutes
 # (chapter 3 reports the seconds per epoch of the real run).
 
-# %%
+# %% tags=["hide-input"]
 net_bench = benchmarks.bench_network()
-display(benchmarks.shown(net_bench))
+display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", caption=(
+    "The network: segments per second at inference, training samples per second."
+    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
 # %% [markdown]
 # ## The whole method on one frame (chapters 4 and 5)
@@ -108,9 +114,11 @@ display(benchmarks.shown(net_bench))
 # follows the segmentation (the forward pass of a frame's segments took nearly twice as
 # long when we profiled it).
 
-# %%
+# %% tags=["hide-input"]
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
-display(benchmarks.shown(approx))
+display(prose.table(benchmarks.shown(approx), name="tab-bench-approximate", caption=(
+    "The whole approximation of one frame, stage by stage (mean milliseconds), and per frame (median)."
+    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
 # %% [markdown]
 # ## The grasping experiment (chapter 7)
@@ -122,14 +130,16 @@ display(benchmarks.shown(approx))
 # runs the trials two at a time, one per core, so each takes a little longer than alone
 # and the chapter about half of that sum.
 
-# %%
+# %% tags=["hide-input"]
 # Chapter 7 has just run and timed these very trials (seeds 1000-1029 per primitive) when
 # this notebook runs after it in one reproduction: their measured times are summed rather
 # than the 90 trials run a second time. Run alone, the notebook times them itself.
 previous = out / "grasp_trials.csv"
 grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net,
                                         trials=pd.read_csv(previous) if previous.is_file() else None)
-display(benchmarks.shown(grasp_bench))
+display(prose.table(benchmarks.shown(grasp_bench), name="tab-bench-grasping", caption=(
+    "The grasp trials: wall-clock seconds in all and per trial, the simulated seconds per trial, and where the times come from."
+    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
 # %%
 table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench], ignore_index=True)

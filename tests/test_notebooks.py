@@ -95,15 +95,15 @@ def test_book_builds_offline(executed, tmp_path):
     assert "simulated Kinect V2 desk scans" in html
     assert "<img" in html             # the executed figures made it into the page
     for page in sorted((index.parent / "notebooks").glob("*.html")):
-        text = page.read_text()
-        body = text[text.index('<main'):] if '<main' in text else text
+        body = main_text(page.read_text())
         # a reader sees no progress bars, no warnings or other stderr, no injected parameters
         assert "output stderr" not in body, page.name
         assert not re.search(r"\d+%\|", body), page.name
         assert "injected-parameters" not in body and "Injected" not in body, page.name
         # each chapter opens with its title, before any code
         assert body.index("<h1") < body.index("cell docutils container"), page.name
-    for page in sorted((index.parent / "notebooks").glob("*.html")) + [index]:
+    pages = [p for p in sorted(index.parent.glob("*.html")) if p.stem not in ("genindex", "search")]
+    for page in sorted((index.parent / "notebooks").glob("*.html")) + pages:
         problems = reader_problems(page)
         assert not problems, f"{page.name}: {problems}"
 
@@ -111,15 +111,22 @@ def test_book_builds_offline(executed, tmp_path):
 FIGURE = re.compile(r"<figure\b.*?</figure>", re.S)
 
 
+def main_text(html: str) -> str:
+    """The page from its main column on (the navigation before it is not what a reader reads)."""
+    return html[html.index("<main"):] if "<main" in html else html
+
+
 def reader_problems(page) -> list[str]:
-    """What a reader should not meet on a built page: a figure without a caption or with a
-    hash for alt text, words of the project's process, or a page heavier than 3 MB (images
+    """What a reader should not meet on a built page: a figure or a table without a caption,
+    a figure with a hash for alt text, words of the project's process, or a page heavier than 3 MB (images
     included; the page with the interactive 3-D view may be heavier)."""
     text = page.read_text()
-    body = text[text.index("<main"):] if "<main" in text else text
+    body = main_text(text)
     problems = []
     figures = FIGURE.findall(body)
     problems += [f"figure without a caption: {f[:120]}" for f in figures if "<figcaption" not in f]
+    problems += [f"table without a caption: {t[:120]}" for t in re.findall(r"<table\b.*?</table>", body, re.S)
+                 if "<caption" not in t]
     loose = FIGURE.sub("", body)
     if "<img" in loose:
         problems.append(f"an image outside a captioned figure: {loose[loose.index('<img'):][:160]}")
@@ -142,14 +149,16 @@ def reader_problems(page) -> list[str]:
 def test_reader_checks_catch_what_they_look_for(tmp_path):
     bad = tmp_path / "bad.html"
     bad.write_text('<main><figure><img alt="0123456789abcdef0123" src="x.png"></figure>'
-                   '<p>As the issue says.</p><img src="y.png"></main>')
+                   '<p>As the issue says.</p><img src="y.png"><table><tr><td>1</td></tr></table></main>')
     problems = reader_problems(bad)
+    assert any("table without a caption" in p for p in problems)
     assert any("without a caption" in p for p in problems)
     assert any("outside a captioned figure" in p for p in problems)
     assert any("hash" in p for p in problems)
     assert any("process words" in p for p in problems)
     good = tmp_path / "good.html"
-    good.write_text('<main><figure><img alt="a bar chart" src="x.png"><figcaption>Bars.</figcaption></figure></main>')
+    good.write_text('<main><figure><img alt="a bar chart" src="x.png"><figcaption>Bars.</figcaption></figure>'
+                    '<table><caption>Counts.</caption><tr><td>1</td></tr></table></main>')
     assert reader_problems(good) == []
 
 

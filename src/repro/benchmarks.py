@@ -183,6 +183,6 @@ BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network
 
 
 def shown(table):
-    """A benchmark table as the book shows it: indexed by benchmark and measure, empty cells
-    blank (not NaN), the ``target`` column named ``our target``."""
-    return table.rename(columns={"target": "our target"}).set_index(["benchmark", "measure"]).fillna("")
+    """A benchmark table (one benchmark) as the book shows it: indexed by measure, empty
+    cells blank (not NaN), the ``target`` column named ``our target``."""
+    return table.rename(columns={"target": "our target"}).drop(columns="benchmark").set_index("measure").fillna("")

@@ -27,6 +27,10 @@ from .primitives import OBJECT_OF_SURFACE, ObjectPrimitive, SurfacePrimitive
 METHODS = ("weighted_sum", "sum", "weighted_log", "max")
 """Names of the integration rules :func:`integrate` knows."""
 
+DESCRIPTIONS = {"weighted_sum": "point-weighted sum (our default)", "sum": "plain sum",
+                "weighted_log": "point-weighted sum of log-likelihoods", "max": "largest single likelihood"}
+"""Each rule of :data:`METHODS` in words, as tables show it."""
+
 
 def integrate(likelihoods: np.ndarray, points: np.ndarray | None = None, method: str = "weighted_sum") -> np.ndarray:
     """Integrated score per surface primitive (length 4) of one object's segments.

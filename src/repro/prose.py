@@ -10,6 +10,7 @@ output metadata.)
 from __future__ import annotations
 
 import math
+import re
 
 
 def pct(x, digits: int = 1) -> str:
@@ -91,3 +92,125 @@ def rate_table(table, index: str = "method", columns: str | None = None):
         return t.set_index(index)[keep]
     return t.pivot(index=index, columns=columns, values="right (95 % interval)").reindex(
         list(dict.fromkeys(t[index])))
+
+
+class Table:
+    """A table with a numbered caption, as the book shows it.
+
+    The book renders the Markdown form (a MyST ``{table}`` directive, numbered "Table 6.1"
+    and referable as ``{numref}`name```; fenced with tildes, since a caption may quote
+    code in backticks); JupyterLab shows the HTML form with the caption on top. Build one
+    with :func:`table`.
+    """
+
+    def __init__(self, frame, caption: str, name: str):
+        self.frame, self.caption, self.name = frame, " ".join(caption.split()), name
+
+    def _cells(self):
+        import pandas as pd
+
+        f = self.frame
+        index = [n or "" for n in f.index.names]
+        show_index = any(index) or not isinstance(f.index, pd.RangeIndex)
+        head = (index if show_index else []) + [
+            " ".join(str(p) for p in c) if isinstance(c, tuple) else str(c) for c in f.columns]
+        rows = []
+        for key, row in zip(f.index, f.itertuples(index=False)):
+            keys = list(key) if isinstance(key, tuple) else [key]
+            rows.append(([str(k) for k in keys] if show_index else []) + [_cell(v) for v in row])
+        rows = [[c.replace(" %", "\u00a0%") for c in r] for r in rows]     # "98.2 %" stays on one line
+        numeric = [all(_is_number(r[i]) for r in rows) and rows != [] for i in range(len(head))]
+        return head, rows, numeric
+
+    def _repr_markdown_(self) -> str:
+        head, rows, numeric = self._cells()
+
+        def line(cells):
+            return "| " + " | ".join(c.replace("|", "\\|").replace("\n", " ") for c in cells) + " |"
+
+        lines = [f"~~~{{table}} {self.caption}", f":name: {self.name}", "", line(head),
+                 "|" + "|".join("---:" if n else ":---" for n in numeric) + "|"]
+        return "\n".join(lines + [line(r) for r in rows] + ["~~~"])
+
+    def _repr_html_(self) -> str:
+        import html
+
+        head, rows, _ = self._cells()
+        cells = "".join(f"<th>{html.escape(h)}</th>" for h in head)
+        body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows)
+        return (f'<table><caption style="caption-side: top">{html.escape(self.caption)}</caption>'
+                f"<thead><tr>{cells}</tr></thead><tbody>{body}</tbody></table>")
+
+    def __repr__(self) -> str:
+        return f"{self.caption}\n{self.frame}"
+
+
+def _cell(v) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return ""
+    if isinstance(v, float):
+        return f"{int(v)}" if v.is_integer() else f"{v:g}"
+    return str(v)
+
+
+def _is_number(text: str) -> bool:
+    """A cell to right-align: a number, a percentage (with its interval), "k of n", or blank."""
+    return re.fullmatch(r"(—|-?\d[\d.,]*(e-?\d+)?(\u00a0%)?( \([\d.]+–[\d.]+\))?( of \d+)?)?", text) is not None
+
+
+def table(frame, *, caption: str, name: str) -> Table:
+    """A data frame with a numbered caption that says what its rows and columns are.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame or pandas.Series
+        What is shown; its index (where named or not a plain range) becomes the first columns.
+    caption : str
+        One paragraph: what the table shows, what each column means, how to read it.
+    name : str
+        The table's label, e.g. ``"tab-fig7"`` (for ``{numref}`tab-fig7``` in the prose).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = table(pd.DataFrame({"n": [3]}, index=pd.Index(["box"], name="object")),
+    ...           caption="Counts per object.", name="tab-x")
+    >>> print(t._repr_markdown_())
+    ~~~{table} Counts per object.
+    :name: tab-x
+    <BLANKLINE>
+    | object | n |
+    |:---|---:|
+    | box | 3 |
+    ~~~
+    """
+    if hasattr(frame, "to_frame"):
+        frame = frame.to_frame()
+    return Table(frame, caption, name)
+
+
+def method_table(table, index: str = "method", per_class: bool = True):
+    """A success table (:func:`repro.approximation_experiment.success_table` and its kin) as
+    the book shows it: per method the items, how many right, the rate with its 95 % interval,
+    the paper's rate where it gives one, and (``per_class``) the rate per true class
+    (``rate_<class>``).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"method": ["ours"], "n": [10], "successes": [9], "rate": [0.9],
+    ...                   "ci_low": [0.596], "ci_high": [0.982], "paper_rate": [0.856], "rate_disk": [1.0]})
+    >>> method_table(t).iloc[0].tolist()
+    ['10', '9', '90.0 % (59.6–98.2)', '85.6 %', '100.0 %']
+    """
+    from .eval.rates import rate_text
+
+    t = table.set_index(index)
+    out = t[["n", "successes"]].astype(int).astype(str).rename(columns={"successes": "right"})
+    out["right (95 % interval)"] = [rate_text(r, lo, hi) for r, lo, hi in zip(t.rate, t.ci_low, t.ci_high)]
+    if "paper_rate" in t:
+        out["paper"] = [pct(v) if v == v else "" for v in t.paper_rate]
+    for c in t.columns if per_class else []:
+        if c.startswith("rate_"):
+            out[c.removeprefix("rate_").replace("_", " ")] = [pct(v) for v in t[c]]
+    return out

@@ -130,3 +130,31 @@ def evaluate_split(scans, cfg=None, owner=None, meta_keys=("scene", "group")) ->
             t["kind"] = [scan.meta["kinds"][o] for o in t.object]
         rows.append(t)
     return pd.concat(rows, ignore_index=True) if rows else score_split(np.zeros(0), np.zeros(0))
+
+
+def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
+                 measures=("found_whole", "under_segmented")) -> pd.DataFrame:
+    """Rows of :func:`split_table` for several ``method`` values, one row per ``by`` value:
+    the object count once, then each measure as a percentage per method (``"found whole,
+    <method>"``), in ``order`` of ``by`` values where given.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"method": ["a", "b"], "group": ["boxes"] * 2, "objects": [4, 4],
+    ...                   "found_whole": [0.5, 1.0], "under_segmented": [0.5, 0.0]})
+    >>> side_by_side(t).loc["boxes"].astype(str).tolist()
+    ['4', '50.0 %', '100.0 %', '50.0 %', '0.0 %']
+    """
+    def pct(v):
+        return "—" if v != v else f"{100 * v:.1f} %"
+
+    methods = list(dict.fromkeys(table.method))
+    keys = list(order) if order is not None else list(dict.fromkeys(table[by]))
+    t = table.set_index([by, "method"])
+    out = pd.DataFrame(index=pd.Index(keys, name=by))
+    out["objects"] = [int(t.loc[(k, methods[0]), "objects"]) for k in keys]
+    for m in measures:
+        for method in methods:
+            heading = m.replace("_segmented", "-segmented").replace("_", " ")
+            out[f"{heading}, {method}"] = [pct(t.loc[(k, method), m]) for k in keys]
+    return out

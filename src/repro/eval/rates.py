@@ -76,6 +76,26 @@ def per_class_rates(cm: np.ndarray, names) -> dict:
     return {f"rate_{n.replace(' ', '_')}": float(r) for n, r in zip(names, rec)}
 
 
+def class_rate_table(cm: np.ndarray, names, total: str = "all") -> pd.DataFrame:
+    """Per true class of a confusion matrix, and over all: how many samples, how many right,
+    and the rate with its 95 % interval as text (:func:`rate_text`).
+
+    Examples
+    --------
+    >>> class_rate_table(np.array([[9, 1], [0, 10]]), ["box", "can"])["right (95 % interval)"].tolist()
+    ['90.0 % (59.6–98.2)', '100.0 % (72.2–100.0)', '95.0 % (76.4–99.1)']
+    """
+    cm = np.asarray(cm)
+    counts = [(str(n), int(cm[i].sum()), int(cm[i, i])) for i, n in enumerate(names)]
+    counts.append((total, int(cm.sum()), int(np.trace(cm))))
+    rows = []
+    for name, n, right in counts:
+        r = rate_row(right, n)
+        rows.append({"class": name, "n": n, "right": right,
+                     "right (95 % interval)": rate_text(r["rate"], r["ci_low"], r["ci_high"]) if n else ""})
+    return pd.DataFrame(rows).set_index("class")
+
+
 def paired_comparison(pred: pd.DataFrame, a: str, b: str) -> dict:
     """Two methods on the same items: who is right where the other is wrong (exact McNemar test).
 

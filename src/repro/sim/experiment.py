@@ -261,6 +261,13 @@ def trial_summary(row: dict):
                      name=f"trial {row['seed']}").to_frame()
 
 
+SETTING_COLUMNS = ("*lifted*: the trials in which the hand lifted the object and held it, of all "
+                   "trials; *rate*: that share with its 95 % Wilson interval in brackets; *paper*: "
+                   "the paper's rate where it gives one; *failed: ...*: the failed trials by the "
+                   "first thing that went wrong (only the kinds that occurred).")
+"""What the columns of :func:`setting_summary` mean, for the caption of its table."""
+
+
 def setting_summary(table, trials, by: str = "primitive"):
     """A grasp run as the book shows it: per primitive (or mesh), trials lifted, the rate with
     its 95 % Wilson interval and the paper's rate where it has one, then how many trials
