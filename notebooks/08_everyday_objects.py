@@ -27,7 +27,7 @@ n_train_scenes = 150     # the networks of chapters 3 and 6 (loaded from the cac
 n_val_scenes = 60
 epochs = 5
 n_curvature_scenes = 150 # training scenes the curvature baseline learns its class centres from
-n_grasp_trials = 10      # grasp trials per YCB mesh (five meshes, the mustard bottle among them)
+n_grasp_trials = 20      # grasp trials per YCB mesh (nine meshes) and grasp setting (two)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_scenes": 1,
@@ -47,20 +47,22 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # bulging faces, cans with rims and lids. This chapter asks how the method and its
 # baselines cope with such shapes **without retraining anything**.
 #
-# **Data.** Four meshes of scanned real objects from the YCB object set (Calli et al.
+# **Data.** Five meshes of scanned real objects from the YCB object set (Calli et al.
 # 2015, CC BY 4.0; files and attribution in `data/ycb/`): the cracker box, the foam
-# brick and the potted-meat can, scored as hexahedra, and the tomato-soup can, scored
-# as a cylinder. (The set's mustard bottle is left out of these scenes: no primitive fits
-# a bottle, so there is no right answer to score; it comes back in the grasping section
-# at the end. The set has no ball, so there are no spheres here.)
+# brick and the potted-meat can, scored as hexahedra, and the tomato-soup can and the
+# chips can, scored as cylinders (the chips can is shipped as its convex hull alone, a
+# 37-sided prism, which stands in for its visual mesh). The set's mustard bottle,
+# banana, power drill and strawberry are left out of these scenes: no primitive fits
+# them, so there is no right answer to score; they come back in the grasping section at
+# the end. The set has no ball, so there are no spheres here.
 # `repro.everyday` places ten of them on the desk as the simulated scenes place
 # primitives (no contact, no occlusion, all in view; half of them lying on a side), with
 # the same camera, desk and Kinect V2 noise model, and casts the rays with Open3D's
 # `RaycastingScene`. At their real sizes the brick (5 × 7.5 × 5 cm) and the soup can
 # (6.8 cm across) are **smaller than anything in training** (the paper's 10 × 5 × 10 to
 # 25 × 17 × 31 cm), so every scene set is drawn twice: with the real sizes and with every
-# mesh scaled by 1.5, which puts all four near or inside the paper's range (the cracker
-# box then slightly above it). Real shapes at real sizes, and real shapes at the sizes
+# mesh scaled by 1.5, which puts the small ones near or inside the paper's range (the
+# cracker box and the 24 cm chips can then above it). Real shapes at real sizes, and real shapes at the sizes
 # the network was trained on, tell the two effects apart.
 #
 # **Ground truth.** Each mesh is turned into its own frame (centred, its side faces
@@ -83,7 +85,7 @@ import numpy as np
 import pandas as pd
 from IPython.display import display
 
-from repro import network, paths, plots, plots_grasping, prose
+from repro import network, paper, paths, plots, plots_grasping, prose
 from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
                                             success_table, surface_predictions)
 from repro.baselines import curvature, end_to_end
@@ -129,13 +131,14 @@ fig.savefig(out / "everyday_examples.png", dpi=110)
 
 # %% tags=["hide-input"]
 methods = ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"]
-surf_rows, obj_rows, mesh_rows, paired = [], [], [], []
+surf_rows, obj_rows, mesh_rows, paired, obj_paired = [], [], [], [], []
 for scale, scans in sets.items():
     pred = surface_predictions(scans, net, progress=False)
     t = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], {}).drop(columns="paper_rate")
     surf_rows.append(t.assign(scale=scale))
     paired += [dict(paired_comparison(pred, "proposed", m), scale=scale) for m in ("RANSAC", CGAL_METHOD)]
     objects = object_predictions(scans, net, e2e, curv, progress=False)
+    obj_paired.append(dict(paired_comparison(objects, "proposed", "end-to-end 3D ShapeNets"), scale=scale))
     t = object_success_table(objects, methods, {}).drop(columns="paper_rate")
     obj_rows.append(t.assign(scale=scale))
     objects["mesh"] = [o["mesh"] for s in scans for o in s.meta["objects"]]
@@ -194,6 +197,20 @@ cell = lambda t, scale, method, col="rate": float(t[(t.scale == scale) & (t.meth
 both = lambda t, method, col="rate": " / ".join(prose.pct(cell(t, x, method, col)) for x in scales)  # noqa: E731
 pair = pd.DataFrame(paired)
 vs_ransac = pair[pair.methods == "proposed vs RANSAC"].set_index("scale")
+vs_e2e = pd.DataFrame(obj_paired).set_index("scale")
+
+
+def verdict(t, ours="the network", other="RANSAC"):
+    """Which of two methods the paired counts favour at each size, and whether the exact McNemar test says so."""
+    said = []
+    for x in scales:
+        a, b, p = int(t.a_only[x]), int(t.b_only[x]), float(t.p_value[x])
+        lead = ours if a > b else other if b > a else "neither"
+        said.append(f"at ×{x:g} {a} to {b}, p = {p:.3f}: " + (f"{lead} ahead" if p < 0.05 else
+                                                           "no difference the test can tell"))
+    return "; ".join(said)
+
+
 meshes = by_mesh.set_index(["scale", "mesh"])
 per_mesh = lambda m, col="proposed rate": " / ".join(prose.pct(meshes[col].get((x, m), float("nan")))  # noqa: E731
                                                      for x in scales)
@@ -210,7 +227,14 @@ prose.glue(
                            f"(p = {vs_ransac.p_value[x]:.3f}) at ×{x:g}" for x in scales),
     ev_ransac_disk=both(surf, "RANSAC", "rate_disk"),
     ev_obj_e2e=both(objs, E2E), ev_obj_proposed=both(objs, P8), ev_obj_curv=both(objs, "curvature"),
+    ev_paper_gap=prose.points(paper.FIG7_SURFACE_PRIMITIVE["proposed"] - paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
+    ev_surf_verdict=verdict(vs_ransac), ev_obj_verdict=verdict(vs_e2e, "the proposed method", "the end-to-end network"),
+    ev_gap_direction=("towards the paper's" if min(cell(surf, x, P7) - cell(surf, x, "RANSAC") for x in scales)
+                      > float(fig7.rate[fig7.method == P7].iloc[0] - fig7.rate[fig7.method == "RANSAC"].iloc[0])
+                      else "not consistently towards the paper's"),
     ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"),
+    ev_e2e_chips=per_mesh("YcbChipsCan", "end-to-end 3D ShapeNets rate"),
+    ev_chips=per_mesh("YcbChipsCan"),
     ev_halfwidth=prose.points(((surf.ci_high - surf.ci_low) / 2).median()),
     ev_scale_gains=", ".join(f"{m.split(' (')[0]} {prose.points(cell(objs, scales[-1], m) - cell(objs, scales[0], m))}"
                              for m in dict.fromkeys(objs.method)) if len(scales) > 1 else "one size only in this run")
@@ -233,37 +257,40 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # a mesh's by two items: differences of that size here say nothing about the method.
 # Rates below are given as real size / 1.5 times.
 #
-# * **Surfaces: real shapes cost every method, and the network least.** On exact
-#   primitives (chapter 6) the network names {glue:md}`ev_ch6_proposed` of the segments
-#   right and our RANSAC {glue:md}`ev_ch6_ransac`; on the everyday meshes the network
-#   gets **{glue:md}`ev_surf_proposed`**, RANSAC **{glue:md}`ev_surf_ransac`**. The paired
+# * **Surfaces: real shapes cost every method.** On exact primitives (chapter 6) the
+#   network names {glue:md}`ev_ch6_proposed` of the segments right and our RANSAC
+#   {glue:md}`ev_ch6_ransac`; on the everyday meshes the network gets
+#   **{glue:md}`ev_surf_proposed`**, RANSAC **{glue:md}`ev_surf_ransac`**. The paired
 #   counts (the second table: where one method is right and the other wrong) are
-#   {glue:md}`ev_paired`, in the network's favour. RANSAC loses most on the cans' tops and
-#   bottoms (its disk rate: {glue:md}`ev_ransac_disk`): a real lid has a rim and a raised
-#   edge, and RANSAC then explains it better by a sphere or a cylinder, or its outline
-#   test misreads the rim. CGAL's Efficient RANSAC drops further ({glue:md}`ev_surf_cgal`;
-#   its rows move by a few points between runs, as in chapter 6).
-# * **The gap to RANSAC grows, but not to the paper's.** {glue:md}`ev_gap` here, against
-#   {glue:md}`ev_ch6_gap` on the exact primitives and far more in the paper. Real shapes,
-#   like the doubled noise of chapter 6, move the comparison in the paper's direction;
-#   neither comes close to its size. The paper's real recordings differ from these
-#   scenes in more than shape (sensor artefacts, materials, clutter on a real desk), and
-#   we have no labelled recordings to tell which of them matters.
-# * **Objects: here the end-to-end network is ahead of the proposed method.** End-to-end
+#   {glue:md}`ev_surf_verdict`. RANSAC loses most on the cans' tops and bottoms (its disk
+#   rate: {glue:md}`ev_ransac_disk`): a real lid has a rim and a raised edge, and RANSAC
+#   then explains it better by a sphere or a cylinder, or its outline test misreads the
+#   rim. CGAL's Efficient RANSAC drops further ({glue:md}`ev_surf_cgal`; its rows move by
+#   a few points between runs, as in chapter 6).
+# * **The gap to RANSAC is nowhere near the paper's.** {glue:md}`ev_gap` here, against
+#   {glue:md}`ev_ch6_gap` on the exact primitives and {glue:md}`ev_paper_gap` in the paper, so real
+#   shapes move the comparison {glue:md}`ev_gap_direction` direction, and by far less
+#   than its size. The paper's real recordings differ from these scenes in more than
+#   shape (sensor artefacts, materials, clutter on a real desk); the real mOSD recordings
+#   of chapter 2 have object labels but no shape labels, so they cannot tell which of
+#   these matters yet.
+# * **Objects: the proposed method and the end-to-end network are close.** End-to-end
 #   3D ShapeNets names {glue:md}`ev_obj_e2e` of the objects right, the proposed fusion
-#   {glue:md}`ev_obj_proposed`. Most of the proposed method's misses are the potted-meat
-#   can ({glue:md}`ev_meat` right, the per-mesh table): its short sides are strongly
-#   rounded, the network calls those patches cylindrical surfaces, and the fusion sums
-#   them into a cylinder. The small foam brick is the other one ({glue:md}`ev_brick`).
-#   The end-to-end network sees the whole object, whose outline stays box-like. For these
-#   objects this is the opposite of the paper's finding that surfaces generalise better
-#   than whole objects; the set is small (four meshes, one of them rounded), so we read it
-#   as a warning about rounded boxes and small objects rather than a verdict.
+#   {glue:md}`ev_obj_proposed`; paired, {glue:md}`ev_obj_verdict`. They miss different
+#   objects (the per-mesh table). Most of the proposed method's misses are the
+#   potted-meat can ({glue:md}`ev_meat` right): its short sides are strongly rounded,
+#   the network calls those patches cylindrical surfaces, and the fusion sums them into
+#   a cylinder; the end-to-end network, which sees the whole object and its box-like
+#   outline, names it right. The end-to-end network's weak object is the chips can
+#   ({glue:md}`ev_e2e_chips` right, the proposed method {glue:md}`ev_chips`), a can
+#   longer and more faceted (a 37-sided hull) than any other here. The set is small (five
+#   meshes), so we read this as a warning about rounded boxes for the proposed method
+#   and about long cans for the end-to-end one rather than as a verdict.
 # * **The curvature method collapses** ({glue:md}`ev_obj_curv`): its class centres were
 #   learnt on the exact primitives of the training scenes, 10 to 31 cm across, and the
 #   small everyday objects, with their creases and bevels, are more curved than any
-#   training box or cylinder, so it names most of them spheres (it has no notion of size
-#   apart from curvature). Scaling the meshes up into the trained size range helps it
+#   training box or cylinder of their kind (it has no notion of size apart from
+#   curvature). Scaling the meshes up into the trained size range helps it
 #   most ({glue:md}`ev_scale_gains`, objects right at ×1.5 minus ×1).
 #
 # ## Grasping them
@@ -272,104 +299,184 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # JACO2, SR300-like sensor, grasp rules, planner, lift and success test), now with one
 # YCB mesh on the desk per trial instead of a primitive: its convex decomposition
 # (V-HACD, shipped with the YCB files) collides, its visual mesh is what the sensor
-# sees. Each of the four scored meshes and the **mustard bottle** — which no primitive
-# fits, so any primitive whose grasp lifts it counts — is grasped in
-# `n_grasp_trials` seeded trials (seeds 2000 on): real size, random yaw, lying on a side
-# half of the time, settled under physics for a second before the scan. Mass (200 g) and
-# friction are chapter 7's, so the comparison isolates the shapes. All five fit the
-# 12 cm hand at their real sizes, so no draw is rejected.
+# sees. Each of the five scored meshes and the four that no primitive fits — the
+# **mustard bottle**, the **banana**, the **power drill** and the nearly round
+# **strawberry**, for which any primitive whose grasp lifts them counts — is grasped in
+# {glue:md}`gr_trials` seeded trials (seeds 2000 on): real size, random yaw, lying on a
+# side half of the time, settled under physics for a second before the scan. Mass
+# (200 g) and friction are chapter 7's, so the comparison isolates the shapes. No draw
+# is rejected, although the drill's grip and the bottle's body are close to the hand's
+# 12 cm opening or beyond it.
+#
+# **The box fallback (ours).** The paper's rules take the grasps from the fitted
+# primitive alone, so a wrong primitive, or one wider than the hand, leaves the robot
+# nothing to try. Our fallback keeps the object primitive the method names (it is what
+# the tables score) but, where none of its grasps fits the opening, grasps the object as
+# the box fitted to its points instead (the hexahedron fit of chapter 4, with the rules
+# of chapter 5: a top grasp across the box's narrower side, or side grasps). It has no
+# parameter; it came from the bottle's failures in an earlier run of this chapter, so
+# these meshes are not a clean test of it. (It changes only a trial whose every grasp is
+# wider than the hand; of chapter 7's {glue:md}`gr_ch7_n` Figure 11 trials,
+# {glue:md}`gr_ch7_wide` ended that way.) The same trials run twice, with the paper's
+# rules and with the fallback; a trial whose primitive offers a grasp that fits is the
+# same trial in both.
 
 # %% tags=["hide-input"]
 from repro.everyday import GRASP_OBJECTS
 from repro.sim import experiment as grasp_experiment
+from repro.sim.settings import TrialConfig
 
-fig11 = pd.read_csv(out / "fig11.csv" if (out / "fig11.csv").is_file() else paths.results_dir() / "fig11.csv")
-keep = [(m, grasp_experiment.MESH_TRIAL_SEED_BASE) for m in GRASP_OBJECTS]
-grasp_trials, grasp_frames = grasp_experiment.run_experiment(n_grasp_trials, net, objects=list(GRASP_OBJECTS),
-                                                     seed0=grasp_experiment.MESH_TRIAL_SEED_BASE, keep_frames=keep)
+fig11, fig11_trials = (pd.read_csv(out / f if (out / f).is_file() else paths.results_dir() / f)
+                       for f in ("fig11.csv", "grasp_trials.csv"))
+settings_ = {"paper": TrialConfig(), "fallback": TrialConfig(box_fallback=True)}
+runs = {k: grasp_experiment.run_experiment(n_grasp_trials, net, c, objects=list(GRASP_OBJECTS),
+                                           seed0=grasp_experiment.MESH_TRIAL_SEED_BASE)[0]
+        for k, c in settings_.items()}
+grasp_trials, fb_trials = runs["paper"], runs["fallback"]
 grasps = grasp_experiment.mesh_grasp_table(grasp_trials, reference=fig11)
+grasps_fb = grasp_experiment.mesh_grasp_table(fb_trials, reference=fig11)
 grasps.to_csv(out / "everyday_grasps.csv", index=False)
 grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
-summary = grasp_experiment.setting_summary(grasps, grasp_trials, by="mesh")
-summary.insert(0, "primitive", grasps.set_index("mesh").primitive)
-summary.insert(1, "seen as (hexahedron / cylinder / sphere / nothing)", [
-    " / ".join(str(int(r[f"predicted_{k}"])) for k in ("hexahedron", "cylinder", "sphere", "nothing"))
-    for _, r in grasps.iterrows()])
-display(prose.table(summary, name="tab-everyday-grasps", caption=(
-    "Grasp trials per YCB object at its real size: *primitive*, the one a person would give it "
-    "(*any*: none fits, every grasp that lifts counts); *seen as*, in how many trials the method "
-    "saw each object primitive or nothing. " + grasp_experiment.SETTING_COLUMNS)))
+grasps_fb.to_csv(out / "everyday_grasps_fallback.csv", index=False)
+fb_trials.to_csv(out / "everyday_grasp_trials_fallback.csv", index=False)
+
+
+def shown(table, trials):
+    t = grasp_experiment.setting_summary(table, trials, by="mesh")[["lifted", "rate (95 % interval)"]]
+    t.insert(0, "primitive", table.set_index("mesh").primitive)
+    t.insert(1, "seen as (hexahedron / cylinder / sphere / nothing)", [
+        " / ".join(str(int(r[f"predicted_{k}"])) for k in ("hexahedron", "cylinder", "sphere", "nothing"))
+        for _, r in table.iterrows()])
+    fails = grasp_experiment.failure_table(trials, by="mesh")
+    t["failed trials"] = [", ".join(f"{f} {n}" for f, n in fails[m].items() if n) for m in t.index]
+    return t.rename(index=lambda m: m.removeprefix("Ycb")).rename_axis("object")
+
+
+display(prose.table(shown(grasps, grasp_trials), name="tab-everyday-grasps", caption=(
+    "Grasp trials per YCB object at its real size, by the paper's rules: *primitive*, the one "
+    "a person would give it (*any*: none fits, every grasp that lifts counts); *seen as*, in "
+    "how many trials the method saw each object primitive or nothing; *lifted*, the trials in "
+    "which the hand lifted the object and held it; *rate*, that share with its 95 % Wilson "
+    "interval; *failed trials*, the others by the first thing that went wrong.")))
+display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-fallback", caption=(
+    "The same trials (seeds, poses, scans) with our box fallback: where no grasp of the "
+    "fitted primitive fits the hand, the object is grasped as the box fitted to its points. "
+    "The columns as in the previous table.")))
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
-g = grasps.set_index("mesh")
-lifted = lambda m: f"{int(g.successes[m])} of {int(g.trials[m])}"  # noqa: E731
+fails_fb = grasp_experiment.failure_table(fb_trials, by="mesh")
+g, gf = grasps.set_index("mesh"), grasps_fb.set_index("mesh")
+lifted = lambda m, t=g: f"{int(t.successes[m])} of {int(t.trials[m])}"  # noqa: E731
 prim_trials = fig11.set_index("primitive")
 meat = grasp_trials[grasp_trials["mesh"] == "YcbPottedMeatCan"]
+changed = (grasp_trials.set_index(["mesh", "seed"]).success != fb_trials.set_index(["mesh", "seed"]).success)
 prose.glue(
     gr_trials=prose.num(n_grasp_trials), gr_cracker=lifted("YcbCrackerBox"), gr_meat=lifted("YcbPottedMeatCan"),
     gr_brick=lifted("YcbFoamBrick"), gr_soup=lifted("YcbTomatoSoupCan"), gr_bottle=lifted("YcbMustardBottle"),
+    gr_chips=lifted("YcbChipsCan"), gr_banana=lifted("YcbBanana"), gr_drill=lifted("YcbPowerDrill"),
+    gr_strawberry=lifted("YcbStrawberry"),
     gr_ch7_boxes=f"{int(prim_trials.successes['hexahedron'])} of {int(prim_trials.trials['hexahedron'])}",
     gr_meat_cyl=prose.num((meat.predicted == "cylinder").sum()),
     gr_meat_cyl_lifted=prose.num(((meat.predicted == "cylinder") & meat.success.astype(bool)).sum()),
     gr_brick_contact=prose.num(fails.loc["no finger contact", "YcbFoamBrick"]),
     gr_brick_slip=prose.num(fails.loc["slip during the lift", "YcbFoamBrick"]),
     gr_soup_unreachable=prose.num(fails.loc["no reachable grasp", "YcbTomatoSoupCan"]),
-    gr_bottle_cyl=prose.num(g.predicted_cylinder["YcbMustardBottle"]),
-    gr_bottle_wide=prose.num(fails.loc["wider than the opening", "YcbMustardBottle"]),
+    gr_chips_unreachable=prose.num(fails.loc["no reachable grasp", "YcbChipsCan"]),
+    gr_chips_slip=prose.num(fails.loc["slip during the lift", "YcbChipsCan"]),
+    gr_strawberry_contact=prose.num(fails.loc["no finger contact", "YcbStrawberry"]),
+    gr_wide_all=prose.num(sum(fails.loc["wider than the opening", m]
+                              for m in ("YcbMustardBottle", "YcbBanana", "YcbPowerDrill"))),
+    gr_cracker_wide=prose.num(fails.loc["wider than the opening", "YcbCrackerBox"]),
+    gr_bottle_cyl=("in every trial" if g.predicted_cylinder["YcbMustardBottle"] == g.trials["YcbMustardBottle"]
+                   else f"in {int(g.predicted_cylinder['YcbMustardBottle'])} of {int(g.trials['YcbMustardBottle'])} trials"),
+    gr_banana_cyl=prose.num(g.predicted_cylinder["YcbBanana"]),
+    gr_drill_cyl=prose.num(g.predicted_cylinder["YcbPowerDrill"]),
+    gr_fb_bottle=lifted("YcbMustardBottle", gf), gr_fb_banana=lifted("YcbBanana", gf),
+    gr_fb_drill=lifted("YcbPowerDrill", gf), gr_fb_strawberry=lifted("YcbStrawberry", gf),
+    gr_fb_wide_drill=prose.num(fails_fb.loc["wider than the opening", "YcbPowerDrill"]),
+    gr_fb_contact=prose.num(sum(fails_fb.loc["no finger contact", m] for m in ("YcbMustardBottle", "YcbBanana"))),
+    gr_fb_changed=prose.num(changed.sum()), gr_fb_total=prose.num(len(changed)),
+    gr_fb_changed_wide=prose.num((changed & (grasp_trials.set_index(["mesh", "seed"]).failure
+                                             == "wider than the opening")).sum()),
+    gr_ch7_n=prose.num(len(fig11_trials)),
+    gr_ch7_wide=prose.num((fig11_trials.failure == "wider than the opening").sum()),
     gr_halfwidth=prose.points(((grasps.ci_high - grasps.ci_low) / 2).median()))
 
-# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets); the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object."}}
-fig = plots_grasping.mesh_grasps(grasps)
+# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets; *any*: none fits), by the paper's rules (orange) and with our box fallback (green) on the same trials; the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object, two bars each: the paper's rules and the box fallback."}}
+fig = plots_grasping.mesh_grasps(grasps, improved=grasps_fb)
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
 # %% [markdown]
-# The first trial of every mesh, on the desk and at the last stage it reached (the
-# primitive the method chose, and the outcome, above each picture):
+# One success and one failure of every object, with the box fallback (the trials are
+# run again with the simulator's camera on; above each picture, the primitive the method
+# chose, the trial's seed and its outcome at the last stage it reached):
 
-# %% mystnb={"figure": {"caption": "The first trial of every everyday object, two frames each: the object on the desk (above it: the primitive the method chose) and the last stage the trial reached (above it: the outcome and that stage).", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: on the desk, and the last stage reached."}}
+# %% mystnb={"figure": {"caption": "The first lifted and the first failed trial of every everyday object with the box fallback, at the last stage each reached: a pair of frames per object, lifted on the left, failed on the right (an empty panel where every trial of the object had the same outcome). Above each frame: the object, the outcome, then the primitive the method chose and the trial's seed.", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: a lifted trial and a failed trial."}}
+examples = grasp_experiment.first_outcomes(fb_trials, net, settings_["fallback"])
 shots = []
+blank = np.full((8, 8, 3), 255, np.uint8)
 for m in GRASP_OBJECTS:
-    frames = dict(grasp_frames[(m, grasp_experiment.MESH_TRIAL_SEED_BASE)])
-    row = grasp_trials[(grasp_trials["mesh"] == m) & (grasp_trials.seed == grasp_experiment.MESH_TRIAL_SEED_BASE)].iloc[0]
-    name = m.removeprefix("Ycb")
-    shots.append((f"{name}: {row.predicted or 'nothing found'}", frames["on the desk"]))
-    last = list(frames)[-1]                      # the last stage the trial reached
-    shots.append((f"{'lifted' if row.success else row.failure} ({last})", frames[last]))
-fig = plots_grasping.trial_frames(shots, "First trial of each everyday object: on the desk, and its last stage", ncols=2,
-                         figsize_per=(plots.PAGE_WIDTH / 2, 2.7))
+    for kind in ("lifted", "failed"):
+        r = examples[m][kind]
+        if r is None:
+            shots.append((f"{m.removeprefix('Ycb')}: never {kind}", blank))
+            continue
+        stage, image = r.frames[-1]                      # the last stage the trial reached
+        outcome = "lifted" if r.success else r.failure
+        shots.append((f"{m.removeprefix('Ycb')}\n{outcome}\n{r.predicted or 'nothing'}, seed {r.seed}", image))
+fig = plots_grasping.trial_frames(shots, "A lifted and a failed trial of each object (box fallback)", ncols=4,
+                                  figsize_per=(plots.PAGE_WIDTH / 4, 2.2), title_size=10)
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
 # %% [markdown]
 # **What the grasps show** ({glue:md}`gr_trials` trials an object, so one trial is a
 # large step and an interval spans about ±{glue:md}`gr_halfwidth`).
 #
-# * **The boxes that fit the rules are held.** The cracker box was lifted in
+# * **The boxes that fit the rules are mostly held.** The cracker box was lifted in
 #   {glue:md}`gr_cracker` trials and the potted-meat can in {glue:md}`gr_meat`
-#   (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). The potted-meat can was called
-#   a cylinder in {glue:md}`gr_meat_cyl` trials and still lifted in
-#   {glue:md}`gr_meat_cyl_lifted` of them: the top grasp across its "disk" closes across
-#   the can's short side, which fits the hand.
+#   (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). In {glue:md}`gr_cracker_wide`
+#   of the cracker box's trials every grasp the rules gave was wider than the hand: lying
+#   on its broad face, its top is 16 × 21 cm, and the side grasps close across a side
+#   that touches the desk. The potted-meat can was called a cylinder in
+#   {glue:md}`gr_meat_cyl` trials and still lifted in {glue:md}`gr_meat_cyl_lifted` of
+#   them: the top grasp across its "disk" closes across the can's short side, which fits
+#   the hand.
 # * **Small objects meet the hand's geometry.** The foam brick was lifted in
 #   {glue:md}`gr_brick`: in {glue:md}`gr_brick_contact` trials the fingers closed without
-#   touching it, in {glue:md}`gr_brick_slip` it slipped out during the lift. The soup can
-#   was lifted in {glue:md}`gr_soup`; in {glue:md}`gr_soup_unreachable` trials, with the
-#   can lying on its side, every candidate grasp either brought the hand onto the desk or
-#   put the pre-grasp pose out of reach. These objects are below the paper's size range
-#   and narrower than anything chapter 7 grasps (its grasps close with the hand nearly
-#   open), so chapter 7 never exercised the hand on them. In the brick's missed contacts
-#   that we traced, the grip-depth rule put the tool at half the brick's height above the
-#   desk, and the fingertips, curling inwards as they close, met the desk and stalled
-#   short of the brick: our desk check tests the open hand only. A check of the closing
-#   sweep, or a shallower grip on low objects, is the obvious remedy; we have not made it,
-#   because these objects are test data and a change chosen on them would be tuned to
-#   them (it should be chosen on small simulated boxes and then tested here).
-# * **The bottle shows what a wrong primitive costs.** The mustard bottle was lifted in
-#   {glue:md}`gr_bottle`. It was approximated as a cylinder in {glue:md}`gr_bottle_cyl`
-#   trials, and in {glue:md}`gr_bottle_wide` every grasp the rules gave was wider than the
-#   hand's usable opening: the fitted cylinder is a short one, its axis through the
-#   bottle's thin side and its diameter spanning the bottle's outline, and the rules close
-#   across the diameter. A box around the bottle would have offered a grasp across its
-#   thin side, inside the opening. The method has no fallback once the object primitive
-#   is chosen; for shapes that no primitive fits this is its weak point.
+#   touching it, in {glue:md}`gr_brick_slip` it slipped out during the lift. The
+#   strawberry, smaller still (4.5 cm), was lifted in {glue:md}`gr_strawberry`, with
+#   {glue:md}`gr_strawberry_contact` closings that missed it. In the brick's missed
+#   contacts that we traced, the grip-depth rule put the tool at half the brick's height
+#   above the desk, and the fingertips, curling inwards as they close, met the desk and
+#   stalled short of the brick: our desk check tests the open hand only. A check of the
+#   closing sweep, or a shallower grip on low objects, is the obvious remedy; we have not
+#   made it, because these objects are test data and a change chosen on them would be
+#   tuned to them (it should be chosen on small simulated boxes and then tested here).
+# * **Cans lying on their side are hard to reach.** The soup can was lifted in
+#   {glue:md}`gr_soup` and the chips can in {glue:md}`gr_chips`; in
+#   {glue:md}`gr_soup_unreachable` and {glue:md}`gr_chips_unreachable` of their trials,
+#   with the can lying on its side, every candidate grasp either brought the hand onto the
+#   desk or put the pre-grasp pose out of reach, and the long chips can slipped out during
+#   the lift in {glue:md}`gr_chips_slip`. These cans are narrower than anything chapter 7
+#   grasps (its grasps close with the hand nearly open), so chapter 7 never exercised the
+#   hand on them.
+# * **Where no primitive fits, the paper's rules leave the hand nothing to try.** The
+#   mustard bottle was lifted in {glue:md}`gr_bottle`, the banana in
+#   {glue:md}`gr_banana`, the power drill in {glue:md}`gr_drill`; in
+#   {glue:md}`gr_wide_all` of their trials every grasp the rules gave was wider than the
+#   hand's usable opening. The bottle was approximated as a cylinder
+#   {glue:md}`gr_bottle_cyl`: the fitted cylinder is a short one, its axis through the
+#   bottle's thin side and its diameter spanning the bottle's outline, and the rules
+#   close across the diameter. The banana and the drill, seen as cylinders in
+#   {glue:md}`gr_banana_cyl` and {glue:md}`gr_drill_cyl` of their trials, fare the same.
+# * **The box fallback turns those trials into grasps.** With it the bottle is lifted in
+#   {glue:md}`gr_fb_bottle` trials, the banana in {glue:md}`gr_fb_banana`, the drill in
+#   {glue:md}`gr_fb_drill`. It changed the outcome of {glue:md}`gr_fb_changed` of the
+#   {glue:md}`gr_fb_total` trials, {glue:md}`gr_fb_changed_wide` of them trials in which
+#   the paper's rules had no grasp that fits. What is left: the drill's box is still
+#   wider than the opening in {glue:md}`gr_fb_wide_drill` trials, and the bottle's and
+#   the thin banana's new grasps end with the fingers closing without contact in
+#   {glue:md}`gr_fb_contact`, as the foam brick's do.
 #
-# These meshes were never used to train or tune anything, so nothing above was adjusted
-# to them; chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.
+# These meshes were never used to train or tune anything: nothing above was adjusted to
+# them (the box fallback has no parameter to adjust; its idea came from the bottle), and
+# chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.

@@ -36,7 +36,7 @@ def test_canonical_yaw_turns_a_box_onto_the_axes():
 
 def test_meshes_load_in_their_own_frame():
     with pytest.raises(MeshError, match="unknown everyday object"):
-        load_mesh("YcbBanana")
+        load_mesh("YcbPineapple")
     box = load_mesh("YcbCrackerBox")
     assert np.allclose(np.sort(box.extents), [0.072, 0.164, 0.213], atol=0.003)
     assert np.allclose(box.vertices.max(0) + box.vertices.min(0), 0, atol=1e-9)
@@ -162,3 +162,33 @@ def test_cli_simulates_and_grasps_a_users_mesh(tmp_path, capsys):
     assert main(["grasp", "--mesh", str(box), "--true-shape"]) == 2
     assert main(["simulate", "--mesh", str(_write_box(tmp_path / "mm.obj", scale=1000)), "--out", str(out)]) == 2
     assert "--scale 0.001" in capsys.readouterr().err
+
+
+def test_new_meshes_load_and_keep_the_trial_seeds_of_the_first_five():
+    from repro.everyday import COLLISION_FILE, GRASP_OBJECTS, mesh_file
+
+    # a mesh trial's generator is seeded by the mesh's place in GRASP_OBJECTS: new ones go last
+    assert list(GRASP_OBJECTS)[:5] == ["YcbCrackerBox", "YcbFoamBrick", "YcbPottedMeatCan", "YcbTomatoSoupCan",
+                                       "YcbMustardBottle"]
+    assert mesh_file("YcbChipsCan").name == COLLISION_FILE       # no visual mesh shipped: the hull stands in
+    can = load_mesh("YcbChipsCan")
+    assert can.primitive == YCB_OBJECTS["YcbChipsCan"]
+    assert {1, 2} <= set(np.unique(can.surface).tolist())         # disks and a cylindrical side
+    assert np.allclose(sorted(can.extents), [0.079, 0.079, 0.242], atol=0.003)
+    for name in ("YcbBanana", "YcbPowerDrill", "YcbStrawberry"):
+        m = load_mesh(name)
+        assert m.primitive is None and len(m.triangles) > 100 and (m.surface == -1).all()
+
+
+def test_read_mesh_triangulates_the_quads_open3ds_legacy_reader_skips(tmp_path):
+    from repro.io import open3d, quiet_c_output, read_mesh
+
+    f = tmp_path / "quad.obj"
+    f.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nf 1 2 3 4\nf 1 2 5\n")
+    with quiet_c_output():
+        legacy = open3d().io.read_triangle_mesh(str(f))
+    assert len(legacy.triangles) < 3                               # the quad is lost there
+    v, t = read_mesh(f)
+    assert v.shape[1] == 3 and len(t) == 3
+    area = sum(np.linalg.norm(np.cross(v[b] - v[a], v[c] - v[a])) / 2 for a, b, c in t)
+    assert area == pytest.approx(1.5)                              # the unit square and the side triangle

@@ -147,3 +147,20 @@ def test_fusion_rules():
     assert integrate(L, method="max").tolist() == [0.6, 0.4, 0.9, 0.0]
     with pytest.raises(ValueError, match="unknown integration"):
         integrate(L, method="vote")
+
+
+def test_box_fallback_grasps_a_thin_box_whose_cylinder_is_too_wide():
+    from repro.pipeline import _box_fallback
+
+    pts, nrm, plane, _ = observe(OP.HEXAHEDRON, (0.22, 0.05, 0.12), YAW, noisy=False)
+    cfg = GraspConfig()
+    assert not cfg.box_fallback                      # the paper's method: off unless asked for
+    cyl = fit_primitive(OP.CYLINDER, pts, plane, nrm)
+    gs = grasps(cyl, plane, pts, cfg)
+    assert not any(g.feasible for g in gs), [round(g.width, 3) for g in gs]   # nothing fits the hand
+    box, boxed = _box_fallback(pts, nrm, plane, cfg, gs)
+    assert box is not None and box.primitive == OP.HEXAHEDRON
+    assert boxed[0].feasible and boxed[0].width < 0.08
+    # where the box offers nothing inside the opening either, the grasps stay as they were
+    none, same = _box_fallback(pts, nrm, plane, GraspConfig(max_opening=0.01), gs)
+    assert none is None and same is gs

@@ -249,7 +249,7 @@ def test_mesh_trials_refuse_true_shape_perception_and_unknown_meshes():
     with pytest.raises(ValueError, match="perception='network'"):
         trial.run_mesh_trial(0, "YcbCrackerBox", cfg=settings.TrialConfig(perception="ground_truth"))
     with pytest.raises(MeshError, match="unknown everyday object"):
-        trial.run_mesh_trial(0, "YcbBanana")
+        trial.run_mesh_trial(0, "YcbPineapple")
 
 
 def test_mesh_grasp_table_counts_per_mesh_with_the_primitive_reference():

@@ -175,3 +175,4 @@ def test_outputs_hold_no_warnings_or_progress_bars(executed):
                                                    if k in ("text/plain", "text/markdown"))
                 assert not re.search(r"\w+Warning\b|/tmp/|\d+%\||it/s\]", text), (nb.name, text[:300])
                 assert "np.int64(" not in text and "np.float64(" not in text, (nb.name, text[:300])
+                assert "[Open3D" not in text, (nb.name, text[:300])

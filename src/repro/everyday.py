@@ -46,7 +46,7 @@ import numpy as np
 from . import paths
 from .camera import apply_kinect_noise
 from .data.seeds import EVERYDAY_TEST
-from .io import Scan, open3d, quiet_c_output
+from .io import Scan, open3d, read_mesh
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
 from .scene import (SURFACES_PER_OBJECT, ObjectSpec, SceneConfig, SceneError, SceneSpec, _pose, desk_depth,
                     place_objects)
@@ -56,15 +56,23 @@ YCB_OBJECTS = {
     "YcbFoamBrick": ObjectPrimitive.HEXAHEDRON,
     "YcbPottedMeatCan": ObjectPrimitive.HEXAHEDRON,
     "YcbTomatoSoupCan": ObjectPrimitive.CYLINDER,
+    "YcbChipsCan": ObjectPrimitive.CYLINDER,
 }
 """The meshes the scenes are drawn from and the object primitive each one is scored against.
 
-(The YCB mustard bottle, a bottle that no primitive fits exactly, is not among them; the
-set has no sphere-like object either, so these scenes hold no spheres.)"""
+(The meshes that no primitive fits exactly, the mustard bottle, the banana, the power drill
+and the strawberry, are not among them; the set has no ball, so these scenes hold no
+spheres.)"""
 
-GRASP_OBJECTS = {**YCB_OBJECTS, "YcbMustardBottle": None}
-"""Every mesh in ``data/ycb/``: the scored ones and the mustard bottle (no primitive is
-right for it, None), all of which chapter 8 also grasps in pybullet."""
+GRASP_OBJECTS = {"YcbCrackerBox": ObjectPrimitive.HEXAHEDRON, "YcbFoamBrick": ObjectPrimitive.HEXAHEDRON,
+                 "YcbPottedMeatCan": ObjectPrimitive.HEXAHEDRON, "YcbTomatoSoupCan": ObjectPrimitive.CYLINDER,
+                 "YcbMustardBottle": None, "YcbChipsCan": ObjectPrimitive.CYLINDER, "YcbBanana": None,
+                 "YcbPowerDrill": None, "YcbStrawberry": None}
+"""Every mesh in ``data/ycb/``, all of which chapter 8 grasps in pybullet: the scored
+ones (:data:`YCB_OBJECTS`) and those no primitive is right for (None: the mustard bottle,
+the banana, the power drill and the nearly round strawberry; any grasp that lifts them
+counts). The order is part of each trial's seed (:func:`repro.sim.trial.run_mesh_trial`):
+new meshes go at the end, so the trials of the others stay as they were."""
 
 MESH_FILE = "textured_simple_reoriented.obj"
 COLLISION_FILE = "collision_vhacd.obj"
@@ -213,10 +221,7 @@ def load_mesh(name: str, angle: float = 25.0, scale: float = 1.0) -> Mesh:
         Unknown name, missing or unreadable file.
     """
     f = mesh_file(name)
-    o3d = open3d()
-    with quiet_c_output():                 # the OBJ names a material file that is not shipped
-        m = o3d.io.read_triangle_mesh(str(f))
-    v, t = np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
+    v, t = read_mesh(f)
     if len(v) < 4 or len(t) < 4:
         raise MeshError(f"{f} holds no usable mesh ({len(v)} vertices, {len(t)} triangles)")
     return mesh_in_own_frame(name, GRASP_OBJECTS[name], v, t, scale, angle)
@@ -244,7 +249,8 @@ def mesh_in_own_frame(name: str, primitive: ObjectPrimitive | None, v: np.ndarra
 
 
 def mesh_file(name: str, which: str = MESH_FILE):
-    """Path of ``data/ycb/<name>/<which>`` (``which``: :data:`MESH_FILE` or :data:`COLLISION_FILE`).
+    """Path of ``data/ycb/<name>/<which>`` (``which``: :data:`MESH_FILE` or :data:`COLLISION_FILE`;
+    the collision mesh stands in for a visual mesh that is not shipped).
 
     Raises
     ------
@@ -254,6 +260,8 @@ def mesh_file(name: str, which: str = MESH_FILE):
     if name not in GRASP_OBJECTS:
         raise MeshError(f"unknown everyday object {name!r}; known: {', '.join(GRASP_OBJECTS)}")
     f = paths.data_dir() / "ycb" / name / which
+    if which == MESH_FILE and not f.is_file() and f.with_name(COLLISION_FILE).is_file():
+        f = f.with_name(COLLISION_FILE)    # the chips can and the strawberry ship their convex hull alone
     if not f.is_file():
         raise MeshError(f"mesh file {f} is missing (data/ycb/ ships with the repository)")
     return f
@@ -400,7 +408,7 @@ def simulate_everyday(seed: int, cfg: EverydayConfig = EverydayConfig()) -> Scan
     --------
     >>> scan = simulate_everyday(0, EverydayConfig(n_objects=2))
     >>> [o["mesh"] for o in scan.meta["objects"]]
-    ['YcbCrackerBox', 'YcbTomatoSoupCan']
+    ['YcbCrackerBox', 'YcbChipsCan']
     """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise SceneError(f"seed must be a non-negative integer, got {seed!r}")

@@ -38,9 +38,15 @@ class GraspConfig:
 
     Default: the JACO2 two-finger hand's 12.0 cm gap between its open finger pads
     (measured in chapter 7), less 5 mm clearance.
+
+    ``box_fallback`` (our addition, off in the paper's method): when no grasp of the fitted
+    primitive fits the opening, grasp the object as the hexahedron fitted to the same points
+    (:func:`repro.pipeline.approximate` does it), e.g. a bottle whose fitted cylinder is as
+    wide as its outline but whose box has a side inside the opening.
     """
 
     max_opening: float = 0.115
+    box_fallback: bool = False
 
     def __post_init__(self) -> None:
         if not self.max_opening > 0:

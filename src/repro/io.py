@@ -129,6 +129,34 @@ def open3d():
     return o3d
 
 
+def read_mesh(path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices ``(V, 3)`` float64 and triangles ``(T, 3)`` int64 of a mesh file (OBJ, PLY,
+    STL, OFF, glTF: whatever Open3D reads); empty arrays where it holds no mesh.
+
+    Open3D's legacy reader skips an OBJ's faces of more than three corners (the YCB chips
+    can and strawberry hulls are made of quads), so such a file is read with Open3D's
+    tensor reader, which triangulates them.
+    """
+    o3d = open3d()
+    path = Path(path)
+    with quiet_c_output():          # an OBJ may name a material file that is not there
+        if path.suffix.lower() == ".obj" and _obj_has_polygons(path):
+            tm = o3d.t.io.read_triangle_mesh(str(path))
+            if "indices" not in tm.triangle:
+                return np.zeros((0, 3)), np.zeros((0, 3), np.int64)
+            v, t = tm.vertex.positions.numpy(), tm.triangle.indices.numpy()
+        else:
+            m = o3d.io.read_triangle_mesh(str(path))
+            v, t = np.asarray(m.vertices), np.asarray(m.triangles)
+    return v.astype(np.float64).reshape(-1, 3), t.astype(np.int64).reshape(-1, 3)
+
+
+def _obj_has_polygons(path: Path) -> bool:
+    """Whether an OBJ file holds a face with more than three corners."""
+    with open(path, "rb") as f:
+        return any(line.startswith(b"f ") and len(line.split()) > 4 for line in f)
+
+
 def save_npz(scan: Scan, path) -> Path:
     """Write ``scan`` in the ``.npz`` layout above (compressed, atomically)."""
     path = Path(path)

@@ -52,6 +52,9 @@ class ObjectEstimate:
     segments: list
     grasps: list
     note: str = ""
+    grasp_fit: Fit | None = None
+    """The shape the grasps were made for where it is not ``fit`` (the box fallback of
+    :class:`repro.grasp.GraspConfig`); None: ``fit``."""
 
     def to_dict(self) -> dict:
         """The JSON layout of ``repro approximate``."""
@@ -61,7 +64,8 @@ class ObjectEstimate:
                 "surface_scores": {s.label: round(float(x), 6) for s, x in zip(SurfacePrimitive, self.surface_scores)},
                 "center": [float(x) for x in center], "fit": self.fit.to_dict() if self.fit is not None else None,
                 "points": int(self.points), "segments": self.segments,
-                "grasps": [g.to_dict() for g in self.grasps], "note": self.note}
+                "grasps": [g.to_dict() for g in self.grasps], "note": self.note,
+                **({"grasps_from": self.grasp_fit.to_dict()} if self.grasp_fit is not None else {})}
 
 
 @dataclasses.dataclass(eq=False)
@@ -190,18 +194,33 @@ def _approximate(scan: Scan, net, cfg: PipelineConfig) -> Approximation:
         except FitError as e:
             note = f"fit failed: {e}"
         t2 = time.perf_counter()
+        gfit = None
         if fit is not None:
             gr = grasp.grasps(fit, seg.plane, pts[m], cfg.grasp)
+            if cfg.grasp.box_fallback and not any(g.feasible for g in gr):
+                gfit, gr = _box_fallback(pts[m], nrm[m], seg.plane, cfg.grasp, gr)
         t3 = time.perf_counter()
         t_fit, t_grasp = t_fit + t2 - t1, t_grasp + t3 - t2
         segments = [{"segment": int(ids[k]), "points": int(counts[ids[k]]),
                      "likelihoods": {s.label: round(float(p), 6) for s, p in zip(SurfacePrimitive, proba[k])}}
                     for k in rows]
         objects.append(ObjectEstimate(o, prim, scores, fusion.object_likelihoods(L, w), fit, int(len(m)),
-                                      segments, gr, note))
+                                      segments, gr, note, gfit))
     timings["fitting"], timings["grasps"] = t_fit, t_grasp
     timings["total"] = time.perf_counter() - t0
     return Approximation(objects, seg, timings)
+
+
+def _box_fallback(points, normals, plane, cfg: grasp.GraspConfig, grasps: list) -> tuple:
+    """``(box fit, its grasps)`` where a hexahedron fitted to the object's points offers a grasp
+    inside the opening, else ``(None, grasps)`` unchanged (the box fallback of
+    :class:`repro.grasp.GraspConfig`)."""
+    try:
+        box = fit_primitive(ObjectPrimitive.HEXAHEDRON, points, plane, normals)
+    except FitError:
+        return None, grasps
+    boxed = grasp.grasps(box, plane, points, cfg)
+    return (box, boxed) if any(g.feasible for g in boxed) else (None, grasps)
 
 
 def write_json(result: Approximation, path) -> Path:

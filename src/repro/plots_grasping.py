@@ -55,9 +55,11 @@ def grasp_rules(cases, ncols: int = 2, size: float = PAGE_WIDTH / 2):
     return fig
 
 
-def trial_frames(frames, title: str = "", figsize_per=(PAGE_WIDTH / 3, 2.2), ncols: int | None = 3):
+def trial_frames(frames, title: str = "", figsize_per=(PAGE_WIDTH / 3, 2.2), ncols: int | None = 3,
+                 title_size: float | None = None):
     """One grasp trial as an image sequence: ``frames`` is a list of ``(caption, rgb)``,
-    drawn in rows of ``ncols`` (default: all in one row)."""
+    drawn in rows of ``ncols`` (default: all in one row); ``title_size``: the captions'
+    font size (default: matplotlib's)."""
     n = max(len(frames), 1)
     cols = min(n, ncols or n)
     rows = -(-n // cols)
@@ -66,7 +68,7 @@ def trial_frames(frames, title: str = "", figsize_per=(PAGE_WIDTH / 3, 2.2), nco
     axes = np.atleast_1d(axes).ravel()
     for ax, (caption, img) in zip(axes, frames):
         ax.imshow(img)
-        ax.set_title(caption)
+        ax.set_title(caption, fontsize=title_size)
     for ax in axes:
         ax.axis("off")
     if title:
@@ -101,24 +103,33 @@ def figure11(table, title="Figure 11: grasp success per object primitive"):
     return bars_vs_paper(table.rename(columns={"primitive": "method"}), title)
 
 
-def mesh_grasps(table, title="Grasping everyday objects (YCB meshes, JACO2)", figsize=(PAGE_WIDTH, 4.8)):
+def mesh_grasps(table, title="Grasping everyday objects (YCB meshes, JACO2)", figsize=(PAGE_WIDTH, 5.2),
+                improved=None, labels=("the paper's rules", "with the box fallback (ours)")):
     """Grasp success per mesh (95 % Wilson intervals); a black tick marks the rate of the
-    primitive the mesh is scored as in chapter 7's Figure 11 (``primitive_rate``)."""
+    primitive the mesh is scored as in chapter 7's Figure 11 (``primitive_rate``). With
+    ``improved`` (the same table for another setting), two bars per mesh, named ``labels``."""
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     x = np.arange(len(table))
-    r = 100 * table.rate.to_numpy()
-    err = np.clip(np.vstack([r - 100 * table.ci_low.to_numpy(), 100 * table.ci_high.to_numpy() - r]), 0, None)
-    ax.bar(x, r, 0.6, yerr=err, capsize=4, color="#dd8452", label="everyday object")
+    sets = [(table, "#dd8452", labels[0])] + ([(improved.set_index("mesh").reindex(table["mesh"]).reset_index(),
+                                                "#55a868", labels[1])] if improved is not None else [])
+    width = 0.8 / len(sets)
+    for k, (t, colour, label) in enumerate(sets):
+        pos = x - 0.4 + width * (k + 0.5)
+        r = 100 * t.rate.to_numpy()
+        err = np.clip(np.vstack([r - 100 * t.ci_low.to_numpy(), 100 * t.ci_high.to_numpy() - r]), 0, None)
+        ax.bar(pos, r, width, yerr=err, capsize=3, color=colour, label=label if improved is not None else "everyday object")
+        for p, v, top in zip(pos, r, 100 * t.ci_high.to_numpy()):
+            ax.text(p, top + 1, f"{v:.0f}", ha="center", fontsize=9 if improved is not None else 11)
     if "primitive_rate" in table:
         ref = 100 * table.primitive_rate.to_numpy()
-        ax.scatter(x, ref, marker="_", s=900, color="k", zorder=3, label="its primitive in Figure 11 (chapter 7)")
-    for i, (v, top) in enumerate(zip(r, 100 * table.ci_high.to_numpy())):
-        ax.text(i, top + 1, f"{v:.0f}", ha="center", fontsize=11)
-    ax.set_xticks(x, [f"{m.removeprefix('Ycb')}\n({p})" for m, p in zip(table["mesh"], table.primitive)], fontsize=11)
-    ax.set_ylim(0, 110)
+        ax.scatter(x, ref, marker="_", s=500, color="k", zorder=3, label="its primitive in Figure 11 (chapter 7)")
+    ax.set_xticks(x, [f"{m.removeprefix('Ycb')}\n({p})" for m, p in zip(table["mesh"], table.primitive)], fontsize=9,
+                  rotation=35 if len(table) > 6 else 0, ha="right" if len(table) > 6 else "center")
+    ax.set_ylim(0, 112)
     ax.set_ylabel("grasp success [%]")
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, fontsize=11, frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.32 if len(table) > 6 else -0.2), ncol=2, fontsize=10,
+              frameon=False)
     ax.grid(alpha=0.3, axis="y")
     return fig
 

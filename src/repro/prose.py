@@ -118,7 +118,8 @@ class Table:
         for key, row in zip(f.index, f.itertuples(index=False)):
             keys = list(key) if isinstance(key, tuple) else [key]
             rows.append(([str(k) for k in keys] if show_index else []) + [_cell(v) for v in row])
-        rows = [[c.replace(" %", "\u00a0%") for c in r] for r in rows]     # "98.2 %" stays on one line
+        rows = [[re.sub(r"^(\d+) of (\d+)$", "\\1\u00a0of\u00a0\\2", c.replace(" %", "\u00a0%")) for c in r]
+                for r in rows]                                  # "98.2 %" and "7 of 20" stay on one line
         numeric = [all(_is_number(r[i]) for r in rows) and rows != [] for i in range(len(head))]
         return head, rows, numeric
 
@@ -155,7 +156,7 @@ def _cell(v) -> str:
 
 def _is_number(text: str) -> bool:
     """A cell to right-align: a number, a percentage (with its interval), "k of n", or blank."""
-    return re.fullmatch(r"(—|-?\d[\d.,]*(e-?\d+)?(\u00a0%)?( \([\d.]+–[\d.]+\))?( of \d+)?)?", text) is not None
+    return re.fullmatch(r"(—|-?\d[\d.,]*(e-?\d+)?(\u00a0%)?( \([\d.]+–[\d.]+\))?([ \u00a0]of[ \u00a0]\d+)?)?", text) is not None
 
 
 def table(frame, *, caption: str, name: str) -> Table:

@@ -70,9 +70,15 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
              f"{at(s, proposed7)} and {at(s, 'RANSAC')}", "—", "8"),
             (f"everyday objects ({label}): objects, proposed / end-to-end / curvature",
              f"{at(o, proposed8)}; {at(o, e2e)}; {at(o, 'curvature')}", "—", "8"),
-            ("everyday objects grasped (pybullet, JACO2): " + " / ".join(g["mesh"].str.replace("Ycb", "")),
+            ("everyday objects grasped (pybullet, JACO2), the paper's rules: "
+             + " / ".join(g["mesh"].str.replace("Ycb", "")),
              " / ".join(str(int(k)) for k in g.successes) + f" of {int(g.trials.iloc[0])} trials", "—", "8"),
         ]
+        if (r / "everyday_grasps_fallback.csv").is_file():
+            f = read("everyday_grasps_fallback.csv")
+            out.append(("the same with our box fallback (a box's grasp where the primitive offers none that fits)",
+                        " / ".join(str(int(k)) for k in f.successes) + f" of {int(f.trials.iloc[0])} trials", "—",
+                        "8"))
     out.append(("Figure 11: grasp success, hexahedron / cylinder / sphere (pybullet, JACO2)",
                 " / ".join(_pct(x) for x in f11.rate) + f" ({int(f11.successes.sum())} of {int(f11.trials.sum())} trials)",
                 " / ".join(_pct(paper.FIG11_GRASP_SUCCESS[p]) for p in f11.primitive), "7"))

@@ -14,7 +14,7 @@ import numpy as np
 
 from .everyday import (EverydayConfig, Mesh, MeshError, mesh_in_own_frame, render_everyday_scan, resting_shape,
                        triangle_normals)
-from .io import Scan, open3d, quiet_c_output
+from .io import Scan, read_mesh
 from .primitives import ObjectPrimitive
 from .scene import SceneConfig, SceneError, place_objects
 
@@ -67,10 +67,7 @@ def load_mesh_file(path, primitive: ObjectPrimitive | str | None = None, scale: 
             raise MeshError(f"{f}: not a mesh file this method reads (use {' or '.join(MESH_SUFFIXES)})")
         if not f.is_file():
             raise MeshError(f"{f}: no such file")
-    o3d = open3d()
-    with quiet_c_output():
-        m = o3d.io.read_triangle_mesh(str(files[0]))
-    v, t = np.asarray(m.vertices, np.float64), np.asarray(m.triangles, np.int64)
+    v, t = read_mesh(files[0])
     if len(v) < 4 or len(t) < 4:
         raise MeshError(f"{files[0]}: no mesh in it ({len(v)} vertices, {len(t)} triangles; not a mesh, or empty)")
     if not np.isfinite(v).all():

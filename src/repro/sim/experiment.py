@@ -201,6 +201,22 @@ def failure_table(trials, by: str = "primitive"):
     return pd.DataFrame(counts, index=pd.Index(FAILURES, name="failure"))
 
 
+def first_outcomes(trials, net=None, cfg: TrialConfig = TrialConfig(), by: str = "mesh") -> dict:
+    """Per mesh (``by``) of a mesh-trial table: its first lifted and its first failed trial,
+    run again with snapshots (a trial depends on its seed alone, so the run repeats it).
+
+    Returns ``{mesh: {"lifted": TrialResult | None, "failed": TrialResult | None}}``.
+    """
+    from .trial import run_mesh_trial
+
+    out = {}
+    for mesh, g in trials.groupby(by, sort=False):
+        ok = g.success.astype(bool)
+        out[mesh] = {kind: (run_mesh_trial(int(rows.seed.iloc[0]), mesh, net, cfg, frames=True) if len(rows) else None)
+                     for kind, rows in (("lifted", g[ok]), ("failed", g[~ok]))}
+    return out
+
+
 def share_that_fits(n: int = 20000, cfg: TrialConfig = TrialConfig(), seed: int = 0) -> dict:
     """Per primitive, the share of the paper's size range whose narrowest rule grasp fits the hand.
 

@@ -64,6 +64,9 @@ class TrialConfig:
         Reject a candidate whose grasp pose brings the hand within 3 mm of the desk
         (our addition; ``False`` executes the best-ranked reachable grasp as the paper
         did, desk collisions included: its Figure 12 A/B).
+    box_fallback : bool
+        Where no grasp of the fitted primitive fits the hand, grasp the box fitted to the
+        object's points (our addition, :class:`repro.grasp.GraspConfig`; chapter 8).
     """
 
     size_min: tuple = SIZE_RANGE_M[0]
@@ -84,6 +87,7 @@ class TrialConfig:
     success_height: float = 0.10
     perception: str = "network"
     desk_check: bool = True
+    box_fallback: bool = False
     arm: ArmConfig = ArmConfig()
     planner: planning.PlannerConfig = planning.PlannerConfig()
     dt: float = 1.0 / 240.0

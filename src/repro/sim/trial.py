@@ -331,7 +331,8 @@ def _trial(seed, thing, rng, net, cfg, world, frames, t0) -> TrialResult:
         else:
             scan = thing.scan(T_wc, cfg.scene_config(), rng)
             net = net if net is not None else default_model()
-            pcfg = PipelineConfig(grasp=grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance))
+            pcfg = PipelineConfig(grasp=grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance,
+                                                                box_fallback=cfg.box_fallback))
             try:
                 est = approximate(scan, net, pcfg)
                 objects = [o for o in est.objects if o.fit is not None]
@@ -342,7 +343,8 @@ def _trial(seed, thing, rng, net, cfg, world, frames, t0) -> TrialResult:
                 predicted = best.primitive.label
                 candidates = world_grasps(best, T_wc)
                 R, t = T_wc[:3, :3], T_wc[:3, 3]
-                fit = dataclasses.replace(best.fit, center=R @ best.fit.center + t, rotation=R @ best.fit.rotation)
+                shape = best.grasp_fit if best.grasp_fit is not None else best.fit   # what the grasps were made for
+                fit = dataclasses.replace(shape, center=R @ shape.center + t, rotation=R @ shape.rotation)
         if shots is not None:
             shots.append(("on the desk", world.snapshot()))
         world.rejections = {}
