@@ -119,9 +119,14 @@ fig.savefig(out / "grasp_rules.png", dpi=110)
 # The candidates, best first per object (the full listing is in `results/grasp_rules.csv`):
 
 # %% tags=["hide-input"]
-display(prose.table(prose.tidy(table.assign(rule=table.rule.map(rule_name), **{
+flat = table[table.object == "flat box"].iloc[0]
+prose.glue(flat_box=(f"and at {flat['width (cm)']:.1f} cm it fits the hand's {100 * max_opening:.1f} cm"
+                     if flat.feasible else
+                     f"but at {flat['width (cm)']:.1f} cm it needs more than the hand's usable "
+                     f"{100 * max_opening:.1f} cm, so none of the flat box's grasps is feasible"))
+display(prose.table(table.assign(rule=table.rule.map(rule_name), **{
     "from above": table["from above"] + 0.0, "feasible": table.feasible.map({True: "yes", False: "no"})})
-    .set_index(["object", "rank"]), 2), name="tab-grasp-candidates", caption=(
+    .set_index(["object", "rank"]), name="tab-grasp-candidates", caption=(
     "Every candidate grasp of the five objects, best first: *surface*, the fitted surface it "
     "approaches; *rule*, which of the paper's rules set the closing direction; *width*, the "
     "opening the grasp needs; *from above*, the cosine between the approach and straight down "
@@ -131,9 +136,10 @@ display(prose.table(prose.tidy(table.assign(rule=table.rule.map(rule_name), **{
 # What to look for: the standing cylinder's top disk is approached from straight above
 # and closed across its diameter (c-3); its side closes perpendicular to the axis (c-1).
 # The lying cylinder's side is approached from above and closed across the axis; its end
-# disks touch the desk and close parallel to it (c-2). The flat box is taken from the top
-# across its short edge; its four sides touch the desk and close parallel to it. The
-# sphere has one candidate: its visible cap, closed across a diameter.
+# disks touch the desk and close parallel to it (c-2). The flat box's best candidate is
+# from the top across its short edge, {glue:md}`flat_box`; its four sides touch the desk
+# and close parallel to it. The sphere has one candidate: its visible cap, closed across
+# a diameter.
 #
 # ## Figure 9 (c): grasp parameters on the test scenes
 #

@@ -23,6 +23,7 @@ profile = "full"
 output_dir = ""   # where CSV results go; empty means build/results
 n_bench = 30      # repetitions per benchmark
 n_grasp_trials = 30      # grasp trials per object primitive (chapter 7)
+n_open3d = 3             # timed runs per real frame, ours and Open3D's path
 n_train_scenes = 150     # the network of chapter 3 (loaded from the cache)
 n_val_scenes = 60
 epochs = 5
@@ -30,6 +31,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
     "smoke": {
         "n_bench": 3,
         "n_grasp_trials": 1,
+        "n_open3d": 1,
         "n_train_scenes": 4,
         "n_val_scenes": 2,
         "epochs": 1,
@@ -141,6 +143,31 @@ display(prose.table(benchmarks.shown(grasp_bench), name="tab-bench-grasping", ca
     "The grasp trials: wall-clock seconds in all and per trial, the simulated seconds per trial, and where the times come from."
     " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
 
+# %% [markdown]
+# ## Beside Open3D's standard path (real frames)
+#
+# What a user would reach for instead of chapter 2's segmentation: Open3D's k-d-tree
+# normals (`estimate_normals`), its RANSAC plane (`segment_plane`) and DBSCAN on the
+# rest (`cluster_dbscan`), at our scales (2 cm neighbourhoods, an 8 mm plane band),
+# timed on the same real 640 × 480 frames as our `segment()`: two mOSD test scenes of
+# chapter 2 and the two PCL scans of chapter 4. Ours does more (it also cuts every object
+# into surfaces, the paper's two steps); Open3D's DBSCAN is only the object split.
+
+# %% tags=["hide-input"]
+vs_open3d = benchmarks.bench_against_open3d(repeats=n_open3d)
+display(prose.table(benchmarks.shown(vs_open3d), name="tab-bench-open3d", caption=(
+    "Our segmentation and Open3D's standard path on the same real frames: the median "
+    "milliseconds of each per frame, and how many times longer Open3D's path takes (the "
+    "median of the frames' ratios).")))
+ratio = vs_open3d.value.iloc[-1]
+prose.glue(open3d_ratio=f"{ratio:.0f} times" if ratio >= 2 else f"{ratio:.1f} times")
+
+# %% [markdown]
+# Open3D's path takes {glue:md}`open3d_ratio` as long as ours on these frames, most of
+# it in DBSCAN on the points off the plane and in the k-d-tree search behind every
+# point's normal; ours works on the image grid, where a point's neighbours are known
+# without a search.
+
 # %%
-table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench], ignore_index=True)
+table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench, vs_open3d], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

@@ -122,3 +122,16 @@ def test_modules_stay_readable():
     long = {m: len(f.read_text().splitlines()) for m, f in _modules().items()
             if len(f.read_text().splitlines()) > 500}
     assert set(long) <= set(LONG_MODULES), long
+
+
+def test_open3d_path_finds_the_objects_and_the_comparison_names_each_frame():
+    from repro import benchmarks
+    from repro.scene import SceneConfig, simulate
+
+    scan = simulate(seeds.BENCH_SEGMENTATION.start, SceneConfig(n_objects=3))
+    labels = benchmarks.open3d_path(scan.points)
+    assert len(set(labels[labels >= 0].tolist())) >= 3        # DBSCAN separates the three objects
+    t = benchmarks.bench_against_open3d({"sim": scan}, repeats=1)
+    assert t.measure.tolist() == ["sim: ours (ms, median)", "sim: Open3D's path (ms, median)",
+                                  "Open3D's path ÷ ours (median over the frames)"]
+    assert t.value.iloc[-1] == pytest.approx(t.value.iloc[1] / t.value.iloc[0], rel=0.05)

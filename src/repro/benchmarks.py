@@ -182,6 +182,82 @@ BENCHMARKS = {"scans": bench_scans, "segmentation": bench_segmentation, "network
 """Name -> benchmark function (``repro bench NAME``)."""
 
 
+def real_frames() -> dict:
+    """The real 640 x 480 frames the segmentation is timed on beside Open3D's path: the first
+    mOSD test scenes of its "boxes" and "complex" groups and the two PCL scans of chapter 4
+    (timed only; nothing is tuned on them)."""
+    from . import io, paths
+    from .data import mosd
+
+    frames = {}
+    test = mosd.scenes("test")
+    for g in ("boxes", "complex"):
+        name = next((n for n in test if mosd.group(n) == g), None)
+        if name is not None:
+            frames[f"mOSD {name} ({g})"] = mosd.load(name)
+    for f, label in (("milk_cartoon_all_small_clorox.pcd", "PCL floor scan"),
+                     ("table_scene_mug_stereo_textured.pcd", "PCL mug (stereo)")):
+        frames[label] = io.load_scan(paths.data_dir() / "real" / f)
+    return frames
+
+
+def open3d_path(points: np.ndarray, radius: float = 0.02, plane_distance: float = 0.008,
+                cluster_eps: float = 0.02, min_points: int = 10) -> np.ndarray:
+    """What a user would run instead of our segmentation, with Open3D's standard calls at our
+    scales: k-d-tree normals (``estimate_normals``, 2 cm, 30 neighbours), the support plane
+    by RANSAC (``segment_plane``, 8 mm, 200 hypotheses) and DBSCAN on the rest
+    (``cluster_dbscan``, 2 cm). Returns the DBSCAN label of every point off the plane."""
+    from .io import open3d
+
+    o3d = open3d()
+    pts = points.reshape(-1, 3)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[np.isfinite(pts).all(1)].astype(np.float64)))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=30))
+    _, inliers = pcd.segment_plane(distance_threshold=plane_distance, ransac_n=3, num_iterations=200)
+    rest = pcd.select_by_index(inliers, invert=True)
+    return np.asarray(rest.cluster_dbscan(eps=cluster_eps, min_points=min_points))
+
+
+def bench_against_open3d(frames: dict | None = None, repeats: int = 3) -> pd.DataFrame:
+    """Our segmentation (support plane, objects, both steps) against :func:`open3d_path` on
+    the same real frames (:func:`real_frames`): median milliseconds of each over ``repeats``
+    runs (ours after a warm-up call), and how many times longer Open3D's path takes.
+
+    The two do not do the same work: ours also splits every object into surfaces (the
+    paper's two steps), which Open3D has no call for; Open3D's DBSCAN is its object split.
+    """
+    import warnings
+
+    from .io import open3d
+    from .segmentation import segment
+
+    o3d = open3d()
+    o3d.utility.random.seed(0)
+    frames = real_frames() if frames is None else frames
+    rows, ratios = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name, scan in frames.items():
+            segment(scan)                    # warm-up: numba's compiled stages load from its cache
+            ours, theirs = [], []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                segment(scan)
+                ours.append(time.perf_counter() - t)
+                t = time.perf_counter()
+                open3d_path(scan.points)
+                theirs.append(time.perf_counter() - t)
+            a, b = float(np.median(ours)), float(np.median(theirs))
+            ratios.append(b / a)
+            rows += [{"benchmark": "vs Open3D", "measure": f"{name}: ours (ms, median)", "value": round(1e3 * a, 1),
+                      "target": ""},
+                     {"benchmark": "vs Open3D", "measure": f"{name}: Open3D's path (ms, median)",
+                      "value": round(1e3 * b, 1), "target": ""}]
+    rows.append({"benchmark": "vs Open3D", "measure": "Open3D's path ÷ ours (median over the frames)",
+                 "value": round(float(np.median(ratios)), 1), "target": ""})
+    return pd.DataFrame(rows)
+
+
 def shown(table):
     """A benchmark table (one benchmark) as the book shows it: indexed by measure, empty
     cells blank (not NaN), the ``target`` column named ``our target``."""
