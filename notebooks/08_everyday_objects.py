@@ -108,7 +108,8 @@ for scale in scales:
     sets[scale] = [simulate_everyday(s, cfg) for s in bar(range(n_scenes), desc=f"everyday scenes x{scale}",
                                                         mininterval=5.0)]
 display(prose.table(pd.DataFrame({f"size ×{x:g}": pd.Series([o["mesh"] for s in scans for o in s.meta["objects"]])
-                                  .value_counts() for x, scans in sets.items()}).rename_axis("YCB object"),
+                                  .value_counts() for x, scans in sets.items()})
+                    .rename(index=lambda m: m.removeprefix("Ycb")).rename_axis("YCB object"),
                     name="tab-everyday-counts", caption=(
     "How many copies of each YCB object the everyday scenes hold, per size (×1: the object's "
     "real size; other columns: the meshes scaled by that factor).")))
@@ -151,8 +152,8 @@ surf = surf[first + [c for c in surf.columns if c not in first]]
 objs = pd.concat(obj_rows, ignore_index=True)
 objs = objs[first + [c for c in objs.columns if c not in first]].dropna(axis=1, how="all")
 by_mesh = pd.DataFrame(mesh_rows)
-# Saved like fig7.csv / fig8.csv: the overall rates (per-class rates are shown above, not
-# saved). CGAL's per-mesh rates are left out of the saved table: its generator is seeded
+# Saved like fig7.csv / fig8.csv: the overall rates (the prose quotes a per-class rate; they
+# are not saved). CGAL's per-mesh rates are left out of the saved table: its generator is seeded
 # from the clock, and on 20-30 objects a mesh they move by 10 points between runs.
 surf[first].to_csv(out / "everyday_surfaces.csv", index=False)
 objs[first].to_csv(out / "everyday_objects.csv", index=False)
@@ -161,7 +162,7 @@ display(prose.table(prose.rate_table(surf.assign(scale=surf.scale.map(lambda x: 
                     name="tab-everyday-surfaces", caption=(
     "Surface primitives on the segments of the everyday scenes (as Figure 7): the share of "
     "segments whose surface primitive each method names right, one column per size, with its "
-    "95 % Wilson interval in brackets (the per-class rates: `results/everyday_surfaces.csv`).")))
+    "95 % Wilson interval in brackets.")))
 display(prose.table(prose.tidy(pd.DataFrame(paired).assign(scale=lambda d: d.scale.map(lambda x: f"×{x:g}"))
                                .rename(columns={"items": "segments", "a_only": "only proposed right",
                                                 "b_only": "only the other right", "p_value": "p (exact McNemar)"})
@@ -173,12 +174,14 @@ display(prose.table(prose.rate_table(objs.assign(scale=objs.scale.map(lambda x: 
                     name="tab-everyday-objects", caption=(
     "Object primitives of the everyday objects (as Figure 8): the share each method names "
     "right, one column per size, with its 95 % Wilson interval in brackets.")))
-display(prose.table(prose.tidy(by_mesh.assign(scale=by_mesh.scale.map(lambda x: f"×{x:g}"))
-                               .set_index(["mesh", "primitive", "scale"])
-                               .rename(columns=lambda c: c.removesuffix(" rate"))), name="tab-everyday-by-mesh",
-                    caption=(
+rate_columns = [c for c in by_mesh.columns if c.endswith(" rate")]
+display(prose.table(by_mesh.assign(scale=by_mesh.scale.map(lambda x: f"×{x:g}"),
+                                   mesh=by_mesh.mesh.str.removeprefix("Ycb"),
+                                   **{c: by_mesh[c].map(lambda v: prose.pct(v, 0)) for c in rate_columns})
+                    .rename(columns={"mesh": "object"}).set_index(["object", "primitive", "scale"])
+                    .rename(columns=lambda c: c.removesuffix(" rate")), name="tab-everyday-by-mesh", caption=(
     "The object primitive per YCB object and size: *primitive*, the one a person would give it; "
-    "*n*, the copies in the scenes; then the share of them each method names right (1 = all).")))
+    "*n*, the copies in the scenes; then the share of them each method names right.")))
 
 # %% [markdown]
 # Beside the primitive test scenes of chapter 6 (the tables that chapter wrote in this
@@ -234,6 +237,7 @@ prose.glue(
                       else "not consistently towards the paper's"),
     ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"),
     ev_e2e_chips=per_mesh("YcbChipsCan", "end-to-end 3D ShapeNets rate"),
+    ev_e2e_meat=per_mesh("YcbPottedMeatCan", "end-to-end 3D ShapeNets rate"),
     ev_chips=per_mesh("YcbChipsCan"),
     ev_halfwidth=prose.points(((surf.ci_high - surf.ci_low) / 2).median()),
     ev_scale_gains=", ".join(f"{m.split(' (')[0]} {prose.points(cell(objs, scales[-1], m) - cell(objs, scales[0], m))}"
@@ -277,11 +281,11 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # * **Objects: the proposed method and the end-to-end network are close.** End-to-end
 #   3D ShapeNets names {glue:md}`ev_obj_e2e` of the objects right, the proposed fusion
 #   {glue:md}`ev_obj_proposed`; paired, {glue:md}`ev_obj_verdict`. They miss different
-#   objects (the per-mesh table). Most of the proposed method's misses are the
+#   objects (the per-mesh table). The proposed method's weakest object is the
 #   potted-meat can ({glue:md}`ev_meat` right): its short sides are strongly rounded,
 #   the network calls those patches cylindrical surfaces, and the fusion sums them into
 #   a cylinder; the end-to-end network, which sees the whole object and its box-like
-#   outline, names it right. The end-to-end network's weak object is the chips can
+#   outline, names it right in {glue:md}`ev_e2e_meat`. The end-to-end network's weak object is the chips can
 #   ({glue:md}`ev_e2e_chips` right, the proposed method {glue:md}`ev_chips`), a can
 #   longer and more faceted (a 37-sided hull) than any other here. The set is small (five
 #   meshes), so we read this as a warning about rounded boxes for the proposed method
