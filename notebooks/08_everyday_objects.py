@@ -28,6 +28,8 @@ n_val_scenes = 60
 epochs = 5
 n_curvature_scenes = 150 # training scenes the curvature baseline learns its class centres from
 n_grasp_trials = 20      # grasp trials per YCB mesh (nine meshes) and grasp setting (two)
+n_sweep_dev = 20         # development trials per primitive that chose the closing-sweep check
+small_sizes = [[0.04, 0.04, 0.04], [0.08, 0.08, 0.06]]   # their size range (metres)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_scenes": 1,
@@ -37,6 +39,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
         "epochs": 1,
         "n_curvature_scenes": 4,
         "n_grasp_trials": 1,
+        "n_sweep_dev": 1,
     },
 }
 
@@ -312,17 +315,24 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # is rejected, although the drill's grip and the bottle's body are close to the hand's
 # 12 cm opening or beyond it.
 #
-# **The box fallback (ours).** The paper's rules take the grasps from the fitted
-# primitive alone, so a wrong primitive, or one wider than the hand, leaves the robot
-# nothing to try. Our fallback keeps the object primitive the method names (it is what
-# the tables score) but, where none of its grasps fits the opening, grasps the object as
-# the box fitted to its points instead (the hexahedron fit of chapter 4, with the rules
-# of chapter 5: a top grasp across the box's narrower side, or side grasps). It has no
-# parameter; it came from the bottle's failures in an earlier run of this chapter, so
-# these meshes are not a clean test of it. (It changes only a trial whose every grasp is
-# wider than the hand; of chapter 7's {glue:md}`gr_ch7_n` Figure 11 trials,
-# {glue:md}`gr_ch7_wide` ended that way.) The same trials run twice, with the paper's
-# rules and with the fallback; a trial whose primitive offers a grasp that fits is the
+# **Two additions of ours.** The paper's rules take the grasps from the fitted primitive
+# alone, so a wrong primitive, or one wider than the hand, leaves the robot nothing to
+# try; and a low object is gripped so deep that the closing fingertips meet the desk.
+#
+# * The **box fallback** keeps the object primitive the method names (it is what the
+#   tables score) but, where none of its grasps fits the opening, grasps the object as
+#   the box fitted to its points instead (the hexahedron fit of chapter 4, with the rules
+#   of chapter 5). It has no parameter; its idea came from the bottle's failures in an
+#   earlier run of this chapter, so these meshes are not a clean test of it. It changes
+#   only a trial whose every grasp is wider than the hand; of chapter 7's
+#   {glue:md}`gr_ch7_n` Figure 11 trials, {glue:md}`gr_ch7_wide` ended that way.
+# * The **closing-sweep check** closes the fingers kinematically at the grasp pose before
+#   the grasp is executed; where they would come within 3 mm of the desk, the hand grasps
+#   that much higher up (or gives the candidate up). It was chosen on small simulated
+#   primitives (development seeds, below), not on these meshes.
+#
+# "Ours" below is the paper's method with both. The same trials (seeds, poses, scans)
+# run with the paper's rules and with ours; a trial that neither addition touches is the
 # same trial in both.
 
 # %% tags=["hide-input"]
@@ -330,19 +340,33 @@ from repro.everyday import GRASP_OBJECTS
 from repro.sim import experiment as grasp_experiment
 from repro.sim.settings import TrialConfig
 
+small = dict(size_min=tuple(small_sizes[0]), size_max=tuple(small_sizes[1]))
+sweep_dev = pd.concat([grasp_experiment.run_setting(name, n_sweep_dev, net, TrialConfig(**small, sweep_check=on),
+                                                    seed0=0, progress=False)[0]
+                       for name, on in (("the paper's grasp depth", False), ("with the closing-sweep check", True))],
+                      ignore_index=True)
+sweep_dev.to_csv(out / "everyday_sweep_development.csv", index=False)
+display(prose.table(prose.rate_table(sweep_dev, index="setting", columns="primitive"), name="tab-sweep-development",
+                    caption=(
+    f"Choosing the closing-sweep check on simulated primitives smaller than the paper's range "
+    f"({' × '.join(f'{100 * x:g}' for x in small_sizes[0])} to "
+    f"{' × '.join(f'{100 * x:g}' for x in small_sizes[1])} cm), development seeds 0-{n_sweep_dev - 1} "
+    f"per primitive: the share of trials lifted and held (95 % Wilson interval in brackets), "
+    f"without and with the check.")))
+
 fig11, fig11_trials = (pd.read_csv(out / f if (out / f).is_file() else paths.results_dir() / f)
                        for f in ("fig11.csv", "grasp_trials.csv"))
-settings_ = {"paper": TrialConfig(), "fallback": TrialConfig(box_fallback=True)}
+settings_ = {"paper": TrialConfig(), "ours": TrialConfig(box_fallback=True, sweep_check=True)}
 runs = {k: grasp_experiment.run_experiment(n_grasp_trials, net, c, objects=list(GRASP_OBJECTS),
                                            seed0=grasp_experiment.MESH_TRIAL_SEED_BASE)[0]
         for k, c in settings_.items()}
-grasp_trials, fb_trials = runs["paper"], runs["fallback"]
+grasp_trials, fb_trials = runs["paper"], runs["ours"]
 grasps = grasp_experiment.mesh_grasp_table(grasp_trials, reference=fig11)
 grasps_fb = grasp_experiment.mesh_grasp_table(fb_trials, reference=fig11)
 grasps.to_csv(out / "everyday_grasps.csv", index=False)
 grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
-grasps_fb.to_csv(out / "everyday_grasps_fallback.csv", index=False)
-fb_trials.to_csv(out / "everyday_grasp_trials_fallback.csv", index=False)
+grasps_fb.to_csv(out / "everyday_grasps_ours.csv", index=False)
+fb_trials.to_csv(out / "everyday_grasp_trials_ours.csv", index=False)
 
 
 def shown(table, trials):
@@ -362,60 +386,68 @@ display(prose.table(shown(grasps, grasp_trials), name="tab-everyday-grasps", cap
     "how many trials the method saw each object primitive or nothing; *lifted*, the trials in "
     "which the hand lifted the object and held it; *rate*, that share with its 95 % Wilson "
     "interval; *failed trials*, the others by the first thing that went wrong.")))
-display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-fallback", caption=(
-    "The same trials (seeds, poses, scans) with our box fallback: where no grasp of the "
-    "fitted primitive fits the hand, the object is grasped as the box fitted to its points. "
-    "The columns as in the previous table.")))
+display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-ours", caption=(
+    "The same trials (seeds, poses, scans) with our two additions: the box fallback (where "
+    "no grasp of the fitted primitive fits the hand, the box fitted to the object's points is "
+    "grasped) and the closing-sweep check. The columns as in the previous table.")))
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
 fails_fb = grasp_experiment.failure_table(fb_trials, by="mesh")
 g, gf = grasps.set_index("mesh"), grasps_fb.set_index("mesh")
 lifted = lambda m, t=g: f"{int(t.successes[m])} of {int(t.trials[m])}"  # noqa: E731
+both_lifted = lambda m: f"{lifted(m)} → {lifted(m, gf)}"  # noqa: E731
 prim_trials = fig11.set_index("primitive")
 meat = grasp_trials[grasp_trials["mesh"] == "YcbPottedMeatCan"]
-changed = (grasp_trials.set_index(["mesh", "seed"]).success != fb_trials.set_index(["mesh", "seed"]).success)
+paper_ok, ours_ok = (t.set_index(["mesh", "seed"]).success.astype(bool) for t in (grasp_trials, fb_trials))
+dev = sweep_dev.set_index(["setting", "primitive"]).successes
+dev_said = lambda prim: " → ".join(f"{int(dev[(k, prim)])} of {n_sweep_dev}" for k in dict.fromkeys(sweep_dev.setting))  # noqa: E731,E501
+no_fit = ("YcbMustardBottle", "YcbBanana", "YcbPowerDrill")
 prose.glue(
     gr_trials=prose.num(n_grasp_trials), gr_cracker=lifted("YcbCrackerBox"), gr_meat=lifted("YcbPottedMeatCan"),
-    gr_brick=lifted("YcbFoamBrick"), gr_soup=lifted("YcbTomatoSoupCan"), gr_bottle=lifted("YcbMustardBottle"),
-    gr_chips=lifted("YcbChipsCan"), gr_banana=lifted("YcbBanana"), gr_drill=lifted("YcbPowerDrill"),
-    gr_strawberry=lifted("YcbStrawberry"),
     gr_ch7_boxes=f"{int(prim_trials.successes['hexahedron'])} of {int(prim_trials.trials['hexahedron'])}",
+    gr_cracker_wide=prose.num(fails.loc["wider than the opening", "YcbCrackerBox"]),
     gr_meat_cyl=prose.num((meat.predicted == "cylinder").sum()),
     gr_meat_cyl_lifted=prose.num(((meat.predicted == "cylinder") & meat.success.astype(bool)).sum()),
+    gr_brick=both_lifted("YcbFoamBrick"), gr_strawberry=both_lifted("YcbStrawberry"),
     gr_brick_contact=prose.num(fails.loc["no finger contact", "YcbFoamBrick"]),
-    gr_brick_slip=prose.num(fails.loc["slip during the lift", "YcbFoamBrick"]),
-    gr_soup_unreachable=prose.num(fails.loc["no reachable grasp", "YcbTomatoSoupCan"]),
-    gr_chips_unreachable=prose.num(fails.loc["no reachable grasp", "YcbChipsCan"]),
-    gr_chips_slip=prose.num(fails.loc["slip during the lift", "YcbChipsCan"]),
     gr_strawberry_contact=prose.num(fails.loc["no finger contact", "YcbStrawberry"]),
-    gr_wide_all=prose.num(sum(fails.loc["wider than the opening", m]
-                              for m in ("YcbMustardBottle", "YcbBanana", "YcbPowerDrill"))),
-    gr_cracker_wide=prose.num(fails.loc["wider than the opening", "YcbCrackerBox"]),
+    gr_contact_ours=prose.num(fails_fb.loc["no finger contact"].sum()),
+    gr_dev_box=dev_said("hexahedron"), gr_dev_sphere=dev_said("sphere"), gr_dev_cyl=dev_said("cylinder"),
+    gr_soup=both_lifted("YcbTomatoSoupCan"), gr_chips=both_lifted("YcbChipsCan"),
+    gr_soup_unreachable=prose.num(fails_fb.loc["no reachable grasp", "YcbTomatoSoupCan"]),
+    gr_chips_unreachable=prose.num(fails_fb.loc["no reachable grasp", "YcbChipsCan"]),
+    gr_chips_slip=prose.num(fails_fb.loc["slip during the lift", "YcbChipsCan"]),
+    gr_bottle=both_lifted("YcbMustardBottle"), gr_banana=both_lifted("YcbBanana"), gr_drill=both_lifted("YcbPowerDrill"),
+    gr_wide_all=prose.num(sum(fails.loc["wider than the opening", m] for m in no_fit)),
+    gr_no_fit_n=prose.num(sum(int(g.trials[m]) for m in no_fit)),
     gr_bottle_cyl=("in every trial" if g.predicted_cylinder["YcbMustardBottle"] == g.trials["YcbMustardBottle"]
                    else f"in {int(g.predicted_cylinder['YcbMustardBottle'])} of {int(g.trials['YcbMustardBottle'])} trials"),
-    gr_banana_cyl=prose.num(g.predicted_cylinder["YcbBanana"]),
-    gr_drill_cyl=prose.num(g.predicted_cylinder["YcbPowerDrill"]),
-    gr_fb_bottle=lifted("YcbMustardBottle", gf), gr_fb_banana=lifted("YcbBanana", gf),
-    gr_fb_drill=lifted("YcbPowerDrill", gf), gr_fb_strawberry=lifted("YcbStrawberry", gf),
     gr_fb_wide_drill=prose.num(fails_fb.loc["wider than the opening", "YcbPowerDrill"]),
-    gr_fb_contact=prose.num(sum(fails_fb.loc["no finger contact", m] for m in ("YcbMustardBottle", "YcbBanana"))),
-    gr_fb_changed=prose.num(changed.sum()), gr_fb_total=prose.num(len(changed)),
-    gr_fb_changed_wide=prose.num((changed & (grasp_trials.set_index(["mesh", "seed"]).failure
-                                             == "wider than the opening")).sum()),
+    gr_banana_unreachable=prose.num(fails_fb.loc["no reachable grasp", "YcbBanana"]),
+    gr_banana_sweep=prose.num(fb_trials[(fb_trials["mesh"] == "YcbBanana") & (fb_trials.failure == "no reachable grasp")]
+                              .rejections.fillna("").str.contains("fingers close onto the desk").sum()),
+    gr_targets=("; ".join(f"{'these reach it' if ok else 'these miss it'}: " + (", ".join(ms) or "none") for ok, ms in (
+        (True, [m.removeprefix("Ycb") for m in GRASP_OBJECTS
+                if gf.rate[m] >= (0.8 if GRASP_OBJECTS[m] is not None else 0.6)]),
+        (False, [m.removeprefix("Ycb") for m in GRASP_OBJECTS
+                 if gf.rate[m] < (0.8 if GRASP_OBJECTS[m] is not None else 0.6)])))),
+    gr_fb_gained=prose.num((~paper_ok & ours_ok).sum()), gr_fb_lost=prose.num((paper_ok & ~ours_ok).sum()),
+    gr_fb_total=prose.num(len(paper_ok)),
+    gr_paper_all=prose.pct(paper_ok.mean()), gr_ours_all=prose.pct(ours_ok.mean()),
     gr_ch7_n=prose.num(len(fig11_trials)),
     gr_ch7_wide=prose.num((fig11_trials.failure == "wider than the opening").sum()),
     gr_halfwidth=prose.points(((grasps.ci_high - grasps.ci_low) / 2).median()))
 
-# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets; *any*: none fits), by the paper's rules (orange) and with our box fallback (green) on the same trials; the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object, two bars each: the paper's rules and the box fallback."}}
-fig = plots_grasping.mesh_grasps(grasps, improved=grasps_fb)
+# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets; *any*: none fits), by the paper's rules (orange) and with our box fallback and closing-sweep check (green) on the same trials; the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object, two bars each: the paper's rules and the box fallback."}}
+fig = plots_grasping.mesh_grasps(grasps, improved=grasps_fb, labels=("the paper's rules", "ours (box fallback, sweep check)"))
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
 # %% [markdown]
-# One success and one failure of every object, with the box fallback (the trials are
+# One success and one failure of every object, with our additions (the trials are
 # run again with the simulator's camera on; above each picture, the primitive the method
 # chose, the trial's seed and its outcome at the last stage it reached):
 
-# %% mystnb={"figure": {"caption": "The first lifted and the first failed trial of every everyday object with the box fallback, at the last stage each reached: a pair of frames per object, lifted on the left, failed on the right (an empty panel where every trial of the object had the same outcome). Above each frame: the object, the outcome, then the primitive the method chose and the trial's seed.", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: a lifted trial and a failed trial."}}
-examples = grasp_experiment.first_outcomes(fb_trials, net, settings_["fallback"])
+# %% mystnb={"figure": {"caption": "The first lifted and the first failed trial of every everyday object with our two additions, at the last stage each reached: a pair of frames per object, lifted on the left, failed on the right (an empty panel where every trial of the object had the same outcome). Above each frame: the object, the outcome, then the primitive the method chose and the trial's seed.", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: a lifted trial and a failed trial."}}
+examples = grasp_experiment.first_outcomes(fb_trials, net, settings_["ours"])
 shots = []
 blank = np.full((8, 8, 3), 255, np.uint8)
 for m in GRASP_OBJECTS:
@@ -427,7 +459,7 @@ for m in GRASP_OBJECTS:
         stage, image = r.frames[-1]                      # the last stage the trial reached
         outcome = "lifted" if r.success else r.failure
         shots.append((f"{m.removeprefix('Ycb')}\n{outcome}\n{r.predicted or 'nothing'}, seed {r.seed}", image))
-fig = plots_grasping.trial_frames(shots, "A lifted and a failed trial of each object (box fallback)", ncols=4,
+fig = plots_grasping.trial_frames(shots, "A lifted and a failed trial of each object (ours)", ncols=4,
                                   figsize_per=(plots.PAGE_WIDTH / 4, 2.2), title_size=10)
 fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 
@@ -435,52 +467,56 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 # **What the grasps show** ({glue:md}`gr_trials` trials an object, so one trial is a
 # large step and an interval spans about ±{glue:md}`gr_halfwidth`).
 #
+# Counts below read "the paper's rules → ours".
+#
 # * **The boxes that fit the rules are mostly held.** The cracker box was lifted in
-#   {glue:md}`gr_cracker` trials and the potted-meat can in {glue:md}`gr_meat`
-#   (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). In {glue:md}`gr_cracker_wide`
-#   of the cracker box's trials every grasp the rules gave was wider than the hand: lying
-#   on its broad face, its top is 16 × 21 cm, and the side grasps close across a side
-#   that touches the desk. The potted-meat can was called a cylinder in
-#   {glue:md}`gr_meat_cyl` trials and still lifted in {glue:md}`gr_meat_cyl_lifted` of
-#   them: the top grasp across its "disk" closes across the can's short side, which fits
-#   the hand.
-# * **Small objects meet the hand's geometry.** The foam brick was lifted in
-#   {glue:md}`gr_brick`: in {glue:md}`gr_brick_contact` trials the fingers closed without
-#   touching it, in {glue:md}`gr_brick_slip` it slipped out during the lift. The
-#   strawberry, smaller still (4.5 cm), was lifted in {glue:md}`gr_strawberry`, with
-#   {glue:md}`gr_strawberry_contact` closings that missed it. In the brick's missed
-#   contacts that we traced, the grip-depth rule put the tool at half the brick's height
-#   above the desk, and the fingertips, curling inwards as they close, met the desk and
-#   stalled short of the brick: our desk check tests the open hand only. A check of the
-#   closing sweep, or a shallower grip on low objects, is the obvious remedy; we have not
-#   made it, because these objects are test data and a change chosen on them would be
-#   tuned to them (it should be chosen on small simulated boxes and then tested here).
+#   {glue:md}`gr_cracker` trials and the potted-meat can in {glue:md}`gr_meat` by the
+#   paper's rules (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). In
+#   {glue:md}`gr_cracker_wide` of the cracker box's trials every grasp the rules gave was
+#   wider than the hand: lying on its broad face, its top is 16 × 21 cm, and the side
+#   grasps close across a side that touches the desk. The potted-meat can was called a
+#   cylinder in {glue:md}`gr_meat_cyl` trials and still lifted in
+#   {glue:md}`gr_meat_cyl_lifted` of them: the top grasp across its "disk" closes across
+#   the can's short side, which fits the hand.
+# * **Small objects met the desk with the fingertips; the sweep check fixes that.** The
+#   foam brick was lifted in {glue:md}`gr_brick` trials and the strawberry (4.5 cm) in
+#   {glue:md}`gr_strawberry`. By the paper's rules the fingers closed without touching the
+#   brick in {glue:md}`gr_brick_contact` trials and the strawberry in
+#   {glue:md}`gr_strawberry_contact`: the grip-depth rule put the tool at half the
+#   object's height above the desk, and the fingertips, curling inwards as they close,
+#   met the desk and stalled short of it (our desk check tested the open hand only). On
+#   the small simulated primitives that chose the check (the table above) it took boxes
+#   from {glue:md}`gr_dev_box` lifted, spheres from {glue:md}`gr_dev_sphere` and
+#   cylinders from {glue:md}`gr_dev_cyl`; with ours, {glue:md}`gr_contact_ours` trials
+#   of the nine objects end with fingers that miss.
 # * **Cans lying on their side are hard to reach.** The soup can was lifted in
 #   {glue:md}`gr_soup` and the chips can in {glue:md}`gr_chips`; in
-#   {glue:md}`gr_soup_unreachable` and {glue:md}`gr_chips_unreachable` of their trials,
-#   with the can lying on its side, every candidate grasp either brought the hand onto the
-#   desk or put the pre-grasp pose out of reach, and the long chips can slipped out during
-#   the lift in {glue:md}`gr_chips_slip`. These cans are narrower than anything chapter 7
-#   grasps (its grasps close with the hand nearly open), so chapter 7 never exercised the
-#   hand on them.
-# * **Where no primitive fits, the paper's rules leave the hand nothing to try.** The
-#   mustard bottle was lifted in {glue:md}`gr_bottle`, the banana in
-#   {glue:md}`gr_banana`, the power drill in {glue:md}`gr_drill`; in
-#   {glue:md}`gr_wide_all` of their trials every grasp the rules gave was wider than the
-#   hand's usable opening. The bottle was approximated as a cylinder
-#   {glue:md}`gr_bottle_cyl`: the fitted cylinder is a short one, its axis through the
-#   bottle's thin side and its diameter spanning the bottle's outline, and the rules
-#   close across the diameter. The banana and the drill, seen as cylinders in
-#   {glue:md}`gr_banana_cyl` and {glue:md}`gr_drill_cyl` of their trials, fare the same.
-# * **The box fallback turns those trials into grasps.** With it the bottle is lifted in
-#   {glue:md}`gr_fb_bottle` trials, the banana in {glue:md}`gr_fb_banana`, the drill in
-#   {glue:md}`gr_fb_drill`. It changed the outcome of {glue:md}`gr_fb_changed` of the
-#   {glue:md}`gr_fb_total` trials, {glue:md}`gr_fb_changed_wide` of them trials in which
-#   the paper's rules had no grasp that fits. What is left: the drill's box is still
-#   wider than the opening in {glue:md}`gr_fb_wide_drill` trials, and the bottle's and
-#   the thin banana's new grasps end with the fingers closing without contact in
-#   {glue:md}`gr_fb_contact`, as the foam brick's do.
+#   {glue:md}`gr_soup_unreachable` and {glue:md}`gr_chips_unreachable` of their trials
+#   (ours), with the can lying on its side, every candidate grasp either brought the hand
+#   onto the desk or put the pre-grasp pose out of reach, and the long chips can slipped
+#   out during the lift in {glue:md}`gr_chips_slip`. Chapter 7's cylinders are wider and
+#   shorter, so it never exercised the hand on these.
+# * **Where no primitive fits, the paper's rules leave the hand nothing to try; the box
+#   fallback gives it a grasp.** The mustard bottle was lifted in {glue:md}`gr_bottle`
+#   trials, the banana in {glue:md}`gr_banana`, the power drill in {glue:md}`gr_drill`. By
+#   the paper's rules, {glue:md}`gr_wide_all` of their {glue:md}`gr_no_fit_n` trials had
+#   every grasp wider than the hand's usable opening. The bottle was approximated as a
+#   cylinder {glue:md}`gr_bottle_cyl`: the fitted cylinder is a short one, its axis
+#   through the bottle's thin side and its diameter spanning the bottle's outline, and the
+#   rules close across the diameter; its box has a side inside the opening. What is left
+#   with ours: the drill's box is still wider than the opening in
+#   {glue:md}`gr_fb_wide_drill` trials, and the thin banana (3.8 cm) has no grasp left in
+#   {glue:md}`gr_banana_unreachable`: in {glue:md}`gr_banana_sweep` of them the sweep check
+#   gave candidates up because the closing fingers would reach the desk even with the hand
+#   raised as far as the grasp allows, and the others were out of reach or put the open
+#   hand on the desk.
+# * **Over all {glue:md}`gr_fb_total` trials** the share lifted goes from
+#   {glue:md}`gr_paper_all` with the paper's rules to {glue:md}`gr_ours_all` with ours:
+#   {glue:md}`gr_fb_gained` trials gained and {glue:md}`gr_fb_lost` lost. Our targets were
+#   at least 80 % for every object with a primitive and 60 % for the others; with ours,
+#   {glue:md}`gr_targets`.
 #
 # These meshes were never used to train or tune anything: nothing above was adjusted to
-# them (the box fallback has no parameter to adjust; its idea came from the bottle), and
-# chapter 7's settings (mass 200 g, friction, finger torque) stay as they were.
+# them (the box fallback has no parameter; its idea came from the bottle, and the sweep
+# check's was chosen on simulated primitives), and chapter 7's settings (mass 200 g,
+# friction, finger torque) stay as they were.

@@ -270,3 +270,16 @@ def test_mesh_grasp_table_counts_per_mesh_with_the_primitive_reference():
     f = experiment.failure_table(trials, by="mesh")
     assert list(f.columns) == ["YcbA", "YcbB"]
     assert f.loc["slip during the lift", "YcbA"] == 1 and f.loc["no object found", "YcbB"] == 1
+
+
+def test_closing_sweep_check_grasps_a_low_box_higher_and_lifts_it():
+    spec = box_on_desk((0.05, 0.07, 0.055))            # about the foam brick
+    plain = settings.TrialConfig(perception="ground_truth")
+    swept = settings.TrialConfig(perception="ground_truth", sweep_check=True)
+    with sim_world.World(plain) as w:
+        # the open hand clears the desk at the paper's grip depth; the closing fingers do not
+        a = trial.run_trial(0, "hexahedron", cfg=plain, world=w, spec=spec)
+        b = trial.run_trial(0, "hexahedron", cfg=swept, world=w, spec=spec)
+    assert a.grasp is not None and b.grasp is not None
+    assert b.success, b.failure
+    assert not a.success and a.failure == "no finger contact"

@@ -43,7 +43,7 @@ import pandas as pd
 from . import paths
 
 SKIP_FILES = {"benchmarks.csv", "run_times.csv", "grasp_trials.csv", "everyday_grasp_trials.csv",
-              "everyday_grasp_trials_fallback.csv"}
+              "everyday_grasp_trials_ours.csv"}
 """Timings (machine-dependent) and the per-trial listings (their aggregates are compared)."""
 SKIP_COLUMNS = {"wall_time"}
 UNIT_FLOORS = (("_deg", 0.5), ("_m", 0.001), ("(cm)", 0.1), ("pixels", 2.0))

@@ -74,9 +74,9 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
              + " / ".join(g["mesh"].str.replace("Ycb", "")),
              " / ".join(str(int(k)) for k in g.successes) + f" of {int(g.trials.iloc[0])} trials", "—", "8"),
         ]
-        if (r / "everyday_grasps_fallback.csv").is_file():
-            f = read("everyday_grasps_fallback.csv")
-            out.append(("the same with our box fallback (a box's grasp where the primitive offers none that fits)",
+        if (r / "everyday_grasps_ours.csv").is_file():
+            f = read("everyday_grasps_ours.csv")
+            out.append(("the same with our two additions (box fallback, closing-sweep check)",
                         " / ".join(str(int(k)) for k in f.successes) + f" of {int(f.trials.iloc[0])} trials", "—",
                         "8"))
     out.append(("Figure 11: grasp success, hexahedron / cylinder / sphere (pybullet, JACO2)",

@@ -275,6 +275,25 @@ class Jaco2:
         links = range(2, c.getNumJoints(self.body)) if links is None else links
         return any(c.getClosestPoints(self.body, body, margin, linkIndexA=link) for link in links)
 
+    def closing_clearance(self, body, angles=None, reach: float = 0.05) -> float:
+        """Smallest distance between the fingers and ``body`` while they close from open to
+        ``finger_close`` at the current arm pose, set kinematically (negative: they would
+        dig into it; ``reach`` where they stay farther). The fingers are left open."""
+        c = self.client
+        angles = np.linspace(0.0, self.cfg.finger_close, 7) if angles is None else angles
+        best = reach
+        for angle in angles:
+            for j in FINGER_JOINTS:
+                c.resetJointState(self.body, j, float(angle))
+            for j in TIP_JOINTS:
+                c.resetJointState(self.body, j, float(angle) * self.cfg.tip_ratio)
+            for link in FINGER_LINKS:
+                for pt in c.getClosestPoints(self.body, body, reach, linkIndexA=link):
+                    best = min(best, float(pt[8]))
+        for j in FINGER_JOINTS + TIP_JOINTS:
+            c.resetJointState(self.body, j, 0.0)
+        return best
+
     def finger_contacts(self, body) -> int:
         """Number of contact points between the fingers and ``body`` (after a simulation step)."""
         return sum(len(self.client.getContactPoints(self.body, body, linkIndexA=link)) for link in FINGER_LINKS)

@@ -67,6 +67,12 @@ class TrialConfig:
     box_fallback : bool
         Where no grasp of the fitted primitive fits the hand, grasp the box fitted to the
         object's points (our addition, :class:`repro.grasp.GraspConfig`; chapter 8).
+    sweep_check : bool
+        Close the fingers kinematically at the grasp pose first; where they would come
+        nearer the desk than ``sweep_margin``, grasp that much higher up (our addition,
+        chapter 8: low objects, whose fingertips met the desk while closing).
+    sweep_margin : float
+        Clearance the closing fingers keep from the desk (metres).
     """
 
     size_min: tuple = SIZE_RANGE_M[0]
@@ -88,6 +94,8 @@ class TrialConfig:
     perception: str = "network"
     desk_check: bool = True
     box_fallback: bool = False
+    sweep_check: bool = False
+    sweep_margin: float = 0.003
     arm: ArmConfig = ArmConfig()
     planner: planning.PlannerConfig = planning.PlannerConfig()
     dt: float = 1.0 / 240.0

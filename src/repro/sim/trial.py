@@ -157,29 +157,44 @@ def plan_grasp(world: World, candidates, fit: Fit, cfg: TrialConfig):
     def reject(why):
         rejected[why] = rejected.get(why, 0) + 1
 
+    def approach_line(target, R):
+        """Joint waypoints pre-grasp -> ``target`` (IK chained along the line), or a rejection reason."""
+        pre = target - a * cfg.pregrasp
+        q_pre = arm.ik(pre, R, seed=HOME, seeds=IK_SEEDS)
+        if q_pre is None:
+            return None, None, "pre-grasp out of reach"
+        qs, q_prev = [], q_pre
+        for s in np.linspace(0, 1, 11)[1:]:
+            q = arm.ik(pre + s * (target - pre), R, seed=q_prev)
+            if q is None or np.abs(q - q_prev).max() > 0.35:
+                return None, None, "approach line out of reach"
+            qs.append(q)
+            q_prev = q
+        return q_pre, qs, ""
+
     for g in fitting:
         tried += 1
         a = g.approach / np.linalg.norm(g.approach)
         depth = min(arm.insertion(g.width), 0.5 * float(grasp_rules.width_along(fit, a)))
-        target = g.position + a * depth
         for sign in (1.0, -1.0):
             R = tool_rotation(a, sign * g.closing)
-            pre = target - a * cfg.pregrasp
-            q_pre = arm.ik(pre, R, seed=HOME, seeds=IK_SEEDS)
-            if q_pre is None:
-                reject("pre-grasp out of reach")
-                continue
-            # straight approach: IK chained along the line, no joint jumps
-            qs, q_prev = [], q_pre
-            for s in np.linspace(0, 1, 11)[1:]:
-                q = arm.ik(pre + s * (target - pre), R, seed=q_prev)
-                if q is None or np.abs(q - q_prev).max() > 0.35:
-                    qs = None
-                    break
-                qs.append(q)
-                q_prev = q
+            target = g.position + a * depth
+            q_pre, qs, why = approach_line(target, R)
+            if qs is not None and cfg.sweep_check:
+                # our closing-sweep check: where the closing fingers would reach the desk,
+                # grasp that much higher up (once), or give the candidate up
+                arm.set_kinematic(qs[-1])
+                gap = arm.closing_clearance(world.desk) - cfg.sweep_margin
+                arm.set_kinematic(HOME)
+                if gap < 0:
+                    up = -gap / max(abs(float(a[2])), 1e-3)
+                    if up > depth:
+                        q_pre, qs, why = None, None, "fingers close onto the desk"
+                    else:
+                        target = g.position + a * (depth - up)
+                        q_pre, qs, why = approach_line(target, R)
             if qs is None:
-                reject("approach line out of reach")
+                reject(why)
                 continue
             arm.set_kinematic(qs[-1])
             hits_desk = cfg.desk_check and arm.touching(world.desk, margin=0.003)
