@@ -372,7 +372,7 @@ fb_trials.to_csv(out / "everyday_grasp_trials_ours.csv", index=False)
 def shown(table, trials):
     t = grasp_experiment.setting_summary(table, trials, by="mesh")[["lifted", "rate (95 % interval)"]]
     t.insert(0, "primitive", table.set_index("mesh").primitive)
-    t.insert(1, "seen as (hexahedron / cylinder / sphere / nothing)", [
+    t.insert(1, "seen as (H / C / S / none)", [
         " / ".join(str(int(r[f"predicted_{k}"])) for k in ("hexahedron", "cylinder", "sphere", "nothing"))
         for _, r in table.iterrows()])
     fails = grasp_experiment.failure_table(trials, by="mesh")
@@ -383,7 +383,7 @@ def shown(table, trials):
 display(prose.table(shown(grasps, grasp_trials), name="tab-everyday-grasps", caption=(
     "Grasp trials per YCB object at its real size, by the paper's rules: *primitive*, the one "
     "a person would give it (*any*: none fits, every grasp that lifts counts); *seen as*, in "
-    "how many trials the method saw each object primitive or nothing; *lifted*, the trials in "
+    "how many trials the method saw a hexahedron, a cylinder, a sphere or nothing; *lifted*, the trials in "
     "which the hand lifted the object and held it; *rate*, that share with its 95 % Wilson "
     "interval; *failed trials*, the others by the first thing that went wrong.")))
 display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-ours", caption=(
@@ -507,9 +507,9 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   with ours: the drill's box is still wider than the opening in
 #   {glue:md}`gr_fb_wide_drill` trials, and the thin banana (3.8 cm) has no grasp left in
 #   {glue:md}`gr_banana_unreachable`: in {glue:md}`gr_banana_sweep` of them the sweep check
-#   gave candidates up because the closing fingers would reach the desk even with the hand
-#   raised as far as the grasp allows, and the others were out of reach or put the open
-#   hand on the desk.
+#   gave up candidates whose closing fingers would reach the desk even with the hand
+#   raised as far as the grasp allows, and the remaining candidates were out of reach or
+#   put the open hand on the desk.
 # * **Over all {glue:md}`gr_fb_total` trials** the share lifted goes from
 #   {glue:md}`gr_paper_all` with the paper's rules to {glue:md}`gr_ours_all` with ours:
 #   {glue:md}`gr_fb_gained` trials gained and {glue:md}`gr_fb_lost` lost. Our targets were
