@@ -155,6 +155,9 @@ def test_cli_grasp_true_shape(tmp_path, capsys):
     assert png.stat().st_size > 1000
     assert main(["grasp", "sphere", "--true-shape", "--seed", "-3"]) == 2
     assert "repro grasp: error" in capsys.readouterr().err
+    assert "additions" not in row                            # the paper's method unless asked
+    assert main(["grasp", "hexahedron", "--true-shape", "--seed", "1000", "--ours"]) == 0
+    assert json.loads(capsys.readouterr().out)["additions"] == ["box fallback", "sweep check"]
 
 
 def test_failure_examples_pick_one_failed_trial_per_kind():

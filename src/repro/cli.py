@@ -80,7 +80,9 @@ def _approximate(args) -> int:
     from . import io, network
     from .pipeline import PipelineConfig, approximate, default_model, write_json
 
-    cfg = PipelineConfig(fusion=args.fusion)
+    from .grasp import GraspConfig
+
+    cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback))
     scan = io.load_scan(Path(args.scan))          # the input is checked before any model is loaded
     net = network.load(args.model) if args.model else default_model()
     result = approximate(scan, net, cfg)
@@ -100,7 +102,8 @@ def _grasp(args) -> int:
     from .sim.trial import run_trial
 
     cfg = TrialConfig(perception="ground_truth" if args.true_shape else "network",
-                               graspable_only=not args.any_size)
+                      graspable_only=not args.any_size, box_fallback=args.box_fallback or args.ours,
+                      sweep_check=args.sweep_check or args.ours)
     what = args.primitive
     if args.mesh:
         from .user_mesh import load_mesh_file
@@ -128,7 +131,8 @@ def _grasp(args) -> int:
 
         title = what.name if args.mesh else what
         plots_grasping.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
-    print(json.dumps(r.row(), default=float))
+    additions = [name for name, on in (("box fallback", cfg.box_fallback), ("sweep check", cfg.sweep_check)) if on]
+    print(json.dumps({**r.row(), **({"additions": additions} if additions else {})}, default=float))
     return 0
 
 
@@ -183,6 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--out", required=True, help="output .json")
     a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached default model")
     a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
+    a.add_argument("--box-fallback", action="store_true",
+                   help="ours, not the paper's: where no grasp of the fitted primitive fits the hand, "
+                        "give the grasps of the box fitted to the object's points (chapter 8)")
     a.set_defaults(func=_approximate)
 
     r = sub.add_parser("grasp", help="one simulated JACO2 grasp trial (chapter 7); prints its outcome as JSON")
@@ -196,6 +203,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--true-shape", action="store_true", help="grasp rules on the true shape (no scan, no network)")
     r.add_argument("--any-size", action="store_true", help="the paper's whole size range, also objects wider than the hand")
     r.add_argument("--frames", help="write the trial's image sequence to this PNG")
+    r.add_argument("--box-fallback", action="store_true",
+                   help="ours: grasp the object's box where the fitted primitive offers no grasp that fits (chapter 8)")
+    r.add_argument("--sweep-check", action="store_true",
+                   help="ours: close the fingers at the grasp pose first and grasp higher where they would "
+                        "reach the desk (chapter 8)")
+    r.add_argument("--ours", action="store_true", help="both of our additions (chapter 8's 'ours')")
     r.set_defaults(func=_grasp)
 
     from .benchmarks import BENCHMARKS
