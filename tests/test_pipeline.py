@@ -61,6 +61,14 @@ def test_cli_approximate_npz_pcd_ply(small_net, tmp_path, capsys):
     out = tmp_path / "r.json"
     assert main(["approximate", str(scan_file), "--model", str(model), "--out", str(out)]) == 0
     assert len(json.loads(out.read_text())["objects"]) == 3
+    # with our box fallback every object that gets its box's grasps says so; the others are unchanged
+    out_fb = tmp_path / "r_fb.json"
+    assert main(["approximate", str(scan_file), "--model", str(model), "--out", str(out_fb), "--box-fallback"]) == 0
+    for a, b in zip(json.loads(out.read_text())["objects"], json.loads(out_fb.read_text())["objects"]):
+        assert ("grasps_from" in b) == (not any(g["feasible"] for g in a["grasps"]) and
+                                        any(g["feasible"] for g in b["grasps"]))
+        if "grasps_from" not in b:
+            assert a["grasps"] == b["grasps"]
     # the same scan as an unorganized PLY written by another tool (Open3D)
     scan = io.load_scan(scan_file)
     pts = scan.points.reshape(-1, 3)
