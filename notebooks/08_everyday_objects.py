@@ -204,19 +204,6 @@ both = lambda t, method, col="rate": " / ".join(prose.pct(cell(t, x, method, col
 pair = pd.DataFrame(paired)
 vs_ransac = pair[pair.methods == "proposed vs RANSAC"].set_index("scale")
 vs_e2e = pd.DataFrame(obj_paired).set_index("scale")
-
-
-def verdict(t, ours="the network", other="RANSAC"):
-    """Which of two methods the paired counts favour at each size, and whether the exact McNemar test says so."""
-    said = []
-    for x in scales:
-        a, b, p = int(t.a_only[x]), int(t.b_only[x]), float(t.p_value[x])
-        lead = ours if a > b else other if b > a else "neither"
-        said.append(f"at ×{x:g} {a} to {b}, p = {p:.3f}: " + (f"{lead} ahead" if p < 0.05 else
-                                                           "no difference the test can tell"))
-    return "; ".join(said)
-
-
 meshes = by_mesh.set_index(["scale", "mesh"])
 per_mesh = lambda m, col="proposed rate": " / ".join(prose.pct(meshes[col].get((x, m), float("nan")))  # noqa: E731
                                                      for x in scales)
@@ -229,16 +216,15 @@ prose.glue(
     ev_ch6_gap=prose.points(fig7.rate[fig7.method == P7].iloc[0] - fig7.rate[fig7.method == "RANSAC"].iloc[0]),
     ev_surf_proposed=both(surf, P7), ev_surf_ransac=both(surf, "RANSAC"), ev_surf_cgal=both(surf, CGAL_METHOD),
     ev_gap=" / ".join(prose.points(cell(surf, x, P7) - cell(surf, x, "RANSAC")) for x in scales),
-    ev_paired=" and ".join(f"{int(vs_ransac.a_only[x])} to {int(vs_ransac.b_only[x])} "
-                           f"(p = {vs_ransac.p_value[x]:.3f}) at ×{x:g}" for x in scales),
     ev_ransac_disk=both(surf, "RANSAC", "rate_disk"),
     ev_obj_e2e=both(objs, E2E), ev_obj_proposed=both(objs, P8), ev_obj_curv=both(objs, "curvature"),
     ev_paper_gap=prose.points(paper.FIG7_SURFACE_PRIMITIVE["proposed"] - paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
-    ev_surf_verdict=verdict(vs_ransac), ev_obj_verdict=verdict(vs_e2e, "the proposed method", "the end-to-end network"),
+    ev_surf_verdict=prose.paired_verdict(vs_ransac, scales, "the network", "RANSAC"),
+    ev_obj_verdict=prose.paired_verdict(vs_e2e, scales, "the proposed method", "the end-to-end network"),
     ev_gap_direction=("towards the paper's" if min(cell(surf, x, P7) - cell(surf, x, "RANSAC") for x in scales)
                       > float(fig7.rate[fig7.method == P7].iloc[0] - fig7.rate[fig7.method == "RANSAC"].iloc[0])
                       else "not consistently towards the paper's"),
-    ev_meat=per_mesh("YcbPottedMeatCan"), ev_brick=per_mesh("YcbFoamBrick"),
+    ev_meat=per_mesh("YcbPottedMeatCan"),
     ev_e2e_chips=per_mesh("YcbChipsCan", "end-to-end 3D ShapeNets rate"),
     ev_e2e_meat=per_mesh("YcbPottedMeatCan", "end-to-end 3D ShapeNets rate"),
     ev_chips=per_mesh("YcbChipsCan"),

@@ -70,8 +70,8 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
 # %% tags=["hide-input"]
 scans = benchmarks.bench_scans(n=n_bench)
 display(prose.table(benchmarks.shown(scans), name="tab-bench-scans", caption=(
-    "Generating one 10-object scan: the median milliseconds to sample the scene, to render it with its ground truth and noise, and in all, and the scans per second."
-    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
+    "Generating one 10-object scan: the median milliseconds to sample the scene, to render it with its ground truth and noise, and in all, and the scans per second. "
+    + benchmarks.COLUMNS)))
 
 # %% [markdown]
 # ## Segmentation (chapter 2)
@@ -84,8 +84,8 @@ display(prose.table(benchmarks.shown(scans), name="tab-bench-scans", caption=(
 # %% tags=["hide-input"]
 segmentation = benchmarks.bench_segmentation(n=n_bench)
 display(prose.table(benchmarks.shown(segmentation), name="tab-bench-segmentation", caption=(
-    "Segmenting one 512 × 424 frame, stage by stage (mean milliseconds) and per frame (median and 90th percentile)."
-    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
+    "Segmenting one 512 × 424 frame, stage by stage (mean milliseconds) and per frame (median and 90th percentile). "
+    + benchmarks.COLUMNS)))
 
 # %% [markdown]
 # ## Network (chapter 3)
@@ -98,8 +98,8 @@ display(prose.table(benchmarks.shown(segmentation), name="tab-bench-segmentation
 # %% tags=["hide-input"]
 net_bench = benchmarks.bench_network()
 display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", caption=(
-    "The network: segments per second at inference, training samples per second."
-    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
+    "The network: segments per second at inference, training samples per second. "
+    + benchmarks.COLUMNS)))
 
 # %% [markdown]
 # ## The whole method on one frame (chapters 4 and 5)
@@ -119,8 +119,8 @@ display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", capti
 # %% tags=["hide-input"]
 approx = benchmarks.bench_approximate(n=n_bench, net=net)
 display(prose.table(benchmarks.shown(approx), name="tab-bench-approximate", caption=(
-    "The whole approximation of one frame, stage by stage (mean milliseconds), and per frame (median)."
-    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
+    "The whole approximation of one frame, stage by stage (mean milliseconds), and per frame (median). "
+    + benchmarks.COLUMNS)))
 
 # %% [markdown]
 # ## The grasping experiment (chapter 7)
@@ -140,8 +140,8 @@ previous = out / "grasp_trials.csv"
 grasp_bench = benchmarks.bench_grasping(n_per_primitive=n_grasp_trials, net=net,
                                         trials=pd.read_csv(previous) if previous.is_file() else None)
 display(prose.table(benchmarks.shown(grasp_bench), name="tab-bench-grasping", caption=(
-    "The grasp trials: wall-clock seconds in all and per trial, the simulated seconds per trial, and where the times come from."
-    " *value*: what this machine measured; *our target*: the figure we aim for, where we set one.")))
+    "The grasp trials: wall-clock seconds in all and per trial, the simulated seconds per trial, and where the times come from. "
+    + benchmarks.COLUMNS)))
 
 # %% [markdown]
 # ## Beside Open3D's standard path (real frames)

@@ -258,6 +258,10 @@ def bench_against_open3d(frames: dict | None = None, repeats: int = 3) -> pd.Dat
     return pd.DataFrame(rows)
 
 
+COLUMNS = "*value*: what this machine measured; *our target*: the figure we aim for, where we set one."
+"""What the columns of :func:`shown` mean, for the caption of its table."""
+
+
 def shown(table):
     """A benchmark table (one benchmark) as the book shows it: indexed by measure, empty
     cells blank (not NaN), the ``target`` column named ``our target``."""

@@ -64,10 +64,9 @@ YCB_OBJECTS = {
 and the strawberry, are not among them; the set has no ball, so these scenes hold no
 spheres.)"""
 
-GRASP_OBJECTS = {"YcbCrackerBox": ObjectPrimitive.HEXAHEDRON, "YcbFoamBrick": ObjectPrimitive.HEXAHEDRON,
-                 "YcbPottedMeatCan": ObjectPrimitive.HEXAHEDRON, "YcbTomatoSoupCan": ObjectPrimitive.CYLINDER,
-                 "YcbMustardBottle": None, "YcbChipsCan": ObjectPrimitive.CYLINDER, "YcbBanana": None,
-                 "YcbPowerDrill": None, "YcbStrawberry": None}
+GRASP_OBJECTS = {name: YCB_OBJECTS.get(name) for name in (
+    "YcbCrackerBox", "YcbFoamBrick", "YcbPottedMeatCan", "YcbTomatoSoupCan", "YcbMustardBottle",
+    "YcbChipsCan", "YcbBanana", "YcbPowerDrill", "YcbStrawberry")}
 """Every mesh in ``data/ycb/``, all of which chapter 8 grasps in pybullet: the scored
 ones (:data:`YCB_OBJECTS`) and those no primitive is right for (None: the mustard bottle,
 the banana, the power drill and the nearly round strawberry; any grasp that lifts them

@@ -12,17 +12,9 @@ from __future__ import annotations
 import math
 import re
 
+from .eval.rates import pct  # noqa: F401  (the book's percentages: one formatter for every layer)
 
-def pct(x, digits: int = 1) -> str:
-    """A share as a percentage in the book's style.
 
-    Examples
-    --------
-    >>> pct(0.99631), pct(0.5, 0)
-    ('99.6 %', '50 %')
-    """
-    x = float(x)
-    return "—" if math.isnan(x) else f"{100 * x:.{digits}f} %"
 
 
 def points(x, digits: int = 1) -> str:
@@ -215,3 +207,24 @@ def method_table(table, index: str = "method", per_class: bool = True):
         if c.startswith("rate_"):
             out[c.removeprefix("rate_").replace("_", " ")] = [pct(v) for v in t[c]]
     return out
+
+
+def paired_verdict(pairs, keys, ours: str, other: str, label=lambda k: f"×{k:g}") -> str:
+    """In words, which of two methods the paired counts favour for each of ``keys`` (rows of
+    ``pairs``, a table of :func:`repro.eval.rates.paired_comparison` results indexed by key),
+    and whether the exact McNemar test can tell (p < 0.05).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"a_only": [22, 30], "b_only": [27, 5], "p_value": [0.568, 0.0001]}, index=[1.0, 1.5])
+    >>> paired_verdict(t, [1.0, 1.5], "the network", "RANSAC")
+    'at ×1 22 to 27, p = 0.568: no difference the test can tell; at ×1.5 30 to 5, p = 0.000: the network ahead'
+    """
+    said = []
+    for k in keys:
+        a, b, p = int(pairs.a_only[k]), int(pairs.b_only[k]), float(pairs.p_value[k])
+        lead = ours if a > b else other if b > a else "neither"
+        said.append(f"at {label(k)} {a} to {b}, p = {p:.3f}: "
+                    + (f"{lead} ahead" if p < 0.05 else "no difference the test can tell"))
+    return "; ".join(said)

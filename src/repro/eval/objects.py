@@ -145,8 +145,7 @@ def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
     >>> side_by_side(t).loc["boxes"].astype(str).tolist()
     ['4', '50.0 %', '100.0 %', '50.0 %', '0.0 %']
     """
-    def pct(v):
-        return "—" if v != v else f"{100 * v:.1f} %"
+    from .rates import pct
 
     methods = list(dict.fromkeys(table.method))
     keys = list(order) if order is not None else list(dict.fromkeys(table[by]))
@@ -154,7 +153,7 @@ def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
     out = pd.DataFrame(index=pd.Index(keys, name=by))
     out["objects"] = [int(t.loc[(k, methods[0]), "objects"]) for k in keys]
     for m in measures:
+        heading = m.replace("_segmented", "-segmented").replace("_", " ")
         for method in methods:
-            heading = m.replace("_segmented", "-segmented").replace("_", " ")
             out[f"{heading}, {method}"] = [pct(t.loc[(k, method), m]) for k in keys]
     return out

@@ -43,6 +43,18 @@ def rate_row(successes: int, n: int) -> dict:
     return {"successes": int(successes), "rate": successes / n if n else math.nan, "ci_low": lo, "ci_high": hi}
 
 
+def pct(x, digits: int = 1) -> str:
+    """A share as a percentage in the book's style ("—" where it is not a number).
+
+    Examples
+    --------
+    >>> pct(0.99631), pct(0.5, 0), pct(float("nan"))
+    ('99.6 %', '50 %', '—')
+    """
+    x = float(x)
+    return "—" if math.isnan(x) else f"{100 * x:.{digits}f} %"
+
+
 def rate_text(rate: float, ci_low: float, ci_high: float, digits: int = 1) -> str:
     """A rate and its 95 % interval as the book prints them.
 
