@@ -12,6 +12,7 @@ parts:
       - file: notebooks/06_approximation_experiment
       - file: notebooks/07_grasping_experiment
       - file: notebooks/08_everyday_objects
+      - file: notebooks/09_real_recordings
   - caption: Speed, use and checks
     chapters:
       - file: notebooks/90_performance

@@ -84,6 +84,12 @@ def test_cli_approximate_npz_pcd_ply(small_net, tmp_path, capsys):
     assert main(["approximate", str(real), "--model", str(model), "--out", str(out3)]) == 0
     objs = json.loads(out3.read_text())["objects"]
     assert max(o["points"] for o in objs) > 10000          # the mug
+    # scenes of the compact mOSD copy: an organized one and one whose original was unorganized
+    for scene in ("learn0", "test43"):
+        out4 = tmp_path / f"{scene}.json"
+        f = paths.data_dir() / "real" / "mosd" / f"{scene}.npz"
+        assert main(["approximate", str(f), "--model", str(model), "--out", str(out4)]) == 0
+        assert len(json.loads(out4.read_text())["objects"]) >= 2
 
 
 def test_cli_approximate_bad_input(small_net, tmp_path, capsys):

@@ -42,10 +42,9 @@ def _simulate(args) -> int:
 def _segment(args) -> int:
     import warnings
 
-    from . import io
     from .segmentation import SegmentationConfig, save_segmentation, segment
 
-    scan = io.load_scan(Path(args.scan))
+    scan = _read_scan(Path(args.scan))
     cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
@@ -76,14 +75,22 @@ def _train(args) -> int:
     return 0
 
 
+def _read_scan(path: Path):
+    """A scan file (:func:`repro.io.load_scan`), or a scene of the project's compact mOSD copy."""
+    from . import io
+    from .data import mosd
+
+    return mosd.load(path) if mosd.is_compact(path) else io.load_scan(path)
+
+
 def _approximate(args) -> int:
-    from . import io, network
+    from . import network
     from .pipeline import PipelineConfig, approximate, default_model, write_json
 
     from .grasp import GraspConfig
 
     cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback))
-    scan = io.load_scan(Path(args.scan))          # the input is checked before any model is loaded
+    scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
     net = network.load(args.model) if args.model else default_model()
     result = approximate(scan, net, cfg)
     for note in result.segmentation.warnings:

@@ -209,6 +209,23 @@ def method_table(table, index: str = "method", per_class: bool = True):
     return out
 
 
+def paired_word(pair: dict, ours: str, other: str) -> str:
+    """One paired comparison (:func:`repro.eval.rates.paired_comparison`) in words: who is ahead and whether
+    the exact McNemar test can tell (p < 0.05).
+
+    Examples
+    --------
+    >>> paired_word({"a_only": 30, "b_only": 5, "p_value": 0.0001}, "the network", "RANSAC")
+    'the network ahead, 30 items to 5 (exact McNemar p = 0.000)'
+    >>> paired_word({"a_only": 22, "b_only": 27, "p_value": 0.568}, "the network", "RANSAC")
+    'no difference the test can tell, 22 items to 27 (exact McNemar p = 0.568)'
+    """
+    a, b, p = int(pair["a_only"]), int(pair["b_only"]), float(pair["p_value"])
+    lead = ours if a > b else other
+    said = f"{lead} ahead" if p < 0.05 and a != b else "no difference the test can tell"
+    return f"{said}, {a} items to {b} (exact McNemar p = {p:.3f})"
+
+
 def paired_verdict(pairs, keys, ours: str, other: str, label=lambda k: f"×{k:g}") -> str:
     """In words, which of two methods the paired counts favour for each of ``keys`` (rows of
     ``pairs``, a table of :func:`repro.eval.rates.paired_comparison` results indexed by key),

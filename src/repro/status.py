@@ -60,6 +60,21 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
             ("simulated objects that touch (contact scenes): found whole, Euclidean clustering / our convexity split",
              f"{pick(contact, 'kind', 'Euclidean')} / {pick(contact, 'kind', 'convexity')}", "—", "2"),
         ]
+    if (r / "fig8_real.csv").is_file():
+        f7r, f8r = read("fig7_real.csv"), read("fig8_real.csv")
+        f7r, f8r = f7r[f7r.objects == "all"], f8r[f8r.objects == "all"]
+        both = "proposed, trained on simulated + real segments"
+        out += [
+            ("real Kinect recordings (mOSD test split), Figure 7: surfaces, proposed (simulated training / "
+             "simulated + real) / RANSAC",
+             " / ".join(_pct(_rate(f7r, "rate", m)) for m in (proposed7, both, "RANSAC")),
+             f"{_pct(paper.FIG7_SURFACE_PRIMITIVE['proposed'])} / — / {_pct(paper.FIG7_SURFACE_PRIMITIVE['RANSAC'])}",
+             "9"),
+            ("real Kinect recordings, Figure 8: objects, proposed (simulated training / simulated + real) / "
+             "end-to-end 3D ShapeNets",
+             " / ".join(_pct(_rate(f8r, "rate", m)) for m in (proposed8, both, e2e)),
+             f"{_pct(paper.FIG8_OBJECT_PRIMITIVE['proposed'])} / — / {_pct(paper.FIG8_OBJECT_PRIMITIVE[e2e])}", "9"),
+        ]
     if (r / "everyday_surfaces.csv").is_file():
         s, o, g = read("everyday_surfaces.csv"), read("everyday_objects.csv"), read("everyday_grasps.csv")
         scales = sorted(s.scale.unique())

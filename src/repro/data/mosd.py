@@ -169,12 +169,14 @@ def _pixels(points: np.ndarray, intr: Intrinsics = KINECT_V1) -> np.ndarray:
     return v * intr.width + u
 
 
-def load(path_or_scene) -> Scan:
+def load(path_or_scene, grid: bool = False) -> Scan:
     """A scene of the compact copy as a :class:`~repro.io.Scan`.
 
     ``path_or_scene`` is a ``.npz`` path or a scene name (``"test12"``, looked up in
     :func:`data_folder`). The scan is organized like its original: 640 x 480, or the
-    list of valid points for the three unorganized originals. ``meta["mosd_label"]``
+    list of valid points for the three unorganized originals; ``grid=True`` keeps those
+    three on the 640 x 480 pixel grid too (each of their points lies on its own pixel of
+    it, which the compact copy's check confirms), for methods that need image neighbours. ``meta["mosd_label"]``
     holds the labels (same shape as the points), ``labels["object_id"]`` the object part
     of each valid point (the label for labels >= 20, else -1; the original ``test63``
     labels its invalid points 101, kept as it is in ``mosd_label``), ``meta["group"]``
@@ -191,7 +193,7 @@ def load(path_or_scene) -> Scan:
     except Exception as e:
         raise ScanFormatError(f"{f}: not a compact mOSD scene ({type(e).__name__}: {e})") from e
     pts, lab = points_from_depth(z["depth_mm"]), z["label"].astype(np.int32)
-    if not bool(z["organized"]):
+    if not bool(z["organized"]) and not grid:
         ok = z["depth_mm"].reshape(-1) > 0
         pts, lab = pts.reshape(-1, 3)[ok], lab.reshape(-1)[ok]
     name = f.stem
@@ -203,6 +205,18 @@ def load(path_or_scene) -> Scan:
     valid = np.all(np.isfinite(pts), axis=-1)
     obj = np.where((lab >= 20) & valid, lab, -1).astype(np.int32)      # test63 labels its invalid points 101
     return Scan(points=pts, intrinsics=KINECT_V1, labels={"object_id": obj}, meta=meta)
+
+
+def is_compact(path) -> bool:
+    """Whether ``path`` is a scene of the compact copy (a ``.npz`` with ``depth_mm`` and ``label`` arrays)."""
+    f = Path(path)
+    if f.suffix.lower() != ".npz" or not f.is_file():
+        return False
+    try:
+        with np.load(f, allow_pickle=False) as z:
+            return {"depth_mm", "label"} <= set(z.files)
+    except Exception:                   # not a readable .npz: the scan reader says so
+        return False
 
 
 def thumbnail(path_or_scene) -> np.ndarray:

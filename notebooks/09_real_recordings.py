@@ -1,0 +1,358 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.6
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Real recordings: Figures 7 and 8 on labelled Kinect scenes
+
+# %% tags=["parameters", "hide-cell"]
+# Parameters of the full profile. papermill overrides them; the smoke profile of the
+# tests sets the values in PROFILES below.
+profile = "full"
+output_dir = ""          # where CSV/PNG results go; empty means build/results
+test_scenes = []         # mOSD test scenes to score; empty: all of the test split here
+n_train_scenes = 150     # chapter 3's simulated training set (loaded from the cache)
+n_val_scenes = 60
+epochs = 5
+n_curvature_scenes = 150
+real_only_epochs = 40    # the network that learns from real segments alone
+PROFILES = {
+    "smoke": {
+        "test_scenes": ["test0", "test16", "test31", "test43"],
+        "n_train_scenes": 4,
+        "n_val_scenes": 2,
+        "epochs": 1,
+        "n_curvature_scenes": 4,
+        "real_only_epochs": 1,
+    },
+}
+
+# %% [markdown]
+# Everything so far was measured on simulated scans, where the paper's two comparisons
+# hardly show (chapter 6). The paper's own Figures 7 and 8 come from real Kinect V2
+# recordings, and its network learnt from real segments (Sec. 3 of the paper). This
+# chapter scores the method on real recordings with object labels: the modified Object
+# Segmentation Database (mOSD; Richtsfeld et al. 2012, re-annotated by S. Alexandrov, as
+# published in the Point Cloud Library's data repository, BSD licence; `data/README.md`
+# has the attribution). Its scenes were taken with a first-generation Kinect
+# (structured light, 640 × 480) about 0.5–1.3 m from boxes, tins, mugs and mixed
+# everyday objects on a table. mOSD labels which object every point belongs to; it says
+# nothing of shapes, so we labelled them (below).
+#
+# **Splits.** mOSD has a *learn* split (45 scenes here) and a *test* split (49 of its 65
+# scenes are in this project). The learn split may train and tune; the test split only
+# reports. Every number of this chapter is on the test split unless it says otherwise.
+#
+# **What is compared.** Every method of chapter 6, run as it is (the network of
+# chapter 3 learnt from simulated Kinect V2 scans; the curvature method's class centres
+# and the end-to-end network too), and the proposed method with a surface network that
+# learnt from real segments of the learn split, alone and together with the simulated
+# ones. The segmentation is chapter 2's, unchanged: its thresholds were chosen on
+# simulated scans.
+
+# %% tags=["hide-input"]
+import warnings
+from pathlib import Path
+
+import pandas as pd
+from IPython.display import display
+
+from repro import network, paper, paths, plots, plots_real, prose
+from repro import real_experiment as rx
+from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table,
+                                            paired_comparison, success_table, surface_predictions)
+from repro.baselines import curvature, end_to_end
+from repro.data import mosd
+from repro.data.seeds import train_seeds
+from repro.data.segments import DataConfig
+from repro.eval import rates
+from repro.primitives import ObjectPrimitive, SurfacePrimitive
+
+warnings.simplefilter("ignore")
+out = Path(output_dir) if output_dir else paths.build_dir() / "results"
+out.mkdir(parents=True, exist_ok=True)
+table = rx.shapes()
+counts = rx.label_counts(table)
+display(prose.table(counts.rename(columns={"split": "split", "group": "scene group"}), name="tab-mosd-labels", caption=(
+    "Our shape labels of the mOSD objects (`data/real/mosd/shapes.csv`), per split and scene "
+    "group: *objects*, the objects mOSD labels; then how many we labelled a hexahedron, a "
+    "cylinder, a sphere, or *other* (bowls, the pot with handles, the hexagonal tube, packets, "
+    "and one label of mOSD that joins two objects). *Other* objects are reported apart and never "
+    "counted as right or wrong for a class.")))
+prose.glue(n_labelled=prose.num(len(table)), n_other=prose.num((table.primitive == rx.OTHER).sum()),
+           n_scenes=prose.num(table.scene.nunique()))
+
+# %% [markdown]
+# ## Shape labels
+#
+# We labelled all {glue:md}`n_labelled` objects of the {glue:md}`n_scenes` scenes by
+# looking at each colour image with mOSD's objects outlined and numbered (the number is
+# mOSD's `label // 10`): the primitive a person would approximate the object by (a box,
+# a book, a carton or a DVD box is a hexahedron; a tin, a can, a mug, a jar or a tub is a
+# cylinder), its pose (standing, lying, or on another object) and a note where something
+# needed saying. {glue:md}`n_other` objects fit no primitive. The two contact sheets
+# below show every label, so a reader can audit each one: the outline's colour is the
+# label.
+
+# %% mystnb={"figure": {"caption": "The learn split with our shape labels: every object outlined and numbered in the colour of its label (red hexahedron, blue cylinder, grey other).", "name": "fig-mosd-learn"}, "image": {"alt": "Contact sheet of the 45 learn scenes with every object outlined in the colour of its shape label."}}
+display(plots_real.as_jpeg(plots_real.contact_sheet(mosd.scenes("learn"), table)))
+
+# %% mystnb={"figure": {"caption": "The test split with our shape labels, as above. In test46, mOSD's label 7 covers two objects (the box at the right and the dotted tub lying in front); we labelled it other.", "name": "fig-mosd-test"}, "image": {"alt": "Contact sheet of the 49 test scenes with every object outlined in the colour of its shape label."}}
+display(plots_real.as_jpeg(plots_real.contact_sheet(mosd.scenes("test"), table)))
+
+# %% [markdown]
+# ## Surface ground truth
+#
+# Figure 7 needs the true surface primitive of every segment. It follows from the
+# object's label and the geometry (`repro.real_experiment.surface_truth`), point by
+# point: a hexahedron's points lie on rectangles; a cylinder's points lie on a disk
+# where their normal is within 30° of the cylinder's axis, and on the cylindrical
+# surface elsewhere. The axis of a standing cylinder is the table's normal; that of a
+# lying one is horizontal, the one of the two principal directions of its normals
+# (projected onto the table) that they fit better; for a cylinder on another object,
+# whichever of the three fits best. The normals for this come from 7 × 7 pixel windows:
+# those of the segmentation's 3 × 3 windows are too rough on these recordings to tell a
+# lid from the side. A segment's truth is then the majority truth of its points, as on
+# simulated scans.
+
+# %% mystnb={"figure": {"caption": "The surface ground truth on six learn scenes: rectangles red, disks green, cylindrical surfaces blue; objects labelled other and the table have none.", "name": "fig-mosd-surface-truth"}, "image": {"alt": "Six table scenes with boxes tinted red and tins tinted green on their lids and blue on their sides."}}
+examples = [rx.labelled_scan(s, table) for s in ("learn2", "learn34", "learn36", "learn43", "learn38", "learn31")]
+display(plots_real.as_jpeg(plots_real.surface_truth_examples(examples)))
+
+# %% tags=["hide-input"]
+check = rx.rule_check(table)
+agree = int((check.eye == check.rule_now).sum())
+several = int((check.eye == "several").sum())
+differ = len(check) - agree - several
+summary = pd.DataFrame([
+    {"what we saw": "the surface primitive the rule gives", "segments": agree},
+    {"what we saw": "another surface primitive", "segments": differ},
+    {"what we saw": "several surfaces in one segment", "segments": several},
+    {"what we saw": "all checked", "segments": len(check)}])
+display(prose.table(summary, name="tab-rule-check", caption=(
+    "The rule checked by eye on segments of the learn split (`data/real/mosd/surface_rule_check.csv`: "
+    "25 segments of boxes and 25 of cylinders drawn at random, each shown over the colour image). "
+    "*Several surfaces*: the segment spans more than one surface, e.g. two faces of a box that "
+    "step 2 of the segmentation joined; the rule then gives the majority, which for a box is "
+    "still right.")))
+prose.glue(check_n=prose.num(len(check)), check_agree=prose.num(agree), check_differ=prose.num(differ),
+           check_several=prose.num(several),
+           check_several_box=prose.num(((check.eye == "several") & (check.object_primitive == "hexahedron")).sum()),
+           check_several_cyl=prose.num(((check.eye == "several") & (check.object_primitive == "cylinder")).sum()))
+
+# %% [markdown]
+# Of the {glue:md}`check_n` segments we looked at, the rule's answer is what we saw on
+# {glue:md}`check_agree`; on {glue:md}`check_differ` we saw another surface (a thin band
+# at the edge of a tin's lid, which the rule calls disk and which looks like the rim of
+# the side). The other {glue:md}`check_several` are a finding about the segmentation
+# rather than the rule: on these recordings step 2 joins the faces of a box
+# ({glue:md}`check_several_box` of the 25 box segments) and the lid of a tin with its side
+# ({glue:md}`check_several_cyl` of the 25), which it rarely does on simulated scans
+# (chapter 2). A joined segment's truth is its majority surface, which is the rectangle
+# for a box and, for a tin, whichever of lid and side is larger.
+
+# %% tags=["hide-input"]
+data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
+train_cfg = network.TrainConfig(epochs=epochs)
+nets = {s: rx.train_on(s, data, train_cfg, progress=False, real_only_epochs=real_only_epochs) for s in rx.TRAINING_SETS}
+_, real_labels, real_table = rx.real_segments(mosd.scenes("learn"), data, progress=False)
+X, y = curvature.training_features_cached(train_seeds(n_curvature_scenes))
+curv = curvature.fit(X, y)
+e2e, _, _ = end_to_end.train_or_load(data, train_cfg, progress=False)
+scenes = list(test_scenes) or mosd.scenes("test")
+scans = [rx.labelled_scan(s, table) for s in scenes]
+REAL, BOTH = "proposed, trained on real segments", "proposed, trained on simulated + real segments"
+pred = surface_predictions(scans, nets["simulated"], progress=False)
+pred[REAL] = rx.proposed_labels(scans, nets["real"])
+pred[BOTH] = rx.proposed_labels(scans, nets["simulated + real"])
+pred = rx.segment_groups(pred, scans)
+objects = object_predictions(scans, nets["simulated"], e2e, curv, progress=False)
+objects[REAL] = rx.proposed_object_labels(scans, nets["real"])
+objects[BOTH] = rx.proposed_object_labels(scans, nets["simulated + real"])
+objects = rx.with_found_whole(objects, scans)
+print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive, {len(objects)} objects "
+      f"with an object primitive ({sum(len(s.meta['other_objects']) for s in scans)} other objects apart); "
+      f"the real networks learnt from {len(real_labels)} segments of the {real_table.scene.nunique()} learn scenes")
+
+# %% [markdown]
+# ## Figure 7 on real recordings: surface primitives
+#
+# **Protocol.** As in chapter 6: the step-2 segments of at least 30 points, each scored
+# against its majority truth, every method on the same segments with the same normals.
+# *Found whole* restricts the count to the segments of objects that chapter 2's object
+# split finds whole (one estimated object holds at least 80 % of the object's points and
+# at most 20 % of it is anything else), so that the classifier is seen apart from the
+# split's failures. Three networks: chapter 3's, trained on simulated scans (the
+# reproduction's network, labelled as in chapter 6), one trained on the
+# {glue:md}`n_real_segments` real segments of the learn split alone
+# ({glue:md}`real_epochs` epochs), and one trained on chapter 3's simulated segments
+# and the real ones together (each real segment four times per epoch, chapter 3's five
+# epochs). These settings were fixed before the test split was scored.
+
+# %% tags=["hide-input"]
+surface_methods = ["proposed", REAL, BOTH, "RANSAC", CGAL_METHOD]
+fig7_all = success_table(pred, surface_methods, paper.FIG7_SURFACE_PRIMITIVE)
+fig7_whole = success_table(pred[pred.found_whole], surface_methods, paper.FIG7_SURFACE_PRIMITIVE)
+cols = ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
+fig7_real = pd.concat([fig7_all[cols].assign(objects="all"), fig7_whole[cols].assign(objects="found whole")])
+fig7_real.to_csv(out / "fig7_real.csv", index=False)
+display(prose.table(prose.method_table(fig7_all, per_class=False), name="tab-fig7-real", caption=(
+    "Surface primitives on the real test segments, all of them: *n*, the segments; *right*, those "
+    "whose surface primitive the method names right; the share right with its 95 % Wilson "
+    "interval; *paper*, the rate the paper reports on its own real recordings. The first row is "
+    "the reproduction's network (trained on simulated scans, chapter 3).")))
+display(prose.table(prose.method_table(fig7_whole, per_class=False), name="tab-fig7-real-whole", caption=(
+    "The same on the segments of objects that the object split finds whole.")))
+r7 = dict(zip(fig7_all.method, fig7_all.rate))
+P7 = "proposed (3D ShapeNets surfaces)"
+paired7 = [paired_comparison(pred, a, "RANSAC") for a in ("proposed", REAL, BOTH)]
+prose.glue(n_real_segments=prose.num(len(real_labels)), real_epochs=prose.num(real_only_epochs),
+           r7_sim=prose.pct(r7[P7]), r7_real=prose.pct(r7[REAL]), r7_both=prose.pct(r7[BOTH]),
+           r7_ransac=prose.pct(r7["RANSAC"]), r7_cgal=prose.pct(r7[CGAL_METHOD]),
+           v7_sim=prose.paired_word(paired7[0], "the network", "RANSAC"),
+           v7_real=prose.paired_word(paired7[1], "the network", "RANSAC"),
+           v7_both=prose.paired_word(paired7[2], "the network", "RANSAC"),
+           gap7_both=prose.points(r7[BOTH] - r7["RANSAC"]),
+           paper7_gap=prose.points(paper.FIG7_SURFACE_PRIMITIVE["proposed"] - paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
+           paper7_proposed=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["proposed"]),
+           paper7_ransac=prose.pct(paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]))
+
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "Where the three networks and RANSAC err on the real test segments: rows the true surface primitive, columns the named one, each cell the count and the share of its row.", "name": "fig-7-real-confusion"}, "image": {"alt": "Four confusion matrices of surface primitives on real segments."}}
+labels = [s.label for s in SurfacePrimitive]
+fig = plots.confusions([(name, rates.confusion_matrix([labels.index(t) for t in pred.truth],
+                                                      [labels.index(p) for p in pred[m]], 4))
+                        for name, m in (("simulated", "proposed"), ("real", REAL), ("simulated + real", BOTH),
+                                        ("RANSAC", "RANSAC"))], labels)
+
+# %% [markdown]
+# The reproduction's network, trained on simulated scans, names
+# {glue:md}`r7_sim` of the real segments right, against the paper's
+# {glue:md}`paper7_proposed`; our RANSAC names {glue:md}`r7_ransac` right; on the same
+# segments, {glue:md}`v7_sim`. The network's main error is calling box faces cylindrical
+# surfaces (the confusion matrices above). Real segments in training, which is what the
+# paper did, move it most: trained on real segments alone it names {glue:md}`r7_real`
+# right, and against RANSAC {glue:md}`v7_real`; trained on both, {glue:md}`r7_both`, and
+# against RANSAC {glue:md}`v7_both`.
+# RANSAC itself is far above the paper's {glue:md}`paper7_ransac`; CGAL's Efficient
+# RANSAC names {glue:md}`r7_cgal` right.
+
+# %% [markdown]
+# ## Figure 8 on real recordings: object primitives
+#
+# **Protocol.** As in chapter 6: every labelled object with a primitive is matched to the
+# estimated object holding most of its points; a method's answer for that estimate is
+# scored against the label, no answer counts as a failure. *All objects* is the method
+# as a user gets it, split included; *found whole* only the objects that the split finds
+# whole. The curvature method and end-to-end 3D ShapeNets are chapter 6's, trained on
+# simulated scans.
+
+# %% tags=["hide-input"]
+object_methods = ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed", REAL, BOTH]
+fig8_all = object_success_table(objects, object_methods, paper.FIG8_OBJECT_PRIMITIVE)
+fig8_whole = object_success_table(objects[objects.found_whole], object_methods, paper.FIG8_OBJECT_PRIMITIVE)
+fig8_real = pd.concat([fig8_all[cols].assign(objects="all"), fig8_whole[cols].assign(objects="found whole")])
+fig8_real.to_csv(out / "fig8_real.csv", index=False)
+display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig8-real", caption=(
+    "Object primitives of the labelled test objects, all of them: *n*, the objects with a primitive; "
+    "*right*, those the method names right; the share right with its 95 % Wilson interval; *paper*, "
+    "the paper's rate on its own real recordings.")))
+display(prose.table(prose.method_table(fig8_whole, per_class=False), name="tab-fig8-real-whole", caption=(
+    "The same on the objects that the object split finds whole.")))
+P8 = "proposed (surfaces + fusion)"
+short = {"proposed": "proposed (simulated)", REAL: "proposed (real)", BOTH: "proposed (simulated + real)",
+         "end-to-end 3D ShapeNets": "end-to-end", CGAL_METHOD: "CGAL"}
+groups = rx.group_table(objects, ["proposed", REAL, BOTH, "end-to-end 3D ShapeNets"], short)
+groups.to_csv(out / "fig8_real_groups.csv", index=False)
+display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for c in groups.columns[2:]})
+                               .set_index("group")), name="tab-fig8-real-groups", caption=(
+    "Object primitives per scene group of the test split: *objects*, the labelled objects with a "
+    "primitive; *found whole*, the share the object split finds whole; then the share each method "
+    "names right, split included.")))
+r8, w8 = dict(zip(fig8_all.method, fig8_all.rate)), dict(zip(fig8_whole.method, fig8_whole.rate))
+paired8 = [paired_comparison(objects, m, "end-to-end 3D ShapeNets") for m in ("proposed", REAL, BOTH)]
+g = groups.set_index("group")
+prose.glue(r8_sim=prose.pct(r8[P8]), r8_real=prose.pct(r8[REAL]), r8_both=prose.pct(r8[BOTH]),
+           r8_e2e=prose.pct(r8["end-to-end 3D ShapeNets"]), r8_cgal=prose.pct(r8[CGAL_METHOD]),
+           r8_curv=prose.pct(r8["curvature"]), w8_sim=prose.pct(w8[P8]), w8_both=prose.pct(w8[BOTH]),
+           w8_e2e=prose.pct(w8["end-to-end 3D ShapeNets"]),
+           v8_sim=prose.paired_word(paired8[0], "the proposed method", "end-to-end 3D ShapeNets"),
+           v8_real=prose.paired_word(paired8[1], "the proposed method", "end-to-end 3D ShapeNets"),
+           v8_both=prose.paired_word(paired8[2], "the proposed method", "end-to-end 3D ShapeNets"),
+           gain8=prose.points(r8[BOTH] - r8[P8]), gain7=prose.points(r7[BOTH] - r7[P7]),
+           found_all=prose.pct(objects.found_whole.mean()),
+           found_stacked=prose.pct(g["found whole"].get("stacked boxes", float("nan"))),
+           found_boxes=prose.pct(g["found whole"].get("boxes", float("nan"))),
+           paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]),
+           paper8_e2e=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["end-to-end 3D ShapeNets"]))
+
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "Where the object methods err on the real test objects: rows our label, columns the named primitive (none: no answer, e.g. the object's estimate went to another object's primitive or to nothing).", "name": "fig-8-real-confusion"}, "image": {"alt": "Confusion matrices of object primitives on real objects for four methods."}}
+olabels = [o.label for o in ObjectPrimitive] + ["none"]
+fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in objects.truth],
+                                                      [olabels.index(p or "none") for p in objects[m]], 4))
+                        for name, m in (("proposed (simulated)", "proposed"), ("proposed (simulated + real)", BOTH),
+                                        ("end-to-end", "end-to-end 3D ShapeNets"), ("CGAL", CGAL_METHOD))], olabels)
+
+# %% [markdown]
+# ## Failures
+#
+# Objects found whole that the reproduction's network (trained on simulated scans) names
+# wrong, and then those that the network trained on simulated and real segments still
+# names wrong: each object outlined in magenta in the colour image, our label above it.
+
+# %% mystnb={"figure": {"caption": "Objects found whole that the proposed method with chapter 3's network (trained on simulated scans) names wrong: the first eight of the test split.", "name": "fig-real-failures-sim"}, "image": {"alt": "Eight crops of real objects, mostly boxes, with the wrong primitive the method named."}}
+whole = objects[objects.found_whole]
+wrong = whole[whole["proposed"] != whole.truth]
+fig = plots_real.object_failures(wrong.head(8), "proposed")
+fig.savefig(out / "real_failures.png", dpi=110)
+display(plots_real.as_jpeg(fig))
+
+# %% mystnb={"figure": {"caption": "Objects found whole that the network trained on simulated and real segments still names wrong: the first eight of the test split.", "name": "fig-real-failures-both"}, "image": {"alt": "Crops of real objects that the network trained with real segments names wrong."}}
+wrong_both = whole[whole[BOTH] != whole.truth]
+display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH)))
+
+# %% [markdown]
+# ## What holds on real data, and what does not
+#
+# **Object primitives (Figure 8).** As a user gets it, split included, the
+# reproduction's proposed method names {glue:md}`r8_sim` of the labelled test objects
+# right, far below the paper's {glue:md}`paper8_proposed`; end-to-end 3D ShapeNets names
+# {glue:md}`r8_e2e` right and CGAL {glue:md}`r8_cgal`; on the same objects,
+# {glue:md}`v8_sim`. The curvature method, whose class centres were learnt from
+# simulated curvatures, names {glue:md}`r8_curv` right: the first-generation Kinect's
+# depth steps make surfaces look far more curved at its five-pixel scale than the
+# simulated Kinect V2 does. Two causes stack. The object split finds only
+# {glue:md}`found_all` of the objects whole ({glue:md}`found_boxes` in the scenes of
+# single boxes, {glue:md}`found_stacked` of stacked boxes: Euclidean clustering joins
+# whatever touches; chapter 2), and on the objects it does find whole the
+# simulated-trained network still names only {glue:md}`w8_sim` right, mostly calling
+# boxes cylinders (the failures above). With real segments in training the proposed
+# method names {glue:md}`r8_both` right overall and {glue:md}`w8_both` of the objects
+# found whole, against end-to-end's {glue:md}`r8_e2e` and {glue:md}`w8_e2e`. Over all
+# objects against end-to-end, trained on simulated and real segments:
+# {glue:md}`v8_both`; trained on real segments alone: {glue:md}`v8_real`.
+#
+# **Of the paper's claims, then.** Figure 7's, the network ahead of RANSAC on surface
+# primitives: with chapter 3's simulated training, {glue:md}`v7_sim`; with simulated and
+# real segments in training, {glue:md}`v7_both`: a lead of {glue:md}`gap7_both` where
+# the paper reports {glue:md}`paper7_gap`. Our RANSAC is far stronger on these recordings than the paper's
+# ({glue:md}`r7_ransac` against {glue:md}`paper7_ransac`). Figure 8's, the proposed method
+# ahead of end-to-end 3D ShapeNets on object primitives, with simulated and real
+# segments in training: {glue:md}`v8_both`. That learning from real segments matters, which is what the
+# paper did, holds: it moves the proposed method by {glue:md}`gain7` on surfaces and
+# {glue:md}`gain8` on objects. We think most of the rest of the gap to the paper lies in
+# the segmentation, which on these recordings joins faces that it keeps apart on
+# simulated scans (step 2) and joins objects that touch (the object split), and in the
+# sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Not done yet: a
+# segmentation tuned on the learn split, a superquadric peer, a first-generation Kinect
+# sensor model in the simulator (so that the simulated training scans look like these).

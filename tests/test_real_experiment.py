@@ -1,0 +1,130 @@
+"""Our shape labels of the mOSD scenes, the surface rule, and the pieces of chapter 9's experiment."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from repro import prose
+from repro import real_experiment as rx
+from repro.data import mosd
+from repro.io import Scan
+from repro.primitives import SurfacePrimitive
+
+
+def test_every_object_of_every_scene_has_exactly_one_label():
+    table = rx.shapes()
+    labelled = set(zip(table.scene, table.object))
+    seen = set()
+    for s in mosd.scenes():
+        ids = rx.object_ids(mosd.load(s))
+        seen |= {(s, int(k)) for k in np.unique(ids[ids >= 0])}
+    assert labelled == seen
+    assert set(table.primitive) <= set(rx.CLASSES + (rx.OTHER,)) and set(table.pose) <= set(rx.POSES)
+    assert len(mosd.scenes()) == 94 and table.scene.nunique() == 94
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.assign(primitive=["box"] + list(t.primitive[1:])), "primitive 'box' is none of"),
+    (lambda t: t.assign(pose=["upside down"] + list(t.pose[1:])), "pose 'upside down' is none of"),
+    (lambda t: pd.concat([t, t.head(1)]), "is labelled twice"),
+    (lambda t: t.drop(columns="pose"), "missing column"),
+])
+def test_a_malformed_label_table_is_refused_in_one_line(tmp_path, edit, message):
+    t = pd.read_csv(mosd.data_folder() / rx.SHAPES_FILE, keep_default_na=False)
+    f = tmp_path / "shapes.csv"
+    edit(t).to_csv(f, index=False)
+    with pytest.raises(rx.LabelError, match=message) as e:
+        rx.shapes(f)
+    assert "\n" not in str(e.value)
+    with pytest.raises(rx.LabelError, match="no such file"):
+        rx.shapes(tmp_path / "none.csv")
+
+
+def test_a_scene_with_an_unlabelled_object_is_refused():
+    table = rx.shapes()
+    with pytest.raises(ValueError, match=r"learn0: object\(s\) \[3\] have no shape label"):
+        rx.labelled_scan("learn0", table[~((table.scene == "learn0") & (table.object == 3))])
+
+
+def _cylinder_scan(axis, r=0.05, length=0.12):
+    """A synthetic organized view (z-buffered) of a closed cylinder 1 m in front of the camera, its axis ``axis``,
+    and which of its pixels show a lid."""
+    h, w, f = 240, 320, 300.0
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    e1 = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(a, e1)
+    t, s = np.meshgrid(np.linspace(0, 2 * np.pi, 720), np.linspace(-length / 2, length / 2, 240))
+    side = (r * np.cos(t))[..., None] * e1 + (r * np.sin(t))[..., None] * e2 + s[..., None] * a
+    rr, tt = np.meshgrid(np.linspace(0, r, 80), np.linspace(0, 2 * np.pi, 360))
+    caps = [(rr * np.cos(tt))[..., None] * e1 + (rr * np.sin(tt))[..., None] * e2 + sign * length / 2 * a
+            for sign in (-1, 1)]
+    surf = np.vstack([x.reshape(-1, 3) for x in [side] + caps]) + [0, 0, 1.0]
+    on_cap = np.arange(len(surf)) >= side.size // 3
+    pts, lid = np.full((h, w, 3), np.nan), np.zeros((h, w), bool)
+    depth = np.full((h, w), np.inf)
+    u = np.round(surf[:, 0] / surf[:, 2] * f + w / 2).astype(int)
+    v = np.round(surf[:, 1] / surf[:, 2] * f + h / 2).astype(int)
+    for i in np.argsort(-surf[:, 2]):            # nearest last: it wins its pixel
+        if 0 <= v[i] < h and 0 <= u[i] < w:
+            pts[v[i], u[i]], depth[v[i], u[i]], lid[v[i], u[i]] = surf[i], surf[i, 2], on_cap[i]
+    lab = np.where(np.isfinite(depth), 20, 0).astype(np.int32)
+    return Scan(points=pts.astype(np.float32), labels={"object_id": lab}), lid
+
+
+def test_surface_truth_calls_a_box_rectangles_and_tells_a_lid_from_the_side():
+    up = np.array([0.0, -np.cos(np.radians(50)), -np.sin(np.radians(50))])   # the table's normal, camera looking down
+    box = pd.DataFrame({"object": [2], "primitive": ["hexahedron"], "pose": ["standing"]})
+    scan, _ = _cylinder_scan(up)
+    mine = np.asarray(scan.labels["object_id"]) == 20
+    truth = rx.surface_truth(scan, box, support_normal=up)
+    assert (truth[mine] == SurfacePrimitive.RECTANGLE).mean() > 0.9 and (truth[~mine] == -1).all()
+    can = box.assign(primitive="cylinder")
+    side_on = np.array([1.0, 0.0, 0.0])                 # lying across the view
+    end_on = np.cross(up, side_on)                      # lying, pointing away from the camera
+    for axis, pose in ((up, "standing"), (up, "on another object"), (side_on, "lying"), (end_on, "lying"),
+                       (end_on, "on another object")):
+        scan, lid = _cylinder_scan(axis)
+        m = np.asarray(scan.labels["object_id"]) == 20
+        truth = rx.surface_truth(scan, can.assign(pose=pose), support_normal=up)
+        said_lid = truth[m] == SurfacePrimitive.DISK
+        assert (said_lid == lid[m]).mean() > 0.9, (axis, pose)
+        assert set(np.unique(truth[m])) <= {-1, SurfacePrimitive.DISK, SurfacePrimitive.CYLINDRICAL_SURFACE}
+        assert (truth[m] == -1).mean() < 0.1             # no normal: the outline, where the window runs out
+
+
+def test_the_eye_check_still_matches_the_rule():
+    """If the rule or the segmentation changes, the check by eye must be made again."""
+    check = rx.rule_check()
+    assert len(check) >= 50 and set(check.eye) <= set(rx.EYE_LABELS)
+    assert (check.rule_now == check.rule).all(), check[check.rule_now != check.rule]
+
+
+def test_labelled_scan_numbers_the_objects_with_a_primitive_and_keeps_the_unorganized_on_the_grid():
+    scan = rx.labelled_scan("test43")
+    assert scan.points.shape == (480, 640, 3)
+    objs = scan.meta["objects"]
+    assert [o["mosd_object"] for o in objs] == [2, 3, 4, 5, 6, 7]     # object 8, a bowl, is other
+    assert scan.meta["other_objects"] == [8]
+    assert set(np.unique(scan.labels["object_id"])) == set(range(-1, len(objs)))
+    sp = scan.labels["surface_primitive"]
+    assert (sp[scan.labels["object_id"] < 0] == -1).all()
+
+
+def test_group_table_counts_and_rates():
+    t = pd.DataFrame({"group": ["boxes", "boxes", "mixed"], "truth": ["hexahedron"] * 3,
+                      "found_whole": [True, False, True], "a": ["hexahedron", "cylinder", "hexahedron"]})
+    g = rx.group_table(t, ["a"], {"a": "A"}).set_index("group")
+    assert g.loc["boxes", "objects"] == 2 and g.loc["boxes", "A"] == 0.5 and g.loc["all", "A"] == 2 / 3
+    assert g.loc["all", "found whole"] == 2 / 3
+
+
+def test_an_unknown_training_set_is_refused():
+    with pytest.raises(ValueError, match="training_set must be one of"):
+        rx.train_on("synthetic")
+
+
+def test_paired_word_says_who_is_ahead_only_when_the_test_can_tell():
+    assert prose.paired_word({"a_only": 9, "b_only": 1, "p_value": 0.02}, "A", "B").startswith("A ahead")
+    assert prose.paired_word({"a_only": 1, "b_only": 9, "p_value": 0.02}, "A", "B").startswith("B ahead")
+    assert prose.paired_word({"a_only": 5, "b_only": 4, "p_value": 1.0}, "A", "B").startswith("no difference")
