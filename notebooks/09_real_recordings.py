@@ -186,6 +186,29 @@ print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive,
       f"the real networks learnt from {len(real_labels)} segments of the {real_table.scene.nunique()} learn scenes")
 
 # %% [markdown]
+# ## The object split on these scenes
+#
+# Every later stage sees what the object split makes of a scene, so its quality comes
+# first: against mOSD's own object labels, scored per labelled visible part as in
+# chapter 2 (which also shows our convexity split, beyond the paper, beside it).
+
+# %% tags=["hide-input"]
+from repro.eval.objects import evaluate_split, split_table
+
+split_quality = split_table(evaluate_split([mosd.load(s) for s in scenes], owner=lambda label: label // 10))
+display(prose.table(prose.tidy(split_quality.set_index("group").assign(**{
+    c: split_quality.set_index("group")[c].map(prose.pct)
+    for c in ("found_whole", "over_segmented", "under_segmented", "weighted_overlap")}).rename(columns={
+    "found_whole": "found whole", "over_segmented": "over-segmented", "under_segmented": "under-segmented",
+    "weighted_overlap": "weighted overlap"})), name="tab-real-split", caption=(
+    "Chapter 2's object split (Euclidean clustering, the paper's) on the test scenes of this chapter, by "
+    "scene group: *objects*, mOSD's labelled visible parts of at least 100 points; *found whole*, one "
+    "estimated object holds at least 80 % of the part and at most 20 % of it is anything else; "
+    "*over-segmented*, not found whole and spread over several estimates; *under-segmented*, its "
+    "estimate mostly something else; *weighted overlap*, the size-weighted intersection over union "
+    "with its best estimate, the measure of the OSD literature.")))
+
+# %% [markdown]
 # ## Figure 7 on real recordings: surface primitives
 #
 # **Protocol.** As in chapter 6: the step-2 segments of at least 30 points, each scored
@@ -290,6 +313,9 @@ prose.glue(r8_sim=prose.pct(r8[P8]), r8_real=prose.pct(r8[REAL]), r8_both=prose.
            v8_real=prose.paired_word(paired8[1], "the proposed method", "end-to-end 3D ShapeNets"),
            v8_both=prose.paired_word(paired8[2], "the proposed method", "end-to-end 3D ShapeNets"),
            gain8=prose.points(r8[BOTH] - r8[P8]), gain7=prose.points(r7[BOTH] - r7[P7]),
+           v8_real_both=prose.paired_word(paired_comparison(objects, BOTH, REAL), "simulated + real", "real alone"),
+           v7_real_both=prose.paired_word(paired_comparison(pred, BOTH, REAL), "simulated + real", "real alone"),
+           cli_default=rx.FOR_REAL_SCANS,
            found_all=prose.pct(objects.found_whole.mean()),
            found_stacked=prose.pct(g["found whole"].get("stacked boxes", float("nan"))),
            found_boxes=prose.pct(g["found whole"].get("boxes", float("nan"))),
@@ -302,6 +328,14 @@ fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in
                                                       [olabels.index(p or "none") for p in objects[m]], 4))
                         for name, m in (("proposed (simulated)", "proposed"), ("proposed (simulated + real)", BOTH),
                                         ("end-to-end", "end-to-end 3D ShapeNets"), ("CGAL", CGAL_METHOD))], olabels)
+
+# %% [markdown]
+# **The network of `repro approximate`.** Its default (`--network real`) is the one that
+# learnt from {glue:md}`cli_default` segments. Between the two networks with real
+# segments in training, on surfaces: {glue:md}`v7_real_both`; on objects:
+# {glue:md}`v8_real_both`. We chose the one that keeps the simulated training as well,
+# not on that difference. The simulated experiments of chapters 4 to 8 keep chapter 3's
+# network (`--network simulated`).
 
 # %% [markdown]
 # ## Failures

@@ -119,7 +119,10 @@ def test_cli_never_trains_silently_and_checks_the_input_first(tmp_path, monkeypa
     capsys.readouterr()
     assert main(["approximate", str(scan_file), "--out", str(tmp_path / "r.json")]) == 2
     err = capsys.readouterr().err
-    assert "repro train" in err and "minutes" in err and err.count("\n") == 1
+    assert "repro train --real" in err and "minutes" in err and err.count("\n") == 1   # the default: real scans
+    assert main(["approximate", str(scan_file), "--network", "simulated", "--out", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert "repro train" in err and "--real" not in err and err.count("\n") == 1
     assert not (tmp_path / "empty-build" / "models").exists()          # nothing was trained
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"junk")

@@ -72,6 +72,13 @@ def _train(args) -> int:
     last = history.iloc[-1] if len(history) else {}
     print(f"model ready: {model_file(data, train_cfg)} "
           f"(validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f})")
+    if args.real:
+        from . import cache
+        from .real_experiment import FOR_REAL_SCANS, network_key, train_on
+
+        train_on(FOR_REAL_SCANS, data, train_cfg)
+        print(f"model for real scans ready: {cache.path(network_key(FOR_REAL_SCANS, data, train_cfg)[0], '.pt')} "
+              f"(trained on {FOR_REAL_SCANS} segments, chapter 9)")
     return 0
 
 
@@ -91,7 +98,14 @@ def _approximate(args) -> int:
 
     cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback))
     scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
-    net = network.load(args.model) if args.model else default_model()
+    if args.model:
+        net = network.load(args.model)
+    elif args.network == "real":
+        from .real_experiment import default_real_model
+
+        net = default_real_model()
+    else:
+        net = default_model()
     result = approximate(scan, net, cfg)
     for note in result.segmentation.warnings:
         print(f"repro approximate: warning: {note}", file=sys.stderr)
@@ -187,12 +201,18 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--val-scenes", type=int, help="default: chapter 3's (DataConfig)")
     t.add_argument("--epochs", type=int, help="default: chapter 3's (TrainConfig)")
     t.add_argument("--retrain", action="store_true", help="train even when a cached model exists")
+    t.add_argument("--real", action="store_true",
+                   help="also train the network for real scans (simulated + real mOSD learn segments, chapter 9), "
+                        "the default of repro approximate")
     t.set_defaults(func=_train)
 
     a = sub.add_parser("approximate", help="object primitives, fitted shapes and grasps of a scan, as JSON")
     a.add_argument("scan", help="scan file: .npz (repro simulate), .pcd or .ply")
     a.add_argument("--out", required=True, help="output .json")
-    a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached default model")
+    a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached network of --network")
+    a.add_argument("--network", choices=["real", "simulated"], default="real",
+                   help="real (default): trained on simulated and real Kinect segments (chapter 9), best on real "
+                        "scans; simulated: chapter 3's, trained on simulated Kinect V2 scans only (chapters 4-8)")
     a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
     a.add_argument("--box-fallback", action="store_true",
                    help="ours, not the paper's: where no grasp of the fitted primitive fits the hand, "

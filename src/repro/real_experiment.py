@@ -346,6 +346,26 @@ def real_segments(scenes, cfg=None, progress: bool = True):
     return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))
 
 
+def network_key(training_set: str, data=None, train_cfg=None, real_only_epochs: int = REAL_ONLY_EPOCHS):
+    """Cache key of the network :func:`train_on` makes for ``training_set`` (not ``simulated``: that is
+    :func:`repro.training.network_key`)."""
+    import dataclasses
+
+    from . import cache, network
+    from .data.segments import DataConfig, split_key, train_seed_list
+
+    data = data or DataConfig()
+    train_cfg = train_cfg or network.TrainConfig()
+    if training_set not in TRAINING_SETS[1:]:
+        raise ValueError(f"training_set must be one of {TRAINING_SETS}, got {training_set!r}")
+    cfg = dataclasses.replace(train_cfg, epochs=real_only_epochs) if training_set == "real" else train_cfg
+    parents = [segments_key(mosd.scenes("learn"), data)]
+    if training_set != "real":
+        parents.insert(0, split_key(train_seed_list(data), data))
+    return cache.key("real-surface-network", {"set": training_set, "repeat": REAL_REPEAT,
+                                              "train": network.resolved_config(cfg)}, parents), cfg
+
+
 def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True,
              real_only_epochs: int = REAL_ONLY_EPOCHS):
     """The surface network that learnt from ``training_set`` (one of :data:`TRAINING_SETS`), cached.
@@ -356,10 +376,8 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
     training segments and the real ones (:data:`REAL_REPEAT` times each), with
     ``train_cfg``'s other settings. The test split is never seen.
     """
-    import dataclasses
-
     from . import cache, network
-    from .data.segments import DataConfig, build_split, split_key, train_seed_list
+    from .data.segments import DataConfig, build_split, train_seed_list
     from .training import train_or_load
 
     data = data or DataConfig()
@@ -368,15 +386,10 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
         raise ValueError(f"training_set must be one of {TRAINING_SETS}, got {training_set!r}")
     if training_set == "simulated":
         return train_or_load(data, train_cfg, progress=progress)[0]
-    learn = mosd.scenes("learn")
-    cfg = dataclasses.replace(train_cfg, epochs=real_only_epochs) if training_set == "real" else train_cfg
-    parents = [segments_key(learn, data)]
-    if training_set != "real":
-        parents.insert(0, split_key(train_seed_list(data), data))
-    k = cache.key("real-surface-network", {"set": training_set, "repeat": REAL_REPEAT,
-                                           "train": network.resolved_config(cfg)}, parents)
+    k, cfg = network_key(training_set, data, train_cfg, real_only_epochs)
 
     def make():
+        learn = mosd.scenes("learn")
         g, y, _ = real_segments(learn, data, progress)
         if training_set != "real":
             gs, ys, _ = build_split(train_seed_list(data), data, progress)
@@ -389,6 +402,34 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
     net = cache.load_or_make(k, make, lambda n, tmp: network.save(n, tmp, n.meta), network.load, suffix=".pt")
     net.meta["cache_key"] = [k.stage, k.digest]
     return net
+
+
+FOR_REAL_SCANS = "simulated + real"
+"""The training set of ``repro approximate``'s default network (``--network real``). It and the
+network trained on real segments alone are within two points of each other on the real test
+split, on surfaces and on objects (chapter 9); this one is the default because it keeps the
+simulated training as well, not because of that split's difference."""
+
+TRAIN_REAL_MINUTES = "about 12 minutes on 2 cores from nothing, 5 once `repro train` has run"
+
+
+def default_real_model(train: bool = False):
+    """The network for real scans (:data:`FOR_REAL_SCANS`), as cached by ``repro train --real`` or chapter 9.
+
+    Raises
+    ------
+    repro.pipeline.NoTrainedModel
+        Not cached and ``train`` is false: nothing trains without being asked to.
+    """
+    from . import cache
+    from .pipeline import NoTrainedModel
+
+    k, _ = network_key(FOR_REAL_SCANS)
+    if not train and not cache.path(k, ".pt").is_file():
+        raise NoTrainedModel(f"no network trained on real segments in {cache.path(k, '.pt').parent}: run "
+                             f"`repro train --real` first ({TRAIN_REAL_MINUTES}), or pass --network simulated "
+                             f"or --model FILE")
+    return train_on(FOR_REAL_SCANS)
 
 
 # ----------------------------------------------------------------------------- scoring

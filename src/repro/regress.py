@@ -63,10 +63,11 @@ so a network trained on another CPU shows there most: compared within 5 points (
 
 
 VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv",
-                 "object_split_contact.csv")
+                 "object_split_contact.csv", "fig7_real.csv", "fig8_real.csv", "fig8_real_groups.csv")
 """Chapter 8's scoring tables: the networks meet shapes they were never trained on, and
 these tables move most when a CPU with other vector units trains slightly different
-networks (up to two items of a mesh's objects in the runs we compared). Chapter 2's
+networks (up to two items of a mesh's objects in the runs we compared). Chapter 9's real
+recordings are as far from the simulated training scans, and its groups are small. Chapter 2's
 contact scenes settle under pybullet physics, where another CPU's arithmetic may tip a
 stack the other way. Compared within 5 points or three items of the row's sample,
 whichever is more (counts within 5 %)."""
