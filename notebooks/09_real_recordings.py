@@ -27,6 +27,8 @@ n_val_scenes = 60
 epochs = 5
 n_curvature_scenes = 150
 real_only_epochs = 40    # the network that learns from real segments alone
+n_sensor_scenes = 20     # simulated scans per sensor model set beside the real learn scenes
+n_real_sensor_scenes = 45  # learn scenes whose statistics are measured (all of them)
 PROFILES = {
     "smoke": {
         "test_scenes": ["test0", "test16", "test31", "test43"],
@@ -35,6 +37,8 @@ PROFILES = {
         "epochs": 1,
         "n_curvature_scenes": 4,
         "real_only_epochs": 1,
+        "n_sensor_scenes": 2,
+        "n_real_sensor_scenes": 4,
     },
 }
 
@@ -70,6 +74,7 @@ from IPython.display import display
 
 from repro import network, paper, paths, plots, plots_real, prose
 from repro import real_experiment as rx
+from repro import real_training
 from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table,
                                             paired_comparison, success_table, surface_predictions)
 from repro.baselines import curvature, end_to_end
@@ -165,8 +170,9 @@ prose.glue(check_n=prose.num(len(check)), check_agree=prose.num(agree), check_di
 # %% tags=["hide-input"]
 data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
 train_cfg = network.TrainConfig(epochs=epochs)
-nets = {s: rx.train_on(s, data, train_cfg, progress=False, real_only_epochs=real_only_epochs) for s in rx.TRAINING_SETS}
-_, real_labels, real_table = rx.real_segments(mosd.scenes("learn"), data, progress=False)
+nets = {s: real_training.train_on(s, data, train_cfg, progress=False, real_only_epochs=real_only_epochs)
+        for s in real_training.TRAINING_SETS}
+_, real_labels, real_table = real_training.real_segments(mosd.scenes("learn"), data, progress=False)
 X, y = curvature.training_features_cached(train_seeds(n_curvature_scenes))
 curv = curvature.fit(X, y)
 e2e, _, _ = end_to_end.train_or_load(data, train_cfg, progress=False)
@@ -315,7 +321,7 @@ prose.glue(r8_sim=prose.pct(r8[P8]), r8_real=prose.pct(r8[REAL]), r8_both=prose.
            gain8=prose.points(r8[BOTH] - r8[P8]), gain7=prose.points(r7[BOTH] - r7[P7]),
            v8_real_both=prose.paired_word(paired_comparison(objects, BOTH, REAL), "simulated + real", "real alone"),
            v7_real_both=prose.paired_word(paired_comparison(pred, BOTH, REAL), "simulated + real", "real alone"),
-           cli_default=rx.FOR_REAL_SCANS,
+           cli_default=real_training.FOR_REAL_SCANS,
            found_all=prose.pct(objects.found_whole.mean()),
            found_stacked=prose.pct(g["found whole"].get("stacked boxes", float("nan"))),
            found_boxes=prose.pct(g["found whole"].get("boxes", float("nan"))),
@@ -356,6 +362,79 @@ wrong_both = whole[whole[BOTH] != whole.truth]
 display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH)))
 
 # %% [markdown]
+# ## The sensor: real and simulated scans side by side
+#
+# The simulated training scans come from a Kinect V2 model (chapter 1); these recordings
+# from a first-generation Kinect, which measures disparity in steps and so returns
+# depths in steps that grow with the square of the distance. `repro.camera.KinectV1Noise`
+# models it: the axial and lateral noise that Nguyen, Izadi and Lovell (2012) fitted for
+# that sensor, disparity in eighths of a pixel over a 7.5 cm baseline (Khoshelham and
+# Elberink 2012), depths stored in whole millimetres as mOSD stores them, and dropouts
+# at grazing angles and next to depth edges (`repro simulate --sensor kinect1`). The
+# table below sets the learn scenes beside simulated scans of both sensors on four
+# statistics measured the same way on each (`repro.data.statistics.sensor_statistics`);
+# the simulated camera stands 0.6–1.3 m from the objects, as in mOSD. The one setting
+# chosen here, the width of the dropout band at depth edges (one pixel), was chosen
+# against the learn scenes.
+
+# %% tags=["hide-input"]
+import dataclasses
+
+import numpy as np
+
+from repro.data.statistics import depth_level_gaps, sensor_statistics
+from repro.scene import SceneConfig, simulate, with_sensor
+
+near = dataclasses.replace(SceneConfig(), distance=(0.6, 1.3))
+sensor_scans = {"real (mOSD learn)": [mosd.load(s) for s in mosd.scenes("learn")[:n_real_sensor_scenes]],
+                "simulated first Kinect": [simulate(s, with_sensor(near, "kinect1")) for s in range(n_sensor_scenes)],
+                "simulated Kinect V2": [simulate(s, near) for s in range(n_sensor_scenes)]}
+stats = pd.DataFrame({k: pd.DataFrame([sensor_statistics(x) for x in v]).median() for k, v in sensor_scans.items()})
+stats.index = ["table plane residual (RMS, mm)", "depth step at 0.9–1.1 m (mm)",
+               "pixels missing just outside objects", "normal noise on the table (median, °)"]
+stats.to_csv(out / "sensor_statistics.csv", index_label="measure")
+shown = stats.copy().astype(object)
+for k in shown.columns:
+    shown[k] = [prose.num(stats[k].iloc[0], 2), prose.num(stats[k].iloc[1], 1), prose.pct(stats[k].iloc[2]),
+                prose.num(stats[k].iloc[3], 1)]
+display(prose.table(shown, name="tab-sensor-statistics", caption=(
+    "Real recordings and simulated scans of both sensor models on the same statistics, the median "
+    "over scenes: the RMS distance of the table's points from their fitted plane; the median gap "
+    "between the depth levels that occur at 0.9–1.1 m; the share of pixels without a return within "
+    "four pixels outside an object's outline; the median angle between the table's 3 × 3-pixel "
+    "normals and its plane. `results/sensor_statistics.csv`.")))
+prose.glue(rms_real=prose.num(stats.iloc[0, 0], 1), rms_v1=prose.num(stats.iloc[0, 1], 1),
+           rms_v2=prose.num(stats.iloc[0, 2], 1), nn_real=prose.num(stats.iloc[3, 0], 1),
+           nn_v1=prose.num(stats.iloc[3, 1], 1), nn_v2=prose.num(stats.iloc[3, 2], 1),
+           miss_real=prose.pct(stats.iloc[2, 0]), miss_v1=prose.pct(stats.iloc[2, 1]),
+           miss_v2=prose.pct(stats.iloc[2, 2]))
+
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "The gaps between occupied depth levels at 0.9\u20131.1 m, over all scans of each set: the first Kinect's (real and simulated) come in 2\u20133 mm steps, the simulated Kinect V2's depths are continuous.", "name": "fig-sensor-depth-steps"}, "image": {"alt": "Three histograms of depth-level gaps: real and simulated first Kinect at 2 to 3 mm, Kinect V2 near zero."}}
+import matplotlib.pyplot as plt
+
+fig, axes = plt.subplots(1, 3, figsize=(plots.PAGE_WIDTH, 2.4), sharey=True, constrained_layout=True)
+for ax, (name, scans_k) in zip(axes, sensor_scans.items()):
+    gaps = 1000 * np.concatenate([depth_level_gaps(x) for x in scans_k])
+    ax.hist(np.clip(gaps, 0, 6), bins=np.arange(0, 6.25, 0.25), weights=np.full(len(gaps), 1 / max(len(gaps), 1)),
+            color="tab:blue")
+    ax.set_title(name, fontsize=9)
+    ax.set_xlabel("level gap (mm)")
+_ = axes[0].set_ylabel("share of gaps")
+
+# %% [markdown]
+# The disparity steps are where the first Kinect model does what the Kinect V2 model
+# cannot: real and simulated first-Kinect depths come in the same 2–3 mm levels at 1 m.
+# Where it still differs: the published noise is larger than these recordings' (table
+# residual {glue:md}`rms_v1` mm simulated against {glue:md}`rms_real` mm real, normal
+# noise {glue:md}`nn_v1`° against {glue:md}`nn_real`°; the sensor's own smoothing, or a
+# better-behaved table than Nguyen et al.'s targets, may explain it), and pixels go
+# missing next to objects at a similar but not equal rate ({glue:md}`miss_v1` against
+# {glue:md}`miss_real`), though the real sensor loses them on one side of an object, in
+# the projector's shadow, which the model does not know. The Kinect V2 model is smoother
+# than both ({glue:md}`rms_v2` mm, {glue:md}`nn_v2`°). Training the network on simulated
+# first-Kinect scans is the next step this model makes possible; it is not done yet.
+
+# %% [markdown]
 # ## What holds on real data, and what does not
 #
 # **Object primitives (Figure 8).** As a user gets it, split included, the
@@ -363,9 +442,9 @@ display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH))
 # right, far below the paper's {glue:md}`paper8_proposed`; end-to-end 3D ShapeNets names
 # {glue:md}`r8_e2e` right and CGAL {glue:md}`r8_cgal`; on the same objects,
 # {glue:md}`v8_sim`. The curvature method, whose class centres were learnt from
-# simulated curvatures, names {glue:md}`r8_curv` right: the first-generation Kinect's
-# depth steps make surfaces look far more curved at its five-pixel scale than the
-# simulated Kinect V2 does. Two causes stack. The object split finds only
+# simulated curvatures, names {glue:md}`r8_curv` right; we think the first Kinect's depth
+# steps and rougher normals (the sensor section below) make surfaces look far more
+# curved at its five-pixel scale than the simulated Kinect V2's. Two causes stack. The object split finds only
 # {glue:md}`found_all` of the objects whole ({glue:md}`found_boxes` in the scenes of
 # single boxes, {glue:md}`found_stacked` of stacked boxes: Euclidean clustering joins
 # whatever touches; chapter 2), and on the objects it does find whole the
@@ -388,5 +467,5 @@ display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH))
 # the segmentation, which on these recordings joins faces that it keeps apart on
 # simulated scans (step 2) and joins objects that touch (the object split), and in the
 # sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Not done yet: a
-# segmentation tuned on the learn split, a superquadric peer, a first-generation Kinect
-# sensor model in the simulator (so that the simulated training scans look like these).
+# segmentation tuned on the learn split, a superquadric peer, and training on simulated
+# scans of the first Kinect.

@@ -6,6 +6,7 @@ import pytest
 
 from repro import prose
 from repro import real_experiment as rx
+from repro import real_training
 from repro.data import mosd
 from repro.io import Scan
 from repro.primitives import SurfacePrimitive
@@ -121,7 +122,7 @@ def test_group_table_counts_and_rates():
 
 def test_an_unknown_training_set_is_refused():
     with pytest.raises(ValueError, match="training_set must be one of"):
-        rx.train_on("synthetic")
+        real_training.train_on("synthetic")
 
 
 def test_paired_word_says_who_is_ahead_only_when_the_test_can_tell():

@@ -277,3 +277,29 @@ def test_noise_scale_doubles_the_depth_spread(renderer):
     assert 1.7 < spread[1] / spread[0] < 2.3
     with pytest.raises(ValueError, match="scale"):
         KinectV2Noise(scale=-1.0)
+
+
+def test_first_kinect_scans_come_in_disparity_steps_that_grow_with_distance():
+    import numpy as np
+
+    from repro.camera import KinectV1Noise, disparity_steps
+    from repro.data.statistics import depth_level_gaps, sensor_statistics
+    from repro.scene import SceneConfig, SceneError, simulate, with_sensor
+
+    # the sensor's levels: ~1 mm apart at 0.6 m, ~2.9 mm at 1 m, ~8 mm at 1.7 m (z squared)
+    for z0, step in ((0.6, 1.0), (1.0, 2.9), (1.7, 8.3)):
+        levels = np.unique(disparity_steps(np.linspace(z0 - 0.02, z0 + 0.02, 2000)))
+        assert abs(np.median(np.diff(levels)) * 1000 - step) < 0.6, z0
+    scan = simulate(4, with_sensor(SceneConfig(n_objects=4), "kinect1"))
+    assert scan.points.shape == (480, 640, 3) and isinstance(scan.meta["noise"], dict)
+    assert scan.meta["noise"]["model"] == "kinect1"
+    assert 2.0 <= 1000 * np.median(depth_level_gaps(scan)) <= 4.0
+    v2 = simulate(4, SceneConfig(n_objects=4))
+    assert 1000 * np.median(depth_level_gaps(v2)) < 0.5                  # time of flight: continuous depths
+    s1, s2 = sensor_statistics(scan), sensor_statistics(v2)
+    assert s1["table_rms_mm"] > s2["table_rms_mm"] and s1["normal_noise_deg"] > s2["normal_noise_deg"]
+    exact = simulate(4, with_sensor(SceneConfig(n_objects=4, noise=KinectV1Noise(enabled=False)), "kinect1"))
+    assert exact.points.shape == (480, 640, 3)
+    import pytest
+    with pytest.raises(SceneError, match="sensor must be one of"):
+        with_sensor(SceneConfig(), "kinect3")

@@ -1,4 +1,4 @@
-"""Pinhole intrinsics, back-projection and the Kinect V2 depth-noise model.
+"""Pinhole intrinsics, back-projection and the depth-noise models of the Kinect V2 and the first Kinect.
 
 Frames: the camera frame follows the OpenCV convention (x right, y down, z forward,
 metres). A pixel ``(u, v)`` is column ``u``, row ``v``; its centre sits at integer
@@ -84,6 +84,9 @@ class Intrinsics:
 
 KINECT_V2 = Intrinsics.from_fov(512, 424, 70.6, 60.0)
 """Kinect V2 depth camera: 512x424 pixels, 70.6 x 60 degree field of view."""
+
+KINECT_V1 = Intrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5)
+"""First-generation Kinect depth camera as the mOSD recordings store it (640 x 480, fx = fy = 525)."""
 
 SR300 = Intrinsics.from_fov(640, 480, 68.0, 54.0)
 """Intel RealSense SR300 depth camera: 640x480 pixels, 68 x 54 degree field of view."""
@@ -244,9 +247,116 @@ def depth_edges(depth: np.ndarray, jump: float) -> np.ndarray:
     return edge & np.isfinite(depth)
 
 
+@dataclasses.dataclass(frozen=True)
+class KinectV1Noise:
+    """First-generation Kinect (structured light) depth noise.
+
+    Axial noise after Nguyen, Izadi and Lovell (2012), standard deviation in metres
+    (``z`` in metres, ``theta`` the incidence angle)::
+
+        sigma_z = 0.0012 + 0.0019 (z - 0.4)**2 + 0.0001 / sqrt(z) * theta**2 / (pi/2 - theta)**2
+
+    and lateral noise of ``0.8 + 0.035 theta / (pi/2 - theta)`` pixels (their fit). The
+    sensor measures disparity, in 1/``subpixel`` pixel steps between a projector and a
+    camera ``baseline_m`` apart at ``focal_px`` (Khoshelham and Elberink 2012): the noise
+    is added to the disparity, which is then rounded, so the depth comes in steps that
+    grow with z squared (2.9 mm at 1 m for the defaults); the result is stored in whole
+    millimetres (``depth_step_m``), as the mOSD recordings store it. Dropouts: at grazing
+    angles as for :class:`KinectV2Noise`, and within ``edge_width_px`` pixels of a depth
+    edge with probability ``edge_dropout`` (the projector's pattern is lost where the
+    surface jumps; the width was chosen against the mOSD learn split's missing pixels
+    around objects, chapter 9). ``scale`` multiplies the axial and lateral spread.
+    """
+
+    enabled: bool = True
+    scale: float = 1.0
+    baseline_m: float = 0.075
+    focal_px: float = 580.0
+    subpixel: int = 8
+    depth_step_m: float = 0.001
+    grazing_start_deg: float = 70.0
+    grazing_end_deg: float = 85.0
+    edge_jump: float = 0.02
+    edge_dropout: float = 0.5
+    edge_width_px: int = 1
+    min_range: float = 0.5
+    max_range: float = 4.0
+    model: str = "kinect1"
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.edge_dropout <= 1 or self.edge_width_px < 0:
+            raise ValueError("edge_dropout must lie in [0, 1] and edge_width_px be >= 0")
+        if not self.scale >= 0 or not self.baseline_m > 0 or not self.focal_px > 0 or self.subpixel < 1:
+            raise ValueError("scale >= 0, baseline_m > 0, focal_px > 0 and subpixel >= 1")
+        if not 0 < self.grazing_start_deg < self.grazing_end_deg <= 90:
+            raise ValueError("need 0 < grazing_start_deg < grazing_end_deg <= 90")
+
+
+def kinect1_axial_sigma(z, theta) -> np.ndarray:
+    """Axial depth noise of the first Kinect (Nguyen, Izadi and Lovell 2012), in metres."""
+    z = np.asarray(z, dtype=np.float64)
+    theta = np.clip(np.asarray(theta, dtype=np.float64), 0.0, math.pi / 2 - 1e-3)
+    r = theta / (math.pi / 2 - theta)
+    return 0.0012 + 0.0019 * (z - 0.4) ** 2 + 0.0001 / np.sqrt(z) * r * r
+
+
+def disparity_steps(z, noise: KinectV1Noise = KinectV1Noise()) -> np.ndarray:
+    """Depths ``z`` (metres) as the first Kinect returns them: rounded to whole disparity steps, then millimetres.
+
+    Examples
+    --------
+    >>> z = np.array([1.0, 1.001, 1.002, 1.003, 1.004])
+    >>> np.round(np.unique(disparity_steps(z)), 4).tolist()      # five depths, two of the sensor's levels
+    [1.0, 1.003]
+    """
+    k = noise.focal_px * noise.baseline_m * noise.subpixel         # z * disparity (in 1/subpixel px)
+    d = np.maximum(np.round(k / np.asarray(z, dtype=np.float64)), 1.0)
+    zq = k / d
+    return np.round(zq / noise.depth_step_m) * noise.depth_step_m if noise.depth_step_m > 0 else zq
+
+
+def _dilate(mask: np.ndarray, r: int) -> np.ndarray:
+    out = mask.copy()
+    for _ in range(r):
+        grown = out.copy()
+        grown[1:] |= out[:-1]
+        grown[:-1] |= out[1:]
+        grown[:, 1:] |= out[:, :-1]
+        grown[:, :-1] |= out[:, 1:]
+        out = grown
+    return out
+
+
+def _apply_kinect1_noise(depth, theta, intr, rng, noise: KinectV1Noise):
+    valid = np.isfinite(depth) & (depth >= noise.min_range) & (depth <= noise.max_range)
+    idx = np.flatnonzero(valid)
+    th = theta.ravel()[idx]
+    th = np.where(np.isfinite(th), th, math.pi / 2)
+    span = math.radians(noise.grazing_end_deg - noise.grazing_start_deg)
+    p_drop = np.clip((th - math.radians(noise.grazing_start_deg)) / span, 0, 1)
+    near_edge = _dilate(depth_edges(depth, noise.edge_jump), noise.edge_width_px).ravel()[idx]
+    p_drop = np.where(near_edge, np.maximum(p_drop, noise.edge_dropout), p_drop)
+    keep_v = rng.random(idx.size) >= p_drop
+    idx, th = idx[keep_v], th[keep_v]
+    z = depth.ravel()[idx].astype(np.float64)
+    g = rng.standard_normal((3, idx.size))
+    k = noise.focal_px * noise.baseline_m * noise.subpixel
+    sigma_d = noise.scale * kinect1_axial_sigma(z, th) * k / (z * z)     # the axial spread, in disparity steps
+    z = disparity_steps(k / (k / z + g[0] * sigma_d), noise).astype(np.float32)
+    lateral = noise.scale * (0.8 + 0.035 * th / (math.pi / 2 - np.minimum(th, math.pi / 2 - 1e-3)))
+    v, u = np.divmod(idx, intr.width)
+    pts = np.full((depth.size, 3), np.nan, dtype=np.float32)
+    pts[idx, 0] = (u + g[1] * lateral - intr.cx) * (z / intr.fx)
+    pts[idx, 1] = (v + g[2] * lateral - intr.cy) * (z / intr.fy)
+    pts[idx, 2] = z
+    keep = np.zeros(depth.shape, bool)
+    keep.ravel()[idx] = True
+    return pts.reshape(depth.shape + (3,)), keep
+
+
 def apply_kinect_noise(depth: np.ndarray, theta: np.ndarray, intr: Intrinsics,
                        rng: np.random.Generator, noise: KinectV2Noise = KinectV2Noise()):
-    """Apply :class:`KinectV2Noise` to an exact depth image.
+    """Apply :class:`KinectV2Noise` (or :class:`KinectV1Noise`) to an exact depth image.
 
     Returns
     -------
@@ -259,6 +369,8 @@ def apply_kinect_noise(depth: np.ndarray, theta: np.ndarray, intr: Intrinsics,
     if not noise.enabled:
         pts = depth_to_points(np.where(valid, depth, np.nan), intr)
         return pts, valid
+    if isinstance(noise, KinectV1Noise):
+        return _apply_kinect1_noise(depth, theta, intr, rng, noise)
     idx = np.flatnonzero(valid)                     # work only on pixels with a return
     th = theta.ravel()[idx]
     th = np.where(np.isfinite(th), th, math.pi / 2)

@@ -14,9 +14,9 @@ from pathlib import Path
 def _simulate(args) -> int:
     from . import io
     from .data.scans import config_with
-    from .scene import SceneConfig, simulate
+    from .scene import SceneConfig, simulate, with_sensor
 
-    cfg = config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise)
+    cfg = with_sensor(config_with(SceneConfig(n_objects=args.objects), noise_enabled=not args.no_noise), args.sensor)
     if args.mesh:
         from .everyday import EverydayConfig
         from .user_mesh import load_mesh_file, simulate_mesh
@@ -74,7 +74,7 @@ def _train(args) -> int:
           f"(validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f})")
     if args.real:
         from . import cache
-        from .real_experiment import FOR_REAL_SCANS, network_key, train_on
+        from .real_training import FOR_REAL_SCANS, network_key, train_on
 
         train_on(FOR_REAL_SCANS, data, train_cfg)
         print(f"model for real scans ready: {cache.path(network_key(FOR_REAL_SCANS, data, train_cfg)[0], '.pt')} "
@@ -101,7 +101,7 @@ def _approximate(args) -> int:
     if args.model:
         net = network.load(args.model)
     elif args.network == "real":
-        from .real_experiment import default_real_model
+        from .real_training import default_real_model
 
         net = default_real_model()
     else:
@@ -175,6 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--objects", type=int, default=10, help="objects on the desk (paper: 10)")
     s.add_argument("--out", required=True, help="output .npz file")
     s.add_argument("--no-noise", action="store_true", help="exact geometry, no Kinect noise")
+    s.add_argument("--sensor", choices=["kinect2", "kinect1"], default="kinect2",
+                   help="kinect2 (default): Kinect V2, 512 x 424; kinect1: the first Kinect, 640 x 480, "
+                        "structured-light depth steps, as in the mOSD recordings (chapter 9)")
     s.add_argument("--no-rgb", action="store_true", help="leave the colour image out")
     s.add_argument("--contact", action="store_true",
                    help="objects that touch, stand on and hide one another (settled by physics; --groups of them)")

@@ -67,8 +67,10 @@ class SceneConfig:
         The desk is a square of this half size around the world origin, metres.
     intrinsics : Intrinsics
         Sensor (Kinect V2 by default).
-    noise : KinectV2Noise
-        Sensor noise (``KinectV2Noise(enabled=False)`` for exact geometry).
+    noise : KinectV2Noise or KinectV1Noise
+        Sensor noise (``KinectV2Noise(enabled=False)`` for exact geometry); with
+        :data:`~repro.camera.KINECT_V1` intrinsics and :class:`~repro.camera.KinectV1Noise`
+        the scans are those of a first-generation Kinect (:data:`SENSORS`).
     attempts : int
         Placement tries per object before the scene is started again.
     restarts : int
@@ -91,6 +93,28 @@ class SceneConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+
+
+SENSORS = ("kinect2", "kinect1")
+"""Sensors a scan can be taken with (:func:`with_sensor`)."""
+
+
+def with_sensor(cfg: SceneConfig, sensor: str) -> SceneConfig:
+    """``cfg`` taken with ``sensor``: ``"kinect2"`` (the default, Kinect V2 at 512 x 424) or ``"kinect1"``
+    (the first Kinect at 640 x 480, :class:`~repro.camera.KinectV1Noise`, as in the mOSD recordings).
+
+    Examples
+    --------
+    >>> with_sensor(SceneConfig(), "kinect1").intrinsics.width
+    640
+    """
+    from .camera import KINECT_V1, KinectV1Noise
+
+    if sensor not in SENSORS:
+        raise SceneError(f"sensor must be one of {list(SENSORS)}, got {sensor!r}")
+    if sensor == "kinect2":
+        return cfg
+    return dataclasses.replace(cfg, intrinsics=KINECT_V1, noise=KinectV1Noise(enabled=cfg.noise.enabled))
 
 
 def validate_config(cfg: SceneConfig) -> None:

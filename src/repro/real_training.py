@@ -1,0 +1,167 @@
+"""Surface networks that learn from real segments: the mOSD learn split's, alone or with the simulated ones.
+
+Chapter 9 compares three networks on the real test split: chapter 3's (simulated Kinect V2
+scans only), one trained on the learn split's real segments alone, and one trained on
+both. The segments are the step-2 segments of the learn scenes with the surface ground
+truth of :func:`repro.real_experiment.surface_truth`; the test split is never seen. The
+network trained on both is ``repro approximate``'s default (:func:`default_real_model`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .data import mosd
+from .real_experiment import SHAPES_FILE, labelled_scan, shapes
+
+
+TRAINING_SETS = ("simulated", "real", "simulated + real")
+"""What a surface network learnt from: chapter 3's simulated segments, the learn split's real segments, or both."""
+
+REAL_REPEAT = 4
+"""In ``simulated + real`` each real segment is shown this many times per epoch (158 real against
+2,725 simulated segments would otherwise barely move the network)."""
+
+REAL_ONLY_EPOCHS = 40
+"""Epochs of the network that learns from real segments alone: with ~160 segments, 5 epochs are 15 steps."""
+
+
+def _data_version() -> dict:
+    """What the real training data depend on: our shape labels and the compact copy's checks."""
+    import hashlib
+
+    folder = mosd.data_folder()
+    return {name: hashlib.sha256((folder / name).read_bytes()).hexdigest()[:16]
+            for name in (SHAPES_FILE, "checks.json")}
+
+
+def segments_key(scenes, cfg) -> "cache.Key":
+    """Cache key of the labelled real segments of ``scenes`` (stage ``"real-segments"``)."""
+    import dataclasses
+
+    from . import cache
+
+    return cache.key("real-segments", {"scenes": list(scenes), "min_points": cfg.min_points,
+                                       "segmentation": dataclasses.asdict(cfg.segmentation),
+                                       "voxel": dataclasses.asdict(cfg.voxel), "data": _data_version()})
+
+
+def real_segments(scenes, cfg=None, progress: bool = True):
+    """Voxel grids, labels and a per-segment table of the labelled segments of real ``scenes`` (cached).
+
+    Every step-2 segment of at least ``cfg.min_points`` points whose majority truth
+    (:func:`surface_truth`) is a surface primitive, voxelized as the network sees it;
+    ``cfg`` is a :class:`repro.data.segments.DataConfig` (its segmentation, voxel grid
+    and minimum size; the scene settings do not apply).
+    """
+    from io import StringIO
+
+    from . import cache
+    from .data.segments import DataConfig, scan_segments
+    from .progress import bar
+
+    cfg = cfg or DataConfig()
+    scenes = list(scenes)
+
+    def make():
+        table = shapes()
+        grids, tables = [], []
+        for s in bar(scenes, desc="real segments", enabled=progress, mininterval=5.0):
+            g, t, _ = scan_segments(labelled_scan(s, table, cfg.segmentation), cfg.segmentation, cfg.voxel,
+                                    cfg.min_points)
+            t["scene"] = s
+            keep = t.label.to_numpy() >= 0
+            grids.append(g[keep])
+            tables.append(t[keep])
+        t = pd.concat(tables, ignore_index=True)
+        return {"grids": np.concatenate(grids), "labels": t.label.to_numpy(np.int64), "table": np.array(t.to_json())}
+
+    z = cache.load_or_make(segments_key(scenes, cfg), make, cache.save_arrays, cache.load_arrays)
+    return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))
+
+
+def network_key(training_set: str, data=None, train_cfg=None, real_only_epochs: int = REAL_ONLY_EPOCHS):
+    """Cache key of the network :func:`train_on` makes for ``training_set`` (not ``simulated``: that is
+    :func:`repro.training.network_key`)."""
+    import dataclasses
+
+    from . import cache, network
+    from .data.segments import DataConfig, split_key, train_seed_list
+
+    data = data or DataConfig()
+    train_cfg = train_cfg or network.TrainConfig()
+    if training_set not in TRAINING_SETS[1:]:
+        raise ValueError(f"training_set must be one of {TRAINING_SETS}, got {training_set!r}")
+    cfg = dataclasses.replace(train_cfg, epochs=real_only_epochs) if training_set == "real" else train_cfg
+    parents = [segments_key(mosd.scenes("learn"), data)]
+    if training_set != "real":
+        parents.insert(0, split_key(train_seed_list(data), data))
+    return cache.key("real-surface-network", {"set": training_set, "repeat": REAL_REPEAT,
+                                              "train": network.resolved_config(cfg)}, parents), cfg
+
+
+def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True,
+             real_only_epochs: int = REAL_ONLY_EPOCHS):
+    """The surface network that learnt from ``training_set`` (one of :data:`TRAINING_SETS`), cached.
+
+    ``simulated`` is chapter 3's network (:func:`repro.training.train_or_load` with
+    ``data`` and ``train_cfg``). ``real`` learns from the learn split's real segments
+    alone (``real_only_epochs`` epochs), ``simulated + real`` from chapter 3's
+    training segments and the real ones (:data:`REAL_REPEAT` times each), with
+    ``train_cfg``'s other settings. The test split is never seen.
+    """
+    from . import cache, network
+    from .data.segments import DataConfig, build_split, train_seed_list
+    from .training import train_or_load
+
+    data = data or DataConfig()
+    train_cfg = train_cfg or network.TrainConfig()
+    if training_set not in TRAINING_SETS:
+        raise ValueError(f"training_set must be one of {TRAINING_SETS}, got {training_set!r}")
+    if training_set == "simulated":
+        return train_or_load(data, train_cfg, progress=progress)[0]
+    k, cfg = network_key(training_set, data, train_cfg, real_only_epochs)
+
+    def make():
+        learn = mosd.scenes("learn")
+        g, y, _ = real_segments(learn, data, progress)
+        if training_set != "real":
+            gs, ys, _ = build_split(train_seed_list(data), data, progress)
+            g, y = np.concatenate([gs] + [g] * REAL_REPEAT), np.concatenate([ys] + [y] * REAL_REPEAT)
+        net, history = network.train(g, y, cfg, progress=progress)
+        net.meta = {"history": history, "training_set": training_set, "train": network.resolved_config(cfg),
+                    "n_train_segments": int(len(g))}
+        return net
+
+    net = cache.load_or_make(k, make, lambda n, tmp: network.save(n, tmp, n.meta), network.load, suffix=".pt")
+    net.meta["cache_key"] = [k.stage, k.digest]
+    return net
+
+
+FOR_REAL_SCANS = "simulated + real"
+"""The training set of ``repro approximate``'s default network (``--network real``). It and the
+network trained on real segments alone are within two points of each other on the real test
+split, on surfaces and on objects (chapter 9); this one is the default because it keeps the
+simulated training as well, not because of that split's difference."""
+
+TRAIN_REAL_MINUTES = "about 12 minutes on 2 cores from nothing, 5 once `repro train` has run"
+
+
+def default_real_model(train: bool = False):
+    """The network for real scans (:data:`FOR_REAL_SCANS`), as cached by ``repro train --real`` or chapter 9.
+
+    Raises
+    ------
+    repro.pipeline.NoTrainedModel
+        Not cached and ``train`` is false: nothing trains without being asked to.
+    """
+    from . import cache
+    from .pipeline import NoTrainedModel
+
+    k, _ = network_key(FOR_REAL_SCANS)
+    if not train and not cache.path(k, ".pt").is_file():
+        raise NoTrainedModel(f"no network trained on real segments in {cache.path(k, '.pt').parent}: run "
+                             f"`repro train --real` first ({TRAIN_REAL_MINUTES}), or pass --network simulated "
+                             f"or --model FILE")
+    return train_on(FOR_REAL_SCANS)
