@@ -315,16 +315,11 @@ def disparity_steps(z, noise: KinectV1Noise = KinectV1Noise()) -> np.ndarray:
     return np.round(zq / noise.depth_step_m) * noise.depth_step_m if noise.depth_step_m > 0 else zq
 
 
-def _dilate(mask: np.ndarray, r: int) -> np.ndarray:
-    out = mask.copy()
-    for _ in range(r):
-        grown = out.copy()
-        grown[1:] |= out[:-1]
-        grown[:-1] |= out[1:]
-        grown[:, 1:] |= out[:, :-1]
-        grown[:, :-1] |= out[:, 1:]
-        out = grown
-    return out
+def dilate(mask: np.ndarray, r: int) -> np.ndarray:
+    """``mask`` grown by ``r`` pixels over the 4-neighbourhood (``r = 0``: a copy)."""
+    from scipy import ndimage
+
+    return ndimage.binary_dilation(mask, iterations=r) if r > 0 else np.array(mask, bool)
 
 
 def _apply_kinect1_noise(depth, theta, intr, rng, noise: KinectV1Noise):
@@ -334,7 +329,7 @@ def _apply_kinect1_noise(depth, theta, intr, rng, noise: KinectV1Noise):
     th = np.where(np.isfinite(th), th, math.pi / 2)
     span = math.radians(noise.grazing_end_deg - noise.grazing_start_deg)
     p_drop = np.clip((th - math.radians(noise.grazing_start_deg)) / span, 0, 1)
-    near_edge = _dilate(depth_edges(depth, noise.edge_jump), noise.edge_width_px).ravel()[idx]
+    near_edge = dilate(depth_edges(depth, noise.edge_jump), noise.edge_width_px).ravel()[idx]
     p_drop = np.where(near_edge, np.maximum(p_drop, noise.edge_dropout), p_drop)
     keep_v = rng.random(idx.size) >= p_drop
     idx, th = idx[keep_v], th[keep_v]

@@ -16,7 +16,6 @@ from .eval.rates import pct  # noqa: F401  (the book's percentages: one formatte
 
 
 
-
 def points(x, digits: int = 1) -> str:
     """A difference of two shares in percentage points.
 
@@ -221,9 +220,12 @@ def paired_word(pair: dict, ours: str, other: str) -> str:
     'no difference the test can tell, 22 items to 27 (exact McNemar p = 0.568)'
     """
     a, b, p = int(pair["a_only"]), int(pair["b_only"]), float(pair["p_value"])
-    lead = ours if a > b else other
-    said = f"{lead} ahead" if p < 0.05 and a != b else "no difference the test can tell"
-    return f"{said}, {a} items to {b} (exact McNemar p = {p:.3f})"
+    return f"{_verdict(a, b, p, ours, other)}, {a} items to {b} (exact McNemar p = {p:.3f})"
+
+
+def _verdict(a: int, b: int, p: float, ours: str, other: str) -> str:
+    """Who the paired counts ``a`` (ours right alone) and ``b`` favour, if the test can tell (p < 0.05)."""
+    return f"{ours if a > b else other} ahead" if p < 0.05 and a != b else "no difference the test can tell"
 
 
 def paired_verdict(pairs, keys, ours: str, other: str, label=lambda k: f"×{k:g}") -> str:
@@ -241,7 +243,5 @@ def paired_verdict(pairs, keys, ours: str, other: str, label=lambda k: f"×{k:g}
     said = []
     for k in keys:
         a, b, p = int(pairs.a_only[k]), int(pairs.b_only[k]), float(pairs.p_value[k])
-        lead = ours if a > b else other if b > a else "neither"
-        said.append(f"at {label(k)} {a} to {b}, p = {p:.3f}: "
-                    + (f"{lead} ahead" if p < 0.05 else "no difference the test can tell"))
+        said.append(f"at {label(k)} {a} to {b}, p = {p:.3f}: {_verdict(a, b, p, ours, other)}")
     return "; ".join(said)

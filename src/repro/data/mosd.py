@@ -29,11 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from .. import cache, paths
-from ..camera import Intrinsics
+from ..camera import KINECT_V1, Intrinsics
 from ..io import Scan, ScanFormatError
 
-KINECT_V1 = Intrinsics(width=640, height=480, fx=525.0, fy=525.0, cx=319.5, cy=239.5)
-"""The recordings' intrinsics (recovered from the stored points: x = (u - cx) z / fx to 2e-7 m)."""
+# The recordings' intrinsics, recovered from the stored points (x = (u - cx) z / fx to 2e-7 m):
+# the camera module's first-Kinect camera, which the simulator shares.
 
 GROUPS = {
     "learn": ((0, 16, "boxes"), (17, 24, "stacked boxes"), (25, 32, "occluded"), (33, 44, "cylindric")),

@@ -81,6 +81,7 @@ def sensor_statistics(scan: io.Scan) -> dict:
     """
     import warnings
 
+    from ..camera import dilate
     from ..segmentation import SegmentationWarning, grid_normals, segment
 
     pts = np.asarray(scan.points, np.float64)
@@ -90,11 +91,11 @@ def sensor_statistics(scan: io.Scan) -> dict:
         warnings.simplefilter("ignore", SegmentationWarning)
         seg = segment(scan)
     n, c = seg.plane[:3], seg.plane[3]
-    table = seg.support & np.all(np.isfinite(pts), axis=-1)
+    valid = np.all(np.isfinite(pts), axis=-1)
+    table = seg.support & valid
     dist = pts[table] @ n + c
     obj = seg.object_label >= 0
-    ring = _grow(obj, 4) & ~obj
-    valid = np.all(np.isfinite(pts), axis=-1)
+    ring = dilate(obj, 4) & ~obj
     nrm = grid_normals(pts, table, 1)
     ok = np.all(np.isfinite(nrm), axis=-1) & table
     angle = np.degrees(np.arccos(np.clip(np.abs(nrm[ok] @ n), 0.0, 1.0)))
@@ -104,9 +105,3 @@ def sensor_statistics(scan: io.Scan) -> dict:
             "missing_near_objects": float((~valid & ring).sum() / ring.sum()) if ring.any() else np.nan,
             "normal_noise_deg": float(np.median(angle)) if len(angle) else np.nan}
 
-
-def _grow(mask: np.ndarray, r: int) -> np.ndarray:
-    """``mask`` dilated by ``r`` pixels (4-neighbourhood)."""
-    from scipy import ndimage
-
-    return ndimage.binary_dilation(mask, iterations=r) if r > 0 else mask.copy()
