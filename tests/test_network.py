@@ -102,6 +102,23 @@ def test_training_is_deterministic(rng):
         assert torch.equal(pa, pb)
 
 
+def test_warm_start_begins_from_the_given_weights_and_leaves_them(rng):
+    kinds = ["rectangle", "disk", "cylinder", "sphere"]
+    grids = np.stack([voxelize(patch(k, rng)) for k in kinds for _ in range(3)])
+    labels = np.repeat(np.arange(4), 3)
+    cfg = network.TrainConfig(epochs=25, batch_size=4, dropout=0.0, augment_flips=False, bf16="off")
+    learnt, _ = network.train(grids, labels, cfg, progress=False)
+    before = [p.detach().clone() for p in learnt.parameters()]
+    one = network.TrainConfig(epochs=1, batch_size=4, lr=1e-6, dropout=0.0, augment_flips=False, bf16="off")
+    warm, h_warm = network.train(grids, labels, one, progress=False, init=learnt)
+    cold, h_cold = network.train(grids, labels, one, progress=False)
+    assert all(torch.equal(a, b) for a, b in zip(before, learnt.parameters()))     # the start is not changed
+    assert (network.predict_proba(warm, grids, bf16="off").argmax(1) == labels).all()
+    assert h_warm[0]["loss"] < h_cold[0]["loss"]
+    with pytest.raises(ValueError, match="warm start needs a network of grid 20"):
+        network.train(grids[:, :20, :20, :20], labels, one, progress=False, init=learnt)
+
+
 def test_segment_labels_and_dataset(tmp_path, monkeypatch):
     labels = np.array([0, 0, 0, 1, 1, -1, 2])
     sp = np.array([1, 1, 0, 3, 3, 0, -1])

@@ -122,7 +122,7 @@ def _batches(n: int, size: int, rng: np.random.Generator | None):
 
 
 def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(), val=None,
-          progress: bool = True, n_classes: int = 4):
+          progress: bool = True, n_classes: int = 4, init: "ShapeNets3D | None" = None):
     """Train a :class:`ShapeNets3D` on voxel grids.
 
     Parameters
@@ -130,6 +130,8 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
     grids : (S, n, n, n) uint8 occupancy.
     labels : (S,) int class (0..n_classes-1; by default :class:`~repro.primitives.SurfacePrimitive`).
     val : optional ``(grids, labels)`` scored after every epoch.
+    init : optional trained network whose weights the training starts from (a warm start:
+        it is not changed); its grid size and classes must match. None: random weights.
 
     Returns
     -------
@@ -146,6 +148,11 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
     torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     net = ShapeNets3D(n_classes=n_classes, n=grids.shape[1], dropout=cfg.dropout)
+    if init is not None:
+        if (init.n, init.n_classes) != (net.n, net.n_classes):
+            raise ValueError(f"a warm start needs a network of grid {net.n} and {net.n_classes} classes, "
+                             f"got grid {init.n} and {init.n_classes} classes")
+        net.load_state_dict(init.state_dict())
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps = cfg.epochs * math.ceil(len(grids) / cfg.batch_size)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=steps)
