@@ -251,7 +251,11 @@ display(prose.table(prose.tidy(split_quality.set_index("group").assign(**{
 # {glue:md}`n_real_segments` real segments of the learn split alone
 # ({glue:md}`real_epochs` epochs), and one trained on chapter 3's simulated segments
 # and the real ones together (each real segment four times per epoch, chapter 3's five
-# epochs). These settings were fixed before the test split was scored.
+# epochs). These settings were fixed before the test split was scored. Two cheaper
+# schedules, tried later on a hold-out of the learn split alone (one learn scene in three
+# held out, `scripts/real_training_holdout.py` prints the counts), named fewer held-out
+# segments right in each of the three folds: chapter 3's network trained further on
+# both for two epochs, and half the epochs on real segments alone; so these stand.
 
 # %% tags=["hide-input"]
 surface_methods = ["proposed", REAL, BOTH, "RANSAC", CGAL_METHOD]
