@@ -160,3 +160,12 @@ def test_interval_bounds_may_move_as_far_as_one_item_moves_them():
     assert compare_tables(pd.DataFrame([row(8)]), ref) == []           # one trial of ten
     assert compare_tables(pd.DataFrame([row(10)]), ref) == []
     assert compare_tables(pd.DataFrame([row(7)]), ref)                  # two trials: drift
+
+
+def test_a_small_group_at_all_right_allows_a_second_draw_either_way():
+    # chapter 9's stacked boxes: end-to-end 16 of 16 on one machine type, 13 of 16 on another
+    ref = pd.DataFrame({"group": ["boxes", "stacked boxes"], "objects": [28, 16], "end-to-end": [26 / 28, 1.0]})
+    other = ref.assign(**{"end-to-end": [26 / 28, 13 / 16]})
+    assert regress.compare_tables(other, ref, varying=True) == []
+    assert regress.compare_tables(ref, other, varying=True) == []
+    assert len(regress.compare_tables(ref.assign(**{"end-to-end": [26 / 28, 9 / 16]}), ref, varying=True)) == 1

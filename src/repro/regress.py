@@ -23,7 +23,7 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
 * the tables of networks meeting data unlike their training (chapter 8's everyday shapes,
   chapter 9's real recordings, chapter 2's contact scenes) and of grasp trials under
   pybullet physics (:data:`VARYING_FILES`) within 5 points, or 3 binomial standard
-  errors of the reference share at the row's sample size where that is more, as CGAL's.
+  errors of the share pooled over both runs at the row's sample size where that is more.
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
 CGAL's unseedable generator, while a CPU with other vector units (native bfloat16 or
@@ -163,30 +163,47 @@ def _unseeded_tolerance(ref: pd.DataFrame, i: int, size: float, cell) -> dict:
     return {"rate_tol": tol, "count_share": share}
 
 
-def _statistical_tolerance(ref: pd.DataFrame, i: int, size: float, col, kind: str) -> dict:
+def _statistical_tolerance(ref: pd.DataFrame, i: int, size: float, col, kind: str,
+                           new: pd.DataFrame | None = None) -> dict:
     """Tolerance of a cell of a :data:`VARYING_FILES` table: 5 points, or 3 binomial standard
-    errors of the reference share at the row's sample size ``size`` (0 when unknown) where
-    that is more; a count of that sample (e.g. the trials that saw a hexahedron) within as
-    many items.
+    errors of the share at the row's sample size ``size`` (0 when unknown) where that is
+    more; a count of that sample (e.g. the trials that saw a hexahedron) within as many items.
 
     The share is the cell's own where it is one (a rate column), a count's over ``size``,
-    and for a Wilson bound the row's ``rate``; smoothed as ``(k + 1) / (n + 2)`` so that 30 of
-    30 still allows a trial or two.
+    and for a Wilson bound the row's ``rate``. Both runs are draws of the same quantity, so
+    the share is pooled over the reference and the ``new`` table's row where that is given,
+    and smoothed as ``(k + 1) / (n + 2)``: from the reference alone, 16 of 16 would allow
+    under two items where a second draw easily gives 13.
 
     >>> t = pd.DataFrame({"trials": [20], "rate": [0.65], "predicted_cylinder": [15]})
     >>> round(_statistical_tolerance(t, 0, 20, "rate", "rate")["rate_tol"], 3)
     0.323
+    >>> g = pd.DataFrame({"objects": [16], "end-to-end": [1.0]})
+    >>> round(_statistical_tolerance(g, 0, 16, "end-to-end", "rate", g.assign(**{"end-to-end": [13 / 16]}))
+    ...       ["rate_tol"], 3)
+    0.242
     """
+    def share(table):
+        v = float(table[col].iloc[i])
+        if str(col).startswith("ci_") and "rate" in table.columns:
+            v = float(table["rate"].iloc[i])
+        return v, (v if kind == "rate" or (kind == "auto" and 0 <= v <= 1) else v / size)
+
     try:
-        v = float(ref[col].iloc[i])
+        v, p = share(ref)
     except (TypeError, ValueError):
         return {"rate_tol": 0.05, "count_share": 0.05}
     if not size or math.isnan(v):
         return {"rate_tol": 0.05, "count_share": 0.05}
-    if str(col).startswith("ci_") and "rate" in ref.columns:
-        v = float(ref["rate"].iloc[i])
-    p = v if kind == "rate" or (kind == "auto" and 0 <= v <= 1) else v / size
-    p = (min(max(p, 0.0), 1.0) * size + 1) / (size + 2)
+    draws = [min(max(p, 0.0), 1.0)]
+    if new is not None:
+        try:
+            q = share(new)[1]
+            if not math.isnan(q):
+                draws.append(min(max(q, 0.0), 1.0))
+        except (TypeError, ValueError, KeyError, IndexError):
+            pass
+    p = (sum(draws) * size + 1) / (len(draws) * size + 2)
     tol = max(0.05, 3 * math.sqrt(p * (1 - p) / size))
     return {"rate_tol": tol, "count_share": max(0.05, tol * size / max(abs(v), 1.0))}
 
@@ -237,7 +254,7 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "", varying
             if unseeded[i] or unseeded_col:
                 loose = _unseeded_tolerance(ref, i, sizes[i], b)
             elif varying:
-                loose = _statistical_tolerance(ref, i, sizes[i], col, kind)
+                loose = _statistical_tolerance(ref, i, sizes[i], col, kind, new)
             elif kind == "rate" and sizes[i] and str(col).startswith("ci_"):
                 loose = {"rate_tol": max(0.02, _interval_step(ref, i, sizes[i], str(col)) + 1e-9)}
             elif kind == "rate" and sizes[i]:
