@@ -18,17 +18,19 @@ import argparse
 import dataclasses
 import time
 
-import numpy as np
 import pandas as pd
 
 from repro import network, training
 from repro.data import mosd
 from repro.data.segments import DataConfig, build_split, train_seed_list, val_seed_list
-from repro.real_training import REAL_REPEAT, real_segments
+from repro.real_training import real_segments, with_real
 
 
 def run(schedules, folds=(0,), data=DataConfig(), cfg=network.TrainConfig()) -> pd.DataFrame:
     """One row per fold and schedule: held-out real accuracy, simulated validation accuracy, seconds."""
+    unknown = [s for s in schedules if s.split(":")[0] not in ("scratch", "warm", "real")]
+    if unknown:                                    # before any training, not minutes into it
+        raise SystemExit(f"unknown schedule {unknown[0]!r}: use scratch, warm:E:LR or real:E")
     learn = sorted(mosd.scenes("learn"))
     gs, ys, _ = build_split(train_seed_list(data), data, False)
     gv, yv, _ = build_split(val_seed_list(data), data, False)
@@ -38,6 +40,7 @@ def run(schedules, folds=(0,), data=DataConfig(), cfg=network.TrainConfig()) -> 
         held = learn[f::3]
         ga, ya, _ = real_segments([s for s in learn if s not in held], data, progress=False)
         gb, yb, _ = real_segments(held, data, progress=False)
+        g, y = with_real(gs, ys, ga, ya)
         for sched in ["chapter 3"] + list(schedules):
             kind, *arg = sched.split(":")
             t = time.perf_counter()
@@ -45,16 +48,11 @@ def run(schedules, folds=(0,), data=DataConfig(), cfg=network.TrainConfig()) -> 
                 net = base
             elif kind == "real":
                 net = network.train(ga, ya, dataclasses.replace(cfg, epochs=int(arg[0])), progress=False)[0]
-            else:
-                g = np.concatenate([gs] + [ga] * REAL_REPEAT)
-                y = np.concatenate([ys] + [ya] * REAL_REPEAT)
-                if kind == "scratch":
-                    net = network.train(g, y, cfg, progress=False)[0]
-                elif kind == "warm":
-                    net = network.train(g, y, dataclasses.replace(cfg, epochs=int(arg[0]), lr=float(arg[1])),
-                                        progress=False, init=base)[0]
-                else:
-                    raise SystemExit(f"unknown schedule {sched!r}: use scratch, warm:E:LR or real:E")
+            elif kind == "scratch":
+                net = network.train(g, y, cfg, progress=False)[0]
+            else:                                  # warm:E:LR
+                net = network.train(g, y, dataclasses.replace(cfg, epochs=int(arg[0]), lr=float(arg[1])),
+                                    progress=False, init=base)[0]
             seconds = time.perf_counter() - t
             rows.append({"fold": f, "schedule": sched, "held_out_scenes": len(held), "held_out_segments": len(yb),
                          "real_right": int((network.predict_proba(net, gb).argmax(1) == yb).sum()),

@@ -129,3 +129,10 @@ def test_paired_word_says_who_is_ahead_only_when_the_test_can_tell():
     assert prose.paired_word({"a_only": 9, "b_only": 1, "p_value": 0.02}, "A", "B").startswith("A ahead")
     assert prose.paired_word({"a_only": 1, "b_only": 9, "p_value": 0.02}, "A", "B").startswith("B ahead")
     assert prose.paired_word({"a_only": 5, "b_only": 4, "p_value": 1.0}, "A", "B").startswith("no difference")
+
+
+def test_simulated_and_real_training_set_repeats_each_real_segment():
+    sim, real = np.zeros((5, 2, 2, 2), np.uint8), np.ones((2, 2, 2, 2), np.uint8)
+    g, y = real_training.with_real(sim, np.zeros(5, int), real, np.array([1, 2]))
+    assert len(g) == 5 + 2 * real_training.REAL_REPEAT and (g[5:] == 1).all()
+    assert np.bincount(y).tolist() == [5, real_training.REAL_REPEAT, real_training.REAL_REPEAT]

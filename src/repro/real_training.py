@@ -27,6 +27,12 @@ REAL_ONLY_EPOCHS = 40
 """Epochs of the network that learns from real segments alone: with ~160 segments, 5 epochs are 15 steps."""
 
 
+def with_real(sim_grids: np.ndarray, sim_labels: np.ndarray, real_grids: np.ndarray, real_labels: np.ndarray):
+    """The training set of ``simulated + real``: the simulated segments and each real one :data:`REAL_REPEAT` times."""
+    return (np.concatenate([sim_grids] + [real_grids] * REAL_REPEAT),
+            np.concatenate([sim_labels] + [real_labels] * REAL_REPEAT))
+
+
 def _data_version() -> dict:
     """What the real training data depend on: our shape labels and the compact copy's checks."""
     import hashlib
@@ -128,7 +134,7 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
         g, y, _ = real_segments(learn, data, progress)
         if training_set != "real":
             gs, ys, _ = build_split(train_seed_list(data), data, progress)
-            g, y = np.concatenate([gs] + [g] * REAL_REPEAT), np.concatenate([ys] + [y] * REAL_REPEAT)
+            g, y = with_real(gs, ys, g, y)
         net, history = network.train(g, y, cfg, progress=progress)
         net.meta = {"history": history, "training_set": training_set, "train": network.resolved_config(cfg),
                     "n_train_segments": int(len(g))}
