@@ -183,26 +183,19 @@ def _statistical_tolerance(ref: pd.DataFrame, i: int, size: float, col, kind: st
     ...       ["rate_tol"], 3)
     0.242
     """
-    def share(table):
-        v = float(table[col].iloc[i])
-        if str(col).startswith("ci_") and "rate" in table.columns:
-            v = float(table["rate"].iloc[i])
-        return v, (v if kind == "rate" or (kind == "auto" and 0 <= v <= 1) else v / size)
+    def share(table):          # the cell, and its share in [0, 1] (NaN when not a number)
+        try:
+            v = float(table[col].iloc[i])
+            if str(col).startswith("ci_") and "rate" in table.columns:
+                v = float(table["rate"].iloc[i])
+        except (TypeError, ValueError):
+            return math.nan, math.nan
+        return v, min(max(v if kind == "rate" or (kind == "auto" and 0 <= v <= 1) else v / size, 0.0), 1.0)
 
-    try:
-        v, p = share(ref)
-    except (TypeError, ValueError):
-        return {"rate_tol": 0.05, "count_share": 0.05}
+    v, p = share(ref)
     if not size or math.isnan(v):
         return {"rate_tol": 0.05, "count_share": 0.05}
-    draws = [min(max(p, 0.0), 1.0)]
-    if new is not None:
-        try:
-            q = share(new)[1]
-            if not math.isnan(q):
-                draws.append(min(max(q, 0.0), 1.0))
-        except (TypeError, ValueError, KeyError, IndexError):
-            pass
+    draws = [p] + [q for q in ([share(new)[1]] if new is not None else []) if not math.isnan(q)]
     p = (sum(draws) * size + 1) / (len(draws) * size + 2)
     tol = max(0.05, 3 * math.sqrt(p * (1 - p) / size))
     return {"rate_tol": tol, "count_share": max(0.05, tol * size / max(abs(v), 1.0))}
