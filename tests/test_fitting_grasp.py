@@ -101,6 +101,23 @@ def test_grasp_lying_cylinder_closes_across_the_axis():
     assert gs[0].surface == "side"                                         # from above ranks first
 
 
+def test_lying_from_above_grasps_a_lying_cylinders_side_straight_down_and_nothing_else():
+    pts, nrm, plane, _ = observe(OP.CYLINDER, (0.06, 0.06, 0.12), YAW @ LYING, noisy=False)
+    fit = fit_primitive(OP.CYLINDER, pts, plane, nrm)
+    up = support_frame(plane)[2]
+    paper, ours = (next(g for g in grasps(fit, plane, pts, GraspConfig(lying_from_above=on)) if g.surface == "side")
+                   for on in (False, True))
+    assert paper.approach @ up > -0.99 and abs(paper.closing @ up) > 0.05  # the paper's: tilted towards the sensor
+    assert ours.approach @ up < -0.99 and abs(ours.closing @ up) < 0.05    # ours: from above, closing level
+    assert abs(ours.closing @ fit.rotation[:, 2]) < 1e-6 and ours.width == pytest.approx(paper.width, abs=1e-6)
+    for prim, extents, R in ((OP.CYLINDER, (0.10, 0.10, 0.15), None), (OP.HEXAHEDRON, (0.12, 0.10, 0.17), YAW),
+                             (OP.SPHERE, (0.08, 0.08, 0.08), None)):          # unchanged: standing, box, sphere
+        pts, nrm, plane, _ = observe(prim, extents, R, noisy=False)
+        fit = fit_primitive(prim, pts, plane, nrm)
+        a, b = (grasps(fit, plane, pts, GraspConfig(lying_from_above=on)) for on in (False, True))
+        assert [g.to_dict() for g in a] == [g.to_dict() for g in b]
+
+
 def test_grasp_flat_box_top_closes_along_the_short_edge():
     gs, up, fit = _best(OP.HEXAHEDRON, (0.22, 0.12, 0.06), YAW)
     best = gs[0]

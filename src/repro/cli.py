@@ -98,7 +98,8 @@ def _approximate(args) -> int:
 
     from .segmentation import SegmentationConfig
 
-    cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback),
+    cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback,
+                                                               lying_from_above=args.lying_from_above),
                          segmentation=SegmentationConfig(object_split=args.split))
     scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
     if args.model:
@@ -127,7 +128,8 @@ def _grasp(args) -> int:
 
     cfg = TrialConfig(perception="ground_truth" if args.true_shape else "network",
                       graspable_only=not args.any_size, box_fallback=args.box_fallback or args.ours,
-                      sweep_check=args.sweep_check or args.ours)
+                      sweep_check=args.sweep_check or args.ours,
+                      lying_from_above=args.lying_from_above or args.ours)
     what = args.primitive
     if args.mesh:
         from .user_mesh import load_mesh_file
@@ -155,7 +157,8 @@ def _grasp(args) -> int:
 
         title = what.name if args.mesh else what
         plots_grasping.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
-    additions = [name for name, on in (("box fallback", cfg.box_fallback), ("sweep check", cfg.sweep_check)) if on]
+    additions = [name for name, on in (("box fallback", cfg.box_fallback), ("sweep check", cfg.sweep_check),
+                                       ("lying cylinder from above", cfg.lying_from_above)) if on]
     print(json.dumps({**r.row(), **({"additions": additions} if additions else {})}, default=float))
     return 0
 
@@ -229,6 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--box-fallback", action="store_true",
                    help="ours, not the paper's: where no grasp of the fitted primitive fits the hand, "
                         "give the grasps of the box fitted to the object's points (chapter 8)")
+    a.add_argument("--lying-from-above", action="store_true",
+                   help="ours, not the paper's: grasp the curved side of a lying cylinder straight from above "
+                        "(chapter 8)")
     a.set_defaults(func=_approximate)
 
     r = sub.add_parser("grasp", help="one simulated JACO2 grasp trial (chapter 7); prints its outcome as JSON")
@@ -247,7 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--sweep-check", action="store_true",
                    help="ours: close the fingers at the grasp pose first and grasp higher where they would "
                         "reach the desk (chapter 8)")
-    r.add_argument("--ours", action="store_true", help="both of our additions (chapter 8's 'ours')")
+    r.add_argument("--lying-from-above", action="store_true",
+                   help="ours: grasp the curved side of a lying cylinder straight from above (chapter 8)")
+    r.add_argument("--ours", action="store_true", help="all three of our additions (chapter 8's 'ours')")
     r.set_defaults(func=_grasp)
 
     from .benchmarks import BENCHMARKS

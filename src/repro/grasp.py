@@ -43,10 +43,16 @@ class GraspConfig:
     primitive fits the opening, grasp the object as the hexahedron fitted to the same points
     (:func:`repro.pipeline.approximate` does it), e.g. a bottle whose fitted cylinder is as
     wide as its outline but whose box has a side inside the opening.
+
+    ``lying_from_above`` (our addition, off in the paper's method): approach the curved side
+    of a *lying* cylinder straight from above (the radial direction nearest the desk's up)
+    instead of from where its visible points are. From the sensor's side the closing line
+    tilts towards the desk and the lower finger meets it before the hand closes (chapter 8).
     """
 
     max_opening: float = 0.115
     box_fallback: bool = False
+    lying_from_above: bool = False
 
     def __post_init__(self) -> None:
         if not self.max_opening > 0:
@@ -107,8 +113,12 @@ def width_along(fit: Fit, d: np.ndarray):
     return float(w) if w.ndim == 0 else w
 
 
-def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None) -> list[Surface]:
-    """The approachable surfaces of ``fit`` resting on ``plane`` (the bottom is left out)."""
+def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None,
+             lying_from_above: bool = False) -> list[Surface]:
+    """The approachable surfaces of ``fit`` resting on ``plane`` (the bottom is left out).
+
+    ``lying_from_above``: see :class:`GraspConfig`.
+    """
     up = support_frame(plane)[2]
     c, R, e = fit.center, fit.rotation, fit.extents
     seen = _unit(np.nanmean(points, axis=0) - c) if points is not None and len(points) else _unit(-c)
@@ -125,7 +135,8 @@ def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None) -> l
         a = R[:, 2]
         r, half = e[0] / 2, e[2] / 2
         standing = abs(a @ up) > 0.5
-        radial = _unit(seen - (seen @ a) * a)
+        towards = up if lying_from_above and not standing else seen
+        radial = _unit(towards - (towards @ a) * a)
         out.append(Surface("side", SurfacePrimitive.CYLINDRICAL_SURFACE, c + radial * r, radial,
                            touches_desk=standing))
         for sign, name in ((1, "top disk" if standing else "+end disk"), (-1, "bottom disk" if standing else "-end disk")):
@@ -205,5 +216,5 @@ def grasps(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None, cfg: G
     ('+z face', 0.1, [0.0, 0.0, 1.0])
     """
     frame = support_frame(plane)
-    cands = [grasp_for(s, fit, plane, cfg, frame) for s in surfaces(fit, plane, points)]
+    cands = [grasp_for(s, fit, plane, cfg, frame) for s in surfaces(fit, plane, points, cfg.lying_from_above)]
     return sorted(cands, key=lambda g: (not g.feasible, -round(g.from_above, 6), g.width))

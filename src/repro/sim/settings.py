@@ -73,6 +73,9 @@ class TrialConfig:
         chapter 8: low objects, whose fingertips met the desk while closing).
     sweep_margin : float
         Clearance the closing fingers keep from the desk (metres).
+    lying_from_above : bool
+        Approach the curved side of a lying cylinder straight from above (our addition,
+        :class:`repro.grasp.GraspConfig`; chapter 8).
     """
 
     size_min: tuple = SIZE_RANGE_M[0]
@@ -96,6 +99,7 @@ class TrialConfig:
     box_fallback: bool = False
     sweep_check: bool = False
     sweep_margin: float = 0.003
+    lying_from_above: bool = False
     arm: ArmConfig = ArmConfig()
     planner: planning.PlannerConfig = planning.PlannerConfig()
     dt: float = 1.0 / 240.0
