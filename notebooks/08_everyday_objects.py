@@ -330,8 +330,8 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 #   simulated cylinders (the table below) before it was run on the meshes.
 #
 # "Ours" below is the paper's method with all three. The same trials (seeds, poses, scans)
-# run with the paper's rules and with ours; a trial that neither addition touches is the
-# same trial in both.
+# run with the paper's rules and with ours; a trial that no addition touches is the same
+# trial in both.
 
 # %% tags=["hide-input"]
 from repro.everyday import GRASP_OBJECTS
@@ -501,8 +501,8 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   every candidate grasp either brought the hand or the closing fingers onto the desk or
 #   put the pre-grasp pose out of reach (with ours: {glue:md}`gr_soup_unreachable_ours`
 #   and {glue:md}`gr_chips_unreachable_ours`). On the small simulated cylinders of the
-#   development table, grasping a lying cylinder from above took the sweep check's
-#   {glue:md}`gr_dev_lying` lifted. The long chips can slipped out during the lift in
+#   development table, lifted with the sweep check alone → also grasped from above when
+#   lying: {glue:md}`gr_dev_lying`. The long chips can slipped out during the lift in
 #   {glue:md}`gr_chips_slip` trials with ours. Chapter 7's cylinders are wider and
 #   shorter, so it never exercised the hand on these.
 # * **Where no primitive fits, the paper's rules leave the hand nothing to try; the box
