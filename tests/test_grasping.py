@@ -157,8 +157,8 @@ def test_cli_grasp_true_shape(tmp_path, capsys):
     assert "repro grasp: error" in capsys.readouterr().err
     assert "additions" not in row                            # the paper's method unless asked
     assert main(["grasp", "hexahedron", "--true-shape", "--seed", "1000", "--ours"]) == 0
-    assert json.loads(capsys.readouterr().out)["additions"] == ["box fallback", "sweep check",
-                                                                  "lying cylinder from above"]
+    assert json.loads(capsys.readouterr().out)["additions"] == ["box fallback", "lying cylinder from above",
+                                                                  "sweep check"]
 
 
 def test_failure_examples_pick_one_failed_trial_per_kind():

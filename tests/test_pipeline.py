@@ -69,6 +69,13 @@ def test_cli_approximate_npz_pcd_ply(small_net, tmp_path, capsys):
                                         any(g["feasible"] for g in b["grasps"]))
         if "grasps_from" not in b:
             assert a["grasps"] == b["grasps"]
+    # the JSON names the additions that made its grasps (none: the paper's rules)
+    assert json.loads(out.read_text())["grasp_additions"] == []
+    assert json.loads(out_fb.read_text())["grasp_additions"] == ["box fallback"]
+    out_ly = tmp_path / "r_ly.json"
+    assert main(["approximate", str(scan_file), "--model", str(model), "--out", str(out_ly), "--box-fallback",
+                 "--lying-from-above"]) == 0
+    assert json.loads(out_ly.read_text())["grasp_additions"] == ["box fallback", "lying cylinder from above"]
     # the same scan as an unorganized PLY written by another tool (Open3D)
     scan = io.load_scan(scan_file)
     pts = scan.points.reshape(-1, 3)

@@ -123,6 +123,7 @@ def _grasp(args) -> int:
     import json
 
     from . import network
+    from .grasp import GraspConfig
     from .sim.settings import TrialConfig
     from .sim.trial import run_trial
 
@@ -157,8 +158,8 @@ def _grasp(args) -> int:
 
         title = what.name if args.mesh else what
         plots_grasping.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
-    additions = [name for name, on in (("box fallback", cfg.box_fallback), ("sweep check", cfg.sweep_check),
-                                       ("lying cylinder from above", cfg.lying_from_above)) if on]
+    additions = (GraspConfig(box_fallback=cfg.box_fallback, lying_from_above=cfg.lying_from_above).additions()
+                 + (["sweep check"] if cfg.sweep_check else []))
     print(json.dumps({**r.row(), **({"additions": additions} if additions else {})}, default=float))
     return 0
 

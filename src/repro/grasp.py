@@ -54,6 +54,17 @@ class GraspConfig:
     box_fallback: bool = False
     lying_from_above: bool = False
 
+    def additions(self) -> list[str]:
+        """The names of our additions that are on (empty: the paper's rules).
+
+        Examples
+        --------
+        >>> GraspConfig(lying_from_above=True).additions()
+        ['lying cylinder from above']
+        """
+        return [name for name, on in (("box fallback", self.box_fallback),
+                                      ("lying cylinder from above", self.lying_from_above)) if on]
+
     def __post_init__(self) -> None:
         if not self.max_opening > 0:
             raise ValueError(f"max_opening must be > 0, got {self.max_opening}")
