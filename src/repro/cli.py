@@ -123,7 +123,6 @@ def _grasp(args) -> int:
     import json
 
     from . import network
-    from .grasp import GraspConfig
     from .sim.settings import TrialConfig
     from .sim.trial import run_trial
 
@@ -158,8 +157,7 @@ def _grasp(args) -> int:
 
         title = what.name if args.mesh else what
         plots_grasping.trial_frames(r.frames, f"{title}, seed {args.seed}").savefig(args.frames, dpi=110)
-    additions = (GraspConfig(box_fallback=cfg.box_fallback, lying_from_above=cfg.lying_from_above).additions()
-                 + (["sweep check"] if cfg.sweep_check else []))
+    additions = cfg.additions()
     print(json.dumps({**r.row(), **({"additions": additions} if additions else {})}, default=float))
     return 0
 

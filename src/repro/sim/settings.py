@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..camera import SR300, KinectV2Noise
+from ..grasp import GraspConfig
 from ..paper import SIZE_RANGE_M
 from ..scene import SceneConfig
 from . import planning
@@ -117,3 +118,19 @@ class TrialConfig:
         """The sensor and size settings as a :class:`~repro.scene.SceneConfig` (SR300, one object)."""
         return SceneConfig(n_objects=1, size_min=self.size_min, size_max=self.size_max, intrinsics=SR300,
                            noise=SR300_NOISE, desk_half_size=0.6)
+
+    def grasp_config(self) -> GraspConfig:
+        """The grasp rules of a trial: the hand's usable opening (``opening - clearance``) and
+        the additions of ours that act on the rules (box fallback, lying cylinders from above)."""
+        return GraspConfig(max_opening=self.opening - self.clearance, box_fallback=self.box_fallback,
+                           lying_from_above=self.lying_from_above)
+
+    def additions(self) -> list[str]:
+        """The names of our additions that are on: those of :meth:`grasp_config`, then the sweep check.
+
+        Examples
+        --------
+        >>> TrialConfig(sweep_check=True, box_fallback=True).additions()
+        ['box fallback', 'sweep check']
+        """
+        return self.grasp_config().additions() + (["sweep check"] if self.sweep_check else [])

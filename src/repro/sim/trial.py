@@ -341,15 +341,12 @@ def _trial(seed, thing, rng, net, cfg, world, frames, t0) -> TrialResult:
             fit = true_fit(spec)
             predicted = truth
             candidates = grasp_rules.grasps(fit, np.array([0, 0, 1.0, 0.0]), np.array([cfg.eye], float),
-                                            grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance,
-                                                                    lying_from_above=cfg.lying_from_above))
+                                            cfg.grasp_config())
 
         else:
             scan = thing.scan(T_wc, cfg.scene_config(), rng)
             net = net if net is not None else default_model()
-            pcfg = PipelineConfig(grasp=grasp_rules.GraspConfig(max_opening=cfg.opening - cfg.clearance,
-                                                                box_fallback=cfg.box_fallback,
-                                                                lying_from_above=cfg.lying_from_above))
+            pcfg = PipelineConfig(grasp=cfg.grasp_config())
             try:
                 est = approximate(scan, net, pcfg)
                 objects = [o for o in est.objects if o.fit is not None]
