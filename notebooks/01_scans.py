@@ -53,14 +53,16 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 #    contact), projected bounding boxes inside the image and apart from each other (so no
 #    object can occlude another). The number of tries is bounded: an impossible request
 #    is an error, not a hang.
-# 2. *Rendering.* pybullet's CPU renderer (TinyRenderer) rasterizes colour and a
-#    segmentation mask through the exact Kinect V2 intrinsics.
-# 3. *Exact ground truth.* TinyRenderer tessellates cylinders and spheres, so each pixel's
-#    depth is replaced by the exact intersection of its ray with the true shape of the
-#    body seen there; the same intersection says which face was hit, hence the surface
-#    id and the surface primitive (Figure 1 of the paper: a hexahedron's faces are
-#    rectangles; a cylinder shows disks and a cylindrical surface; a sphere a spherical
-#    cap).
+# 2. *Exact ray casting.* Every pixel's ray, through the exact Kinect V2 intrinsics, is
+#    intersected with the desk and with the true shape of each object whose projected
+#    box covers the pixel. The nearest hit gives the depth and says which face was hit,
+#    hence the surface id and the surface primitive (Figure 1 of the paper: a
+#    hexahedron's faces are rectangles; a cylinder shows disks and a cylindrical surface;
+#    a sphere a spherical cap).
+# 3. *Colour*, for the pictures only: each object's colour (the desk's on the desk),
+#    darker as the ray meets the surface more obliquely. (Earlier versions rasterized it
+#    with pybullet's CPU renderer, which tessellates curved shapes and took a fifth of a
+#    scan's time; a test still holds the exact hits against that rasterizer.)
 # 4. *Noise* (switchable): the Kinect V2 model of Fankhauser et al. (2015), below.
 
 # %%

@@ -100,7 +100,7 @@ from repro.data.scans import load_or_simulate
 from repro.data.seeds import test_seeds, train_seeds
 from repro.eval import segmentation as segscores
 from repro.primitives import ObjectPrimitive
-from repro.scene import Renderer, SceneConfig, render_scan, single_object
+from repro.scene import SceneConfig, render_scan, single_object
 from repro.segmentation import SegmentationConfig, SegmentationWarning, segment
 
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
@@ -127,8 +127,7 @@ turned = Rotation.from_euler("z", -5, degrees=True).as_matrix()
 specs = [single_object(ObjectPrimitive.HEXAHEDRON, (0.20, 0.15, 0.12), turned),
          single_object(ObjectPrimitive.CYLINDER, (0.14, 0.14, 0.22), lying),
          single_object(ObjectPrimitive.SPHERE, (0.16, 0.16, 0.16))]
-with Renderer() as r:
-    singles = [render_scan(s, SceneConfig(), np.random.default_rng(5), r) for s in specs]
+singles = [render_scan(s, SceneConfig(), np.random.default_rng(5)) for s in specs]
 segs = [segment(s, cfg) for s in singles]
 fig = plots.figure5(singles, segs)
 fig.savefig(out / "fig5_segmentation.png", dpi=110)

@@ -71,7 +71,7 @@ from repro.fitting import fit_primitive
 from repro.grasp import GraspConfig, grasps, rule_name
 from repro.pipeline import PipelineConfig, approximate
 from repro.primitives import ObjectPrimitive as OP
-from repro.scene import Renderer, SceneConfig, render_scan, single_object
+from repro.scene import SceneConfig, render_scan, single_object
 from repro.segmentation import segment
 from repro.training import train_or_load
 
@@ -95,19 +95,18 @@ canon = [("standing cylinder", OP.CYLINDER, (0.10, 0.10, 0.15), None),
          ("tall box", OP.HEXAHEDRON, (0.12, 0.09, 0.17), yaw),
          ("sphere", OP.SPHERE, (0.14, 0.14, 0.14), None)]
 cases, rows = [], []
-with Renderer() as r:
-    for title, prim, ext, R in canon:
-        spec = single_object(prim, ext, R, eye=(0.5, -0.4, 0.8))
-        scan = render_scan(spec, SceneConfig(), np.random.default_rng(1), r)
-        seg = segment(scan)
-        m = seg.object_label == 0
-        fit = fit_primitive(prim, scan.points[m], seg.plane, seg.normals[m])
-        gs = grasps(fit, seg.plane, scan.points[m], gcfg)
-        cases.append((title, fit, gs, scan.T_world_camera))
-        for rank, g in enumerate(gs):
-            rows.append({"object": title, "rank": rank + 1, "surface": g.surface, "rule": g.rule,
-                         "width (cm)": round(100 * g.width, 1), "from above": round(g.from_above, 2),
-                         "feasible": g.feasible})
+for title, prim, ext, R in canon:
+    spec = single_object(prim, ext, R, eye=(0.5, -0.4, 0.8))
+    scan = render_scan(spec, SceneConfig(), np.random.default_rng(1))
+    seg = segment(scan)
+    m = seg.object_label == 0
+    fit = fit_primitive(prim, scan.points[m], seg.plane, seg.normals[m])
+    gs = grasps(fit, seg.plane, scan.points[m], gcfg)
+    cases.append((title, fit, gs, scan.T_world_camera))
+    for rank, g in enumerate(gs):
+        rows.append({"object": title, "rank": rank + 1, "surface": g.surface, "rule": g.rule,
+                     "width (cm)": round(100 * g.width, 1), "from above": round(g.from_above, 2),
+                     "feasible": g.feasible})
 table = pd.DataFrame(rows)
 table.to_csv(out / "grasp_rules.csv", index=False)
 

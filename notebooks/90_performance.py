@@ -64,13 +64,16 @@ net, _, _ = train_or_load(DataConfig(n_train_scenes=n_train_scenes, n_val_scenes
 # %% [markdown]
 # ## Scan generation (chapter 1)
 #
-# Sampling a 10-object scene, rendering it, exact ground truth and noise.
-# Target: at least 10 scans per second on 2 cores.
+# Sampling a 10-object scene, ray casting it exactly (depth, ground truth and colour)
+# and adding noise: first in one process, stage by stage, then as the book makes the
+# scans that are not in its cache, in one worker process per core. Target: at least 20
+# scans per second on 2 cores.
 
 # %% tags=["hide-input"]
 scans = benchmarks.bench_scans(n=n_bench)
 display(prose.table(benchmarks.shown(scans), name="tab-bench-scans", caption=(
-    "Generating one 10-object scan: the median milliseconds to sample the scene, to render it with its ground truth and noise, and in all, and the scans per second. "
+    "Generating 10-object scans: the median milliseconds to sample a scene, to ray cast it with its ground truth, colour and noise, and in all, and the scans per second of one process; "
+    "then two worker processes: the seconds until their first scan (starting Python and importing the simulator) and the scans per second after that. "
     + benchmarks.COLUMNS)))
 
 # %% [markdown]

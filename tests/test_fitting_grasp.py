@@ -9,7 +9,7 @@ from repro.fitting import FitError, fit_primitive, support_frame
 from repro.fusion import integrate, object_primitive
 from repro.grasp import GraspConfig, grasps
 from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
-from repro.scene import Renderer, SceneConfig, render_scan, single_object
+from repro.scene import SceneConfig, render_scan, single_object
 from repro.segmentation import grid_normals
 
 LYING = Rotation.from_euler("y", 90, degrees=True).as_matrix()
@@ -26,8 +26,7 @@ CASES = [
 def observe(prim, extents, R, noisy, seed=0):
     spec = single_object(prim, extents, R, eye=(0.5, -0.4, 0.8))
     cfg = SceneConfig(noise=KinectV2Noise(enabled=noisy))
-    with Renderer() as r:
-        scan = render_scan(spec, cfg, np.random.default_rng(seed), r)
+    scan = render_scan(spec, cfg, np.random.default_rng(seed))
     m = scan.labels["object_id"] == 0
     # keep what the segmentation keeps: the object above the 8 mm support band
     plane = np.asarray(scan.meta["desk_plane"])

@@ -34,8 +34,8 @@ def surfaces(scan):
     return dict(zip(ids.tolist(), counts.tolist())), prims
 
 
-def test_box_from_above_top_face_is_a_rectangle(renderer):
-    scan = render_scan(single(OP.HEXAHEDRON, (0.2, 0.15, 0.08)), EXACT, renderer=renderer)
+def test_box_from_above_top_face_is_a_rectangle():
+    scan = render_scan(single(OP.HEXAHEDRON, (0.2, 0.15, 0.08)), EXACT)
     counts, prims = surfaces(scan)
     top = 4  # +z face
     assert max(counts, key=counts.get) == top
@@ -43,8 +43,8 @@ def test_box_from_above_top_face_is_a_rectangle(renderer):
     assert set(np.unique(scan.labels["object_primitive"][scan.labels["object_id"] == 0])) == {OP.HEXAHEDRON}
 
 
-def test_standing_cylinder_top_is_disk_side_is_cylindrical(renderer):
-    scan = render_scan(single(OP.CYLINDER, (0.12, 0.12, 0.15)), EXACT, renderer=renderer)
+def test_standing_cylinder_top_is_disk_side_is_cylindrical():
+    scan = render_scan(single(OP.CYLINDER, (0.12, 0.12, 0.15)), EXACT)
     counts, prims = surfaces(scan)
     assert set(counts) == {0, 1}           # side and top; the bottom stands on the desk
     assert prims[0] == {SP.CYLINDRICAL_SURFACE}
@@ -52,16 +52,16 @@ def test_standing_cylinder_top_is_disk_side_is_cylindrical(renderer):
     assert min(counts.values()) > 300
 
 
-def test_lying_cylinder_shows_its_side(renderer):
+def test_lying_cylinder_shows_its_side():
     R = Rotation.from_euler("y", 90, degrees=True).as_matrix()
-    scan = render_scan(single(OP.CYLINDER, (0.12, 0.12, 0.2), R), EXACT, renderer=renderer)
+    scan = render_scan(single(OP.CYLINDER, (0.12, 0.12, 0.2), R), EXACT)
     counts, prims = surfaces(scan)
     assert prims[0] == {SP.CYLINDRICAL_SURFACE}
     assert counts[0] == max(counts.values())
 
 
-def test_sphere_is_one_spherical_cap(renderer):
-    scan = render_scan(single(OP.SPHERE, (0.14,) * 3), EXACT, renderer=renderer)
+def test_sphere_is_one_spherical_cap():
+    scan = render_scan(single(OP.SPHERE, (0.14,) * 3), EXACT)
     counts, prims = surfaces(scan)
     assert list(counts) == [0] and prims[0] == {SP.SPHERICAL_CAP}
 
@@ -99,8 +99,8 @@ def _on_surface(spec, T_cw, p, face):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_noise_off_gives_exact_geometry(seed, renderer):
-    scan = simulate(seed, EXACT, renderer=renderer)
+def test_noise_off_gives_exact_geometry(seed):
+    scan = simulate(seed, EXACT)
     objs = [ObjectSpec.from_dict(d) for d in scan.meta["objects"]]
     T_cw = np.linalg.inv(scan.T_world_camera)
     lab = scan.labels
@@ -115,22 +115,22 @@ def test_noise_off_gives_exact_geometry(seed, renderer):
     assert np.abs(pw[:, 2]).max() < 2e-5
 
 
-def test_noise_on_is_close_but_not_exact(renderer):
-    exact = simulate(4, EXACT, renderer=renderer)
-    noisy = simulate(4, SceneConfig(), renderer=renderer)
+def test_noise_on_is_close_but_not_exact():
+    exact = simulate(4, EXACT)
+    noisy = simulate(4, SceneConfig())
     both = exact.valid & noisy.valid
     dz = noisy.points[..., 2][both] - exact.points[..., 2][both]
     assert 0.5e-3 < dz.std() < 5e-3               # millimetres, as the Kinect V2 model says
     assert noisy.valid.sum() < exact.valid.sum()  # dropouts at edges and grazing angles
 
 
-def test_same_seed_gives_bit_identical_scans(renderer):
-    a, b = simulate(11, renderer=renderer), simulate(11)
+def test_same_seed_gives_bit_identical_scans():
+    a, b = simulate(11), simulate(11)
     assert a.points.tobytes() == b.points.tobytes()
     for k in a.labels:
         assert np.array_equal(a.labels[k], b.labels[k])
     assert np.array_equal(a.rgb, b.rgb)
-    c = simulate(12, renderer=renderer)
+    c = simulate(12)
     assert not np.array_equal(np.nan_to_num(a.points), np.nan_to_num(c.points))
 
 
@@ -230,8 +230,8 @@ def test_too_many_objects_fail_fast_with_a_clear_error():
     assert time.perf_counter() - t < 60            # bounded: a guard against hangs, not a benchmark
 
 
-def test_zero_objects_is_an_empty_desk(renderer):
-    scan = simulate(0, SceneConfig(n_objects=0), renderer=renderer)
+def test_zero_objects_is_an_empty_desk():
+    scan = simulate(0, SceneConfig(n_objects=0))
     assert (scan.labels["object_id"] == -1).all() and scan.valid.any()
 
 
@@ -265,13 +265,13 @@ def test_resting_height_of_turned_shapes():
     assert world[:, 2].min() == pytest.approx(0.0, abs=2e-3)       # the visible underside reaches the desk
 
 
-def test_noise_scale_doubles_the_depth_spread(renderer):
+def test_noise_scale_doubles_the_depth_spread():
     from repro.camera import KinectV2Noise
 
-    exact = simulate(4, EXACT, renderer=renderer)
+    exact = simulate(4, EXACT)
     spread = []
     for scale in (1.0, 2.0):
-        noisy = simulate(4, SceneConfig(noise=KinectV2Noise(scale=scale)), renderer=renderer)
+        noisy = simulate(4, SceneConfig(noise=KinectV2Noise(scale=scale)))
         both = exact.valid & noisy.valid
         spread.append((noisy.points[..., 2][both] - exact.points[..., 2][both]).std())
     assert 1.7 < spread[1] / spread[0] < 2.3
@@ -303,3 +303,40 @@ def test_first_kinect_scans_come_in_disparity_steps_that_grow_with_distance():
     import pytest
     with pytest.raises(SceneError, match="sensor must be one of"):
         with_sensor(SceneConfig(), "kinect3")
+
+
+def test_colour_image_is_shaded_from_the_exact_hits():
+    """Object pixels in their palette colour, the desk in its own, white where a ray meets nothing."""
+    from repro.scene import _DESK_RGBA, _PALETTE, desk_depth
+
+    scan = simulate(3, EXACT)
+    rgb = scan.rgb.astype(float)
+    obj = scan.labels["object_id"]
+    for i in range(3):
+        px = rgb[obj == i]
+        lit = px / (255 * _PALETTE[i])                       # one brightness per pixel for all channels
+        assert len(px) and np.ptp(lit, axis=1).max() < 0.05 and lit.min() > 0.5
+    on_desk = desk_depth(scan.T_world_camera, KINECT_V2, EXACT.desk_half_size)[-1].reshape(obj.shape)
+    seen = ~np.isnan(scan.points[..., 2])
+    nothing, desk = ~on_desk & ~seen, seen & (obj < 0)        # (an object beyond the range is unlabelled)
+    assert nothing.any() and (scan.rgb[nothing] == 255).all()
+    lit = rgb[desk] / (255 * np.asarray(_DESK_RGBA[:3]))
+    assert desk.any() and np.ptp(lit, axis=1).max() < 0.05
+
+
+def test_scans_made_by_worker_processes_are_the_ones_made_here(tmp_path, monkeypatch):
+    from repro.data.scans import POOL_FROM, load_or_simulate
+
+    monkeypatch.setenv("REPRO_BUILD", str(tmp_path))
+    cfg = SceneConfig(n_objects=2)
+    seeds = list(range(50, 50 + POOL_FROM))
+    made = list(load_or_simulate(seeds, cfg, progress=False, workers=2))
+    again = list(load_or_simulate(seeds[::-1], cfg, progress=False))[::-1]      # from the cache now
+    for seed, a, b in zip(seeds, made, again):
+        here = simulate(seed, cfg)
+        for s in (a, b):
+            assert s.meta["seed"] == seed
+            np.testing.assert_array_equal(s.points, here.points)
+            np.testing.assert_array_equal(s.rgb, here.rgb)
+            for k in here.labels:
+                np.testing.assert_array_equal(s.labels[k], here.labels[k])

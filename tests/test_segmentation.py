@@ -11,7 +11,7 @@ from repro import io, paths
 from repro.camera import KinectV2Noise
 from repro.cli import main
 from repro.primitives import ObjectPrimitive as OP
-from repro.scene import Renderer, SceneConfig, render_scan, simulate, single_object
+from repro.scene import SceneConfig, render_scan, simulate, single_object
 from repro.segmentation import (
     SegmentationConfig,
     SegmentationError,
@@ -32,8 +32,7 @@ NOISY = SceneConfig()
 def one_object(prim, extents, R=None, noisy=False, seed=0):
     spec = single_object(prim, extents, R)
     cfg = NOISY if noisy else EXACT
-    with Renderer() as r:
-        return render_scan(spec, cfg, np.random.default_rng(seed), r)
+    return render_scan(spec, cfg, np.random.default_rng(seed))
 
 
 def pieces(scan, labels, min_share=0.05):

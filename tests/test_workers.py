@@ -32,3 +32,20 @@ def test_figure_11_smoke_table_on_a_local_dask_cluster_is_the_local_ones(monkeyp
     cols = [c for c in pool.columns if c != "wall_time"]
     assert len(pool) == 3 and pool[cols].astype(str).equals(dask[cols].astype(str))
     assert experiment.fig11_table(pool).equals(experiment.fig11_table(dask))
+
+
+def test_a_job_that_maps_jobs_runs_them_inline_in_its_worker(monkeypatch):
+    """A worker starts no pool of its own (a lambda cannot be sent to one, so this runs here)."""
+    monkeypatch.setattr(workers, "_IN_WORKER", True)
+    monkeypatch.setenv(workers.CLUSTER_ENV, "local:2")
+    assert list(workers.imap(lambda x: x + 1, [1, 2, 3], workers=2)) == [2, 3, 4]
+
+
+def test_pool_workers_start_with_one_thread_each_and_the_parent_keeps_its_setting(monkeypatch):
+    import os
+
+    monkeypatch.delenv(workers.CLUSTER_ENV, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "7")
+    monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
+    assert list(workers.imap(os.getenv, ["OMP_NUM_THREADS", "NUMBA_NUM_THREADS"], workers=2)) == ["1", "1"]
+    assert os.environ["OMP_NUM_THREADS"] == "7" and "NUMBA_NUM_THREADS" not in os.environ

@@ -21,30 +21,42 @@ def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = BENCH_SCANS.start) -> pd.DataFrame:
-    """Scan generation rate for ``n_objects``-object scenes (render + back-projection + ground truth).
+def bench_scans(n: int = 30, n_objects: int = 10, seed0: int = BENCH_SCANS.start, workers: int = 2) -> pd.DataFrame:
+    """Scan generation rate for ``n_objects``-object scenes (sampling, exact ray casting, colour, noise).
 
-    Our target: >= 10 scans/s on 2 cores.
+    First one process, stage by stage; then ``2 n`` further scans made by ``workers``
+    worker processes, as :func:`repro.data.scans.load_or_simulate` makes the scans that
+    are not in the cache (cache off here): the pool's start, and the scans per second
+    after it. Our target: >= 20 scans/s on 2 cores.
     """
-    from .scene import Renderer, SceneConfig, render_scan, sample_scene
+    from .data.scans import POOL_FROM, load_or_simulate
+    from .scene import SceneConfig, render_scan, sample_scene
 
     cfg = SceneConfig(n_objects=n_objects)
     times = {"sample": [], "render+truth+noise": [], "total": []}
-    with Renderer() as r:
-        for i in range(n):
-            rng = np.random.default_rng(seed0 + i)
-            t0 = time.perf_counter()
-            spec = sample_scene(rng, cfg)
-            t1 = time.perf_counter()
-            render_scan(spec, cfg, rng, r)
-            t2 = time.perf_counter()
-            times["sample"].append(t1 - t0)
-            times["render+truth+noise"].append(t2 - t1)
-            times["total"].append(t2 - t0)
+    for i in range(n):
+        rng = np.random.default_rng(seed0 + i)
+        t0 = time.perf_counter()
+        spec = sample_scene(rng, cfg)
+        t1 = time.perf_counter()
+        render_scan(spec, cfg, rng)
+        t2 = time.perf_counter()
+        times["sample"].append(t1 - t0)
+        times["render+truth+noise"].append(t2 - t1)
+        times["total"].append(t2 - t0)
     rows = [{"benchmark": "scan generation", "measure": f"{k} (ms, median)",
              "value": round(1e3 * float(np.median(v)), 1), "target": ""} for k, v in times.items()]
-    rows.append({"benchmark": "scan generation", "measure": "scans per second (mean)",
-                 "value": round(n / float(np.sum(times["total"])), 1), "target": ">= 10"})
+    rows.append({"benchmark": "scan generation", "measure": "scans per second, one process (mean)",
+                 "value": round(n / float(np.sum(times["total"])), 1), "target": ""})
+    n_pool = max(2 * n, POOL_FROM)
+    seeds = range(seed0 + n, seed0 + n + n_pool)
+    t0, done = time.perf_counter(), []
+    for _ in load_or_simulate(seeds, cfg, cache=False, progress=False, workers=workers):
+        done.append(time.perf_counter() - t0)
+    rows.append({"benchmark": "scan generation", "measure": f"{workers} worker processes: start, to the first scan (s)",
+                 "value": round(done[0], 2), "target": ""})
+    rows.append({"benchmark": "scan generation", "measure": f"{workers} worker processes: scans per second after the start",
+                 "value": round((len(done) - 1) / (done[-1] - done[0]), 1), "target": ">= 20"})
     return pd.DataFrame(rows)
 
 
@@ -56,11 +68,10 @@ def bench_segmentation(n: int = 30, seed0: int = BENCH_SEGMENTATION.start) -> pd
     """
     import warnings
 
-    from .scene import Renderer, SceneConfig, simulate
+    from .scene import SceneConfig, simulate
     from .segmentation import SegmentationConfig, segment
 
-    with Renderer() as r:
-        scans = [simulate(seed0 + i, SceneConfig(), renderer=r) for i in range(n)]
+    scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
     times, stages, convex = [], {}, []
     cfg = SegmentationConfig(object_split="convexity")
     with warnings.catch_warnings():
@@ -126,11 +137,10 @@ def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=Non
     Uses the cached default network of chapter 3 unless ``net`` is given.
     """
     from .pipeline import approximate, default_model
-    from .scene import Renderer, SceneConfig, simulate
+    from .scene import SceneConfig, simulate
 
     net = net if net is not None else default_model()
-    with Renderer() as r:
-        scans = [simulate(seed0 + i, SceneConfig(), renderer=r) for i in range(n)]
+    scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
     approximate(scans[0], net)                     # warm-up (numba, torch)
     stages = {}
     totals = []

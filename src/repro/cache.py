@@ -78,7 +78,7 @@ class Stage:
 
 
 STAGES: dict[str, Stage] = {s.name: s for s in (
-    Stage("scans", 1, "scans", (), ("numpy", "scipy", "pybullet"),
+    Stage("scans", 2, "scans", (), ("numpy", "scipy"),          # 2: colour shaded from the exact hits
           ("repro.scene", "repro.camera", "repro.raycast")),
     Stage("segments", 1, "datasets", ("scans",), ("numpy", "scipy", "open3d", "numba"),
           ("repro.segmentation", "repro.voxel", "repro.training")),

@@ -6,14 +6,15 @@ cylinder or sphere whose size lies in the paper's range (Sec. 4.1: 10 x 5 x 10 t
 Sampling guarantees what the paper's data had: every object inside the field of view,
 no two objects touching, none occluding another.
 
-Rendering: pybullet's CPU renderer (TinyRenderer) rasterizes the colour image and a
-segmentation mask through the Kinect V2 intrinsics. TinyRenderer tessellates curved
-shapes (its spheres lose about 8 % of their silhouette), so depth, visibility, face,
-surface primitive and normal of every pixel come from an exact z-buffer instead: each
-pixel's ray is intersected with the desk plane and with the true shape of every object
-whose projected bounding box covers it. Rasterizer and exact z-buffer agree on more than
-95 % of the object pixels (a test checks it). Finally :mod:`repro.camera` adds Kinect V2
-noise.
+Rendering: an exact z-buffer. Each pixel's ray is intersected with the desk plane and
+with the true shape of every object whose projected bounding box covers it, which gives
+depth, visibility, face, surface primitive and normal of every pixel; the colour image is
+shaded from the same hits (object colour or desk colour times the cosine of incidence,
+white where the ray meets nothing). :mod:`repro.camera` then adds the sensor's noise.
+pybullet's CPU renderer (TinyRenderer, :class:`Renderer`) is not in that path: it
+tessellates curved shapes (its spheres lose about 8 % of their silhouette) and cost a
+fifth of a scan's time for the colour alone; a test keeps it as an independent check that
+rasterizer and exact z-buffer agree on more than 95 % of the object pixels.
 """
 
 from __future__ import annotations
@@ -273,18 +274,22 @@ def _footprint(spec: ObjectSpec) -> np.ndarray:
     return convex_hull_2d(spec.corners_world()[:, :2])
 
 
-def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
-    """Separating-axis test of two convex polygons: True when at least ``gap`` apart."""
-    ca, cb = a.mean(0), b.mean(0)
-    ra = np.sqrt(((a - ca) ** 2).sum(1).max())
-    rb = np.sqrt(((b - cb) ** 2).sum(1).max())
+def _outline(poly: np.ndarray) -> tuple:
+    """A convex polygon with what :func:`_separated` needs of it: ``(vertices, centre, radius, edge normals)``."""
+    c = poly.mean(0)
+    edges = np.roll(poly, -1, axis=0) - poly
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True) + 1e-12
+    return poly, c, np.sqrt(((poly - c) ** 2).sum(1).max()), normals
+
+
+def _separated(a: tuple, b: tuple, gap: float) -> bool:
+    """Separating-axis test of two convex polygons (:func:`_outline`): True when at least ``gap`` apart."""
+    (pa_, ca, ra, na), (pb_, cb, rb, nb) = a, b
     if np.sqrt(((ca - cb) ** 2).sum()) >= ra + rb + gap:   # bounding circles apart: done
         return True
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1)
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True) + 1e-12
-        pa, pb = a @ normals.T, b @ normals.T
+    for normals in (na, nb):
+        pa, pb = pa_ @ normals.T, pb_ @ normals.T
         if np.any((pa.min(0) - pb.max(0) >= gap) | (pb.min(0) - pa.max(0) >= gap)):
             return True
     return False
@@ -306,12 +311,12 @@ def try_place(rng: np.random.Generator, T_wc: np.ndarray, cfg: SceneConfig, shap
     :class:`ObjectSpec`, or None when it does not fit the desk. The object is accepted
     when its projected bounding box lies ``image_margin_px`` inside the image and keeps
     that far from every silhouette in ``sils``, and its footprint keeps ``min_gap`` from
-    every footprint in ``feet``.
+    every footprint in ``feet`` (both lists of :func:`_outline` tuples).
 
     Returns
     -------
     tuple or None
-        ``(spec, footprint, silhouette)`` of an accepted object, None otherwise.
+        ``(spec, footprint, silhouette)`` of an accepted object (outlines), None otherwise.
     """
     intr, m = cfg.intrinsics, cfg.image_margin_px
     u, v = rng.uniform([m, m], [intr.width - 1 - m, intr.height - 1 - m])
@@ -326,7 +331,7 @@ def try_place(rng: np.random.Generator, T_wc: np.ndarray, cfg: SceneConfig, shap
     if sil is None or sil[:, 0].min() < m or sil[:, 1].min() < m \
             or sil[:, 0].max() > intr.width - 1 - m or sil[:, 1].max() > intr.height - 1 - m:
         return None
-    foot = _footprint(spec)
+    foot, sil = _outline(_footprint(spec)), _outline(sil)
     if all(_separated(foot, f, cfg.min_gap) for f in feet) and all(_separated(sil, s, m) for s in sils):
         return spec, foot, sil
     return None
@@ -432,6 +437,10 @@ def view_matrix(T_world_camera: np.ndarray) -> list:
 
 class Renderer:
     """pybullet's CPU renderer with its own physics client (never the implicit default one).
+
+    Not used to make scans (:func:`render_scan` shades its colour image from the exact
+    hits); kept as an independent rasterizer that the tests hold the exact z-buffer
+    against.
 
     Examples
     --------
@@ -560,8 +569,28 @@ def exact_intersection(spec: ObjectSpec, T_cam_world: np.ndarray, dirs: np.ndarr
     return raycast.intersect_sphere(dirs, T, e[0] / 2)
 
 
-def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.random.Generator | None = None,
-                renderer: Renderer | None = None):
+def shade(owner: np.ndarray, cos_theta: np.ndarray, on_desk: np.ndarray) -> np.ndarray:
+    """Colour of each pixel from its exact hit: ``(N, 3) uint8``.
+
+    Object ``i`` (``owner == i``) in palette colour ``i``, the desk in its colour, both
+    times ``0.55 + 0.45 cos(incidence)`` (the cosine in 64 steps, looked up in a table);
+    white where the ray meets nothing.
+    """
+    n = len(_PALETTE)
+    colour = np.where(owner >= 0, owner % n, np.where(on_desk, n, n + 1))
+    level = np.rint(63 * np.clip(cos_theta, 0.0, 1.0)).astype(np.intp)
+    level[colour == n + 1] = 64                  # unlit white
+    return np.take(_SHADE_LUT.reshape(-1, 3), colour * 65 + level, axis=0)
+
+
+_SHADE_LUT = np.concatenate([
+    (255 * np.vstack([_PALETTE, _DESK_RGBA[:3], [1.0, 1.0, 1.0]])[:, None, :]
+     * (0.55 + 0.45 * np.linspace(0.0, 1.0, 64))[None, :, None]).astype(np.uint8),
+    np.full((len(_PALETTE) + 2, 1, 3), 255, np.uint8)], axis=1)
+"""Shaded colours ``[colour, level]``: palette, desk, white; levels 0-63 of the cosine, 64 unlit."""
+
+
+def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.random.Generator | None = None):
     """Render ``spec`` into a :class:`~repro.io.Scan` with exact per-pixel ground truth.
 
     Parameters
@@ -572,23 +601,14 @@ def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.rando
         Sensor and noise settings.
     rng : numpy.random.Generator, optional
         Noise source (required when ``cfg.noise.enabled``).
-    renderer : Renderer, optional
-        Reuse a renderer across scans (one is made and closed otherwise).
     """
     from .io import Scan
 
     intr = cfg.intrinsics
     if cfg.noise.enabled and rng is None:
         raise ValueError("render_scan needs an rng when noise is enabled")
-    own = renderer is None
-    renderer = renderer or Renderer()
-    try:
-        rgb, seg = renderer.render(spec, intr)
-    finally:
-        if own:
-            renderer.close()
     T_cw = np.linalg.inv(spec.T_world_camera)
-    h, w = seg.shape
+    h, w = intr.height, intr.width
     # Exact z-buffer: the desk plane everywhere, then each object inside its projected box.
     rays, ray_norm, plane, depth, cos_theta, on_desk = desk_depth(spec.T_world_camera, intr, cfg.desk_half_size)
     face = np.full(h * w, -1, np.int32)
@@ -607,16 +627,10 @@ def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.rando
         idx, t, f, n = idx[closer], t[closer], f[closer], n[closer]
         depth[idx], face[idx], owner[idx] = t, f, i
         cos_theta[idx] = -np.einsum("ij,ij->i", rays[idx], n) / ray_norm[idx]
-    desk_px = (owner < 0) & on_desk & (seg.ravel() < 0)
+    rgb = shade(owner, cos_theta, on_desk).reshape(h, w, 3)
     depth[~np.isfinite(depth)] = np.nan
     theta = np.arccos(np.clip(cos_theta, 0.0, 1.0)).reshape(h, w)
     depth = depth.reshape(h, w)
-    rgb = rgb.copy()
-    rgb.reshape(-1, 3)[desk_px] = (np.asarray(_DESK_RGBA[:3]) * 255
-                                   * (0.55 + 0.45 * cos_theta[desk_px])[:, None]).astype(np.uint8)
-    rim = (owner >= 0) & (seg.ravel() < 0)       # exact silhouette beyond the tessellated one
-    rgb.reshape(-1, 3)[rim] = (_PALETTE[owner[rim] % len(_PALETTE)] * 255
-                               * (0.55 + 0.45 * cos_theta[rim])[:, None]).astype(np.uint8)
     points, keep = apply_kinect_noise(depth, theta, intr, rng, cfg.noise)
     owner, face = owner.reshape(h, w), face.reshape(h, w)
     obj = np.where(keep & (owner >= 0), owner, NONE).astype(np.int32)
@@ -633,7 +647,7 @@ def render_scan(spec: SceneSpec, cfg: SceneConfig = SceneConfig(), rng: np.rando
                         "object_primitive": oprim}, rgb=rgb, meta=meta)
 
 
-def simulate(seed: int, cfg: SceneConfig = SceneConfig(), renderer: Renderer | None = None):
+def simulate(seed: int, cfg: SceneConfig = SceneConfig()):
     """One scan from one seed: the same seed and configuration give a bit-identical scan.
 
     Examples
@@ -646,7 +660,7 @@ def simulate(seed: int, cfg: SceneConfig = SceneConfig(), renderer: Renderer | N
         raise SceneError(f"seed must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(int(seed))
     spec = sample_scene(rng, cfg)
-    scan = render_scan(spec, cfg, rng, renderer)
+    scan = render_scan(spec, cfg, rng)
     scan.meta["seed"] = int(seed)
     scan.meta["config"] = config_to_dict(cfg)
     return scan

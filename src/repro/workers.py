@@ -20,6 +20,7 @@ imports it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import uuid
 
@@ -71,12 +72,15 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
     runs here, without a pool. On a Dask cluster (:func:`cluster_address`) the cluster's
     workers run them and ``workers`` is ignored. ``func`` and ``initializer`` must be
     importable module-level functions. Spawned, not forked: torch and pybullet in the
-    parent are not fork-safe.
+    parent are not fork-safe. Called inside a worker (a job that maps jobs of its own),
+    it runs them there, one after the other.
     """
     import multiprocessing as mp
 
     jobs = list(jobs)
-    address = cluster_address()
+    if _IN_WORKER:                    # a job that maps jobs itself: a worker starts no pool of its own
+        workers = 1
+    address = "" if _IN_WORKER else cluster_address()
     if address:
         yield from _dask_imap(address, func, jobs, initializer, initargs)
         return
@@ -88,11 +92,39 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
             initializer(*initargs)
         yield from map(func, jobs)
         return
-    with mp.get_context("spawn").Pool(min(workers, len(jobs)), _start, (initializer, initargs)) as pool:
+    with _one_thread_each():
+        pool = mp.get_context("spawn").Pool(min(workers, len(jobs)), _start, (initializer, initargs))
+    with pool:
         yield from pool.imap(func, jobs)
 
 
+ONE_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+"""Thread-pool sizes a worker process starts with set to 1: the workers already fill the cores,
+and two workers with two BLAS threads each ran a scan in twice the time of one."""
+
+
+@contextlib.contextmanager
+def _one_thread_each():
+    """Spawn worker processes with one BLAS/OpenMP/numba thread each (the parent's setting is restored)."""
+    saved = {k: os.environ.get(k) for k in ONE_THREAD_ENV}
+    os.environ.update({k: "1" for k in ONE_THREAD_ENV})
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+_IN_WORKER = False
+"""True in a worker process of :func:`imap` (local pool or Dask), where it runs nested maps inline."""
+
+
 def _start(initializer, initargs) -> None:
+    global _IN_WORKER
+    _IN_WORKER = True
     _single_thread_torch()
     if initializer is not None:
         initializer(*initargs)
