@@ -340,3 +340,21 @@ def test_scans_made_by_worker_processes_are_the_ones_made_here(tmp_path, monkeyp
             np.testing.assert_array_equal(s.rgb, here.rgb)
             for k in here.labels:
                 np.testing.assert_array_equal(s.labels[k], here.labels[k])
+
+
+def test_map_scans_in_worker_processes_gives_what_one_process_gives(tmp_path, monkeypatch):
+    import functools
+
+    from repro.baselines.curvature import scan_features
+    from repro.data.scans import MAP_POOL_FROM, map_scans
+
+    monkeypatch.setenv("REPRO_BUILD", str(tmp_path))
+    cfg = SceneConfig(n_objects=1)
+    seeds = list(range(70, 70 + MAP_POOL_FROM))
+    func = functools.partial(scan_features)
+    pooled = list(map_scans(func, seeds, cfg, progress=False, workers=2))
+    here = list(map_scans(func, seeds, cfg, progress=False, workers=1))     # the scans from the cache now
+    assert len(pooled) == len(seeds)
+    for (xa, ya), (xb, yb) in zip(pooled, here):
+        np.testing.assert_array_equal(xa, xb)
+        np.testing.assert_array_equal(ya, yb)

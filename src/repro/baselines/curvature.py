@@ -72,18 +72,20 @@ class CurvatureClassifier:
         return d.sum(-1).argmin(1)
 
 
+def scan_features(scan, seg_cfg: SegmentationConfig = SegmentationConfig()):
+    """Features and true primitives of the estimated objects of one scan that have one."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, seg_cfg)
+    labels, f = object_features(scan, seg)
+    t = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
+    keep = t >= 0
+    return f[keep], t[keep]
+
+
 def training_features(scans, seg_cfg: SegmentationConfig = SegmentationConfig()):
     """Features and true primitives of every object in ``scans`` (training scenes)."""
-    X, y = [], []
-    for scan in scans:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SegmentationWarning)
-            seg = segment(scan, seg_cfg)
-        labels, f = object_features(scan, seg)
-        t = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
-        keep = t >= 0
-        X.append(f[keep])
-        y.append(t[keep])
+    X, y = zip(*(scan_features(scan, seg_cfg) for scan in scans))
     return np.concatenate(X), np.concatenate(y)
 
 
@@ -95,8 +97,10 @@ def training_features_cached(seeds, seg_cfg: SegmentationConfig = SegmentationCo
     segmentation settings and the scans' key. (Chapters 6 and 8 both fit the curvature
     baseline on the same 300 training scenes.)
     """
+    import functools
+
     from .. import cache
-    from ..data.scans import load_or_simulate, scans_key
+    from ..data.scans import map_scans, scans_key
     from ..scene import SceneConfig
 
     scene = scene or SceneConfig()
@@ -105,8 +109,9 @@ def training_features_cached(seeds, seg_cfg: SegmentationConfig = SegmentationCo
                   [scans_key(scene)])
 
     def make():
-        X, y = training_features(load_or_simulate(seeds, scene, progress=progress), seg_cfg)
-        return {"X": X, "y": y}
+        X, y = zip(*map_scans(functools.partial(scan_features, seg_cfg=seg_cfg), seeds, scene,
+                              progress=progress, desc="curvature features"))
+        return {"X": np.concatenate(X), "y": np.concatenate(y)}
 
     z = cache.load_or_make(k, make, cache.save_arrays, cache.load_arrays)
     return z["X"], z["y"]

@@ -10,12 +10,13 @@ proposed network, with the same settings.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 
 import numpy as np
 
 from .. import cache, network
-from ..data.scans import load_or_simulate, scans_key
+from ..data.scans import map_scans, scans_key
 from ..data.segments import DataConfig, train_seed_list, val_seed_list
 from ..eval.matching import majority_truth
 from ..segmentation import SegmentationWarning, segment
@@ -43,23 +44,23 @@ def objects_key(seeds, cfg: DataConfig) -> cache.Key:
     return cache.key("objects", config, [scans_key(cfg.scene)])
 
 
-def build(seeds, cfg: DataConfig, progress: bool = True):
-    """Object grids and labels of the scenes ``seeds`` (cached under build/datasets)."""
-    from ..progress import bar
+def labelled_objects(scan, cfg: DataConfig):
+    """Grids and true object primitives of the estimated objects of one scan that have one."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, cfg.segmentation)
+    labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
+    y = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
+    return g[y >= 0], y[y >= 0]
 
+
+def build(seeds, cfg: DataConfig, progress: bool = True):
+    """Object grids and labels of the scenes ``seeds`` (cached under build/datasets; made in worker processes)."""
     seeds = [int(s) for s in seeds]
 
     def make():
-        G, Y = [], []
-        for scan in bar(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="objects",
-                         enabled=progress, mininterval=5.0):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", SegmentationWarning)
-                seg = segment(scan, cfg.segmentation)
-            labels, g = object_grids(scan, seg, cfg.voxel, cfg.min_points)
-            y = majority_truth(scan.labels["object_primitive"], seg.object_label, labels)
-            G.append(g[y >= 0])
-            Y.append(y[y >= 0])
+        G, Y = zip(*map_scans(functools.partial(labelled_objects, cfg=cfg), seeds, cfg.scene,
+                              progress=progress, desc="objects"))
         return {"grids": np.concatenate(G), "labels": np.concatenate(Y)}
 
     z = cache.load_or_make(objects_key(seeds, cfg), make, cache.save_arrays, cache.load_arrays)

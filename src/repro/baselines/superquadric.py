@@ -214,31 +214,38 @@ def object_exponents(scans, seg_cfg=None, cfg: SuperquadricConfig = Superquadric
     primitive's name. On training scenes, what :func:`choose_threshold` learns from; on test scenes, with
     :func:`name_of`, the peer's answers in the rows' order of
     :func:`repro.approximation_experiment.object_predictions`."""
+    exps, truths = [], []
+    for scan in scans:
+        e, t = scan_exponents(scan, seg_cfg, cfg)
+        exps += e
+        truths += t
+    return exps, truths
+
+
+def scan_exponents(scan, seg_cfg=None, cfg: SuperquadricConfig = SuperquadricConfig()):
+    """:func:`object_exponents` of one scan."""
     import warnings
 
     from ..eval.matching import estimate_of_each_object
     from ..segmentation import SegmentationConfig, SegmentationWarning, segment
 
-    seg_cfg = seg_cfg or SegmentationConfig()
-    exps, truths = [], []
-    for scan in scans:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SegmentationWarning)
-            seg = segment(scan, seg_cfg)
-        found = exponents_of_objects(scan, seg, cfg)
-        matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
-        for m, d in zip(matched, scan.meta["objects"]):
-            exps.append(found.get(int(m)) if m >= 0 else None)
-            truths.append(d["primitive"])
-    return exps, truths
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, seg_cfg or SegmentationConfig())
+    found = exponents_of_objects(scan, seg, cfg)
+    matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
+    return ([found.get(int(m)) if m >= 0 else None for m in matched],
+            [d["primitive"] for d in scan.meta["objects"]])
 
 
 def threshold_from_scenes(seeds, seg_cfg=None, cfg: SuperquadricConfig = SuperquadricConfig(), scene=None,
                           progress: bool = True) -> float:
     """:func:`choose_threshold` on the objects of the simulated training scenes ``seeds`` (their exponents cached:
     stage ``"superquadric-exponents"`` of :mod:`repro.cache`)."""
+    import functools
+
     from .. import cache
-    from ..data.scans import load_or_simulate, scans_key
+    from ..data.scans import map_scans, scans_key
     from ..scene import SceneConfig
     from ..segmentation import SegmentationConfig
 
@@ -250,7 +257,11 @@ def threshold_from_scenes(seeds, seg_cfg=None, cfg: SuperquadricConfig = Superqu
                                              "fit": fit_cfg}, [scans_key(scene)])
 
     def make():
-        exps, truths = object_exponents(load_or_simulate(seeds, scene, progress=progress), seg_cfg, cfg)
+        exps, truths = [], []
+        for e, t in map_scans(functools.partial(scan_exponents, seg_cfg=seg_cfg, cfg=cfg), seeds, scene,
+                              progress=progress, desc="superquadric exponents"):
+            exps += e
+            truths += t
         return {"exponents": np.array([e if e is not None else (np.nan, np.nan) for e in exps], float).reshape(-1, 2),
                 "truths": np.array(truths, dtype=str)}
 

@@ -63,8 +63,56 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
         made.close()                                     # stops the pool when the caller stops early
 
 
+def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True, progress: bool = True,
+              desc: str = "scans", workers: int | None = None):
+    """Yield ``func(scan)`` for the scan of every seed, in the seeds' order, computed in worker processes.
+
+    Each worker reads its scan from the cache, or simulates it (and writes it there), then
+    applies ``func``: the data sets made from many scans (segments, objects, features)
+    go through here, so that the scans never travel between processes and both cores work.
+    ``func`` must be picklable (a module-level function, or a :func:`functools.partial` of one)
+    and its result small next to a scan. Fewer than :data:`MAP_POOL_FROM` seeds run here.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(scan) -> result``.
+    seeds : iterable of int
+    cfg : SceneConfig
+    cache : bool
+        Read and write the scans' cache (as :func:`load_or_simulate`).
+    progress : bool
+        Show a progress bar named ``desc``.
+    workers : int, optional
+        Worker processes (default :func:`repro.workers.default_workers`).
+    """
+    from ..progress import bar
+    from ..workers import imap
+
+    seeds = [int(s) for s in seeds]
+    k = scans_key(cfg)
+    jobs = [(func, s, cfg, str(_cache.path(k, item=str(s))) if cache else None) for s in seeds]
+    results = imap(_apply_to_scan, jobs, workers if len(jobs) >= MAP_POOL_FROM else 1)
+    try:
+        yield from bar(results, total=len(jobs), desc=desc, enabled=progress, mininterval=5.0)
+    finally:
+        results.close()
+
+
+def _apply_to_scan(job):
+    func, seed, cfg, path = job
+    scan = _cache.read_or_discard(Path(path), io.load_scan) if path is not None else None
+    return func(scan if scan is not None else simulate_and_store((seed, cfg, path)))
+
+
 POOL_FROM = 8
-"""Fewest missing scans that :func:`load_or_simulate` hands to worker processes."""
+"""Fewest missing scans that :func:`load_or_simulate` hands to worker processes (a scan and its
+cache entry cost ~0.2 s, two workers take ~2 s to start)."""
+
+MAP_POOL_FROM = 32
+"""Fewest seeds that :func:`map_scans` hands to worker processes: their start (~2-3 s, the
+segmentation's compiled kernels and the caller's imports) outweighs the gain on fewer
+cached scans (measured here: 40 cached scans' objects 5.8 s in one process, 6.8 s in two)."""
 
 
 def simulate_and_store(job) -> "io.Scan":

@@ -10,6 +10,7 @@ set is cached as stage ``"segments"`` of :mod:`repro.cache`, under the scans' ke
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import warnings
 from io import StringIO
@@ -22,7 +23,7 @@ from ..scene import SceneConfig, config_to_dict
 from ..segmentation import SegmentationConfig, SegmentationWarning, segment
 from ..voxel import VoxelConfig, voxelize
 from .seeds import TRAIN, VALIDATION
-from .scans import load_or_simulate, scans_key
+from .scans import map_scans, scans_key
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,6 +80,14 @@ def scan_segments(scan, seg_cfg: SegmentationConfig = SegmentationConfig(), vox_
     return grids, table, seg
 
 
+def _labelled_segments(scan, cfg: DataConfig):
+    """Grids and table rows of the segments of one scan that have a label (one job of :func:`build_split`)."""
+    g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
+    t["scene"] = scan.meta["seed"]
+    keep = t.label.to_numpy() >= 0
+    return g[keep], t[keep]
+
+
 def split_key(seeds, cfg: DataConfig) -> cache.Key:
     """Cache key of the segment data set of the scenes ``seeds`` (stage ``"segments"``)."""
     config = {"seeds": [int(s) for s in seeds], "min_points": cfg.min_points,
@@ -87,20 +96,13 @@ def split_key(seeds, cfg: DataConfig) -> cache.Key:
 
 
 def build_split(seeds, cfg: DataConfig, progress: bool = True):
-    """Voxel grids, labels and a per-segment table of the scenes with ``seeds`` (cached)."""
-    from ..progress import bar
-
+    """Voxel grids, labels and a per-segment table of the scenes with ``seeds`` (cached; made in worker processes)."""
     seeds = [int(s) for s in seeds]
 
     def make():
-        grids, tables = [], []
-        for scan in bar(load_or_simulate(seeds, cfg.scene, progress=False), total=len(seeds), desc="segments",
-                         enabled=progress, mininterval=5.0):
-            g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
-            t["scene"] = scan.meta["seed"]
-            keep = t.label.to_numpy() >= 0
-            grids.append(g[keep])
-            tables.append(t[keep])
+        made = list(map_scans(functools.partial(_labelled_segments, cfg=cfg), seeds, cfg.scene,
+                              progress=progress, desc="segments"))
+        grids, tables = zip(*made)
         table = pd.concat(tables, ignore_index=True)
         return {"grids": np.concatenate(grids), "labels": table.label.to_numpy(np.int64),
                 "table": np.array(table.to_json())}
