@@ -259,7 +259,7 @@ def threshold_from_scenes(seeds, seg_cfg=None, cfg: SuperquadricConfig = Superqu
     def make():
         exps, truths = [], []
         for e, t in map_scans(functools.partial(scan_exponents, seg_cfg=seg_cfg, cfg=cfg), seeds, scene,
-                              progress=progress, desc="superquadric exponents"):
+                              progress=progress, desc="superquadric exponents", pool_from=4):  # ~2 s a scan
             exps += e
             truths += t
         return {"exponents": np.array([e if e is not None else (np.nan, np.nan) for e in exps], float).reshape(-1, 2),

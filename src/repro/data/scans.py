@@ -64,14 +64,14 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
 
 
 def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True, progress: bool = True,
-              desc: str = "scans", workers: int | None = None):
+              desc: str = "scans", workers: int | None = None, pool_from: int | None = None):
     """Yield ``func(scan)`` for the scan of every seed, in the seeds' order, computed in worker processes.
 
     Each worker reads its scan from the cache, or simulates it (and writes it there), then
     applies ``func``: the data sets made from many scans (segments, objects, features)
     go through here, so that the scans never travel between processes and both cores work.
     ``func`` must be picklable (a module-level function, or a :func:`functools.partial` of one)
-    and its result small next to a scan. Fewer than :data:`MAP_POOL_FROM` seeds run here.
+    and its result small next to a scan. Fewer than ``pool_from`` seeds run here.
 
     Parameters
     ----------
@@ -85,6 +85,9 @@ def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True,
         Show a progress bar named ``desc``.
     workers : int, optional
         Worker processes (default :func:`repro.workers.default_workers`).
+    pool_from : int, optional
+        Fewest seeds worth starting the workers for (default :data:`MAP_POOL_FROM`; less
+        where ``func`` itself takes seconds a scan).
     """
     from ..progress import bar
     from ..workers import imap
@@ -92,7 +95,8 @@ def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True,
     seeds = [int(s) for s in seeds]
     k = scans_key(cfg)
     jobs = [(func, s, cfg, str(_cache.path(k, item=str(s))) if cache else None) for s in seeds]
-    results = imap(_apply_to_scan, jobs, workers if len(jobs) >= MAP_POOL_FROM else 1)
+    pool_from = MAP_POOL_FROM if pool_from is None else int(pool_from)
+    results = imap(_apply_to_scan, jobs, workers if len(jobs) >= pool_from else 1)
     try:
         yield from bar(results, total=len(jobs), desc=desc, enabled=progress, mininterval=5.0)
     finally:
@@ -110,7 +114,7 @@ POOL_FROM = 8
 cache entry cost ~0.2 s, two workers take ~2 s to start)."""
 
 MAP_POOL_FROM = 32
-"""Fewest seeds that :func:`map_scans` hands to worker processes: their start (~2-3 s, the
+"""Fewest seeds that :func:`map_scans` hands to worker processes by default: their start (~2-3 s, the
 segmentation's compiled kernels and the caller's imports) outweighs the gain on fewer
 cached scans (measured here: 40 cached scans' objects 5.8 s in one process, 6.8 s in two)."""
 
