@@ -249,3 +249,15 @@ def test_superquadric_gives_no_answer_for_too_few_points_and_learns_a_threshold(
     t = superquadric.choose_threshold(exps, truths)
     assert 0.15 < t < 0.8        # every threshold in between names the five fits right: the middle one
     assert [superquadric.name_of(e, t) for e in exps[:5]] == truths[:5]
+
+
+def test_superquadric_fits_in_worker_processes_are_the_ones_made_here():
+    from repro.baselines import superquadric
+    from repro.scene import SceneConfig, simulate
+    from repro.segmentation import segment
+
+    scans = [simulate(s, SceneConfig(n_objects=4)) for s in (21, 22)]
+    segs = [segment(s) for s in scans]
+    pooled = superquadric.exponents_of_segmentations(scans, segs, workers=2)
+    here = [superquadric.exponents_of_objects(s, g) for s, g in zip(scans, segs)]
+    assert pooled == here and [len(d) for d in here] == [g.n_objects for g in segs]

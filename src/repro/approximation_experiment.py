@@ -146,9 +146,13 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
     from .primitives import ObjectPrimitive
     from .voxel import VoxelConfig
 
+    scans = list(scans)
+    results = [approximate(scan, net) for scan in bar(scans, desc="object methods", enabled=progress, mininterval=5.0)]
+    sq_all = ([{o: superquadric.name_of(e, superquadric_threshold) for o, e in found.items()}
+               for found in superquadric.exponents_of_segmentations(scans, [r.segmentation for r in results])]
+              if superquadric_threshold is not None else [{} for _ in scans])   # its fits in worker processes
     rows = []
-    for scan in bar(scans, desc="object methods", enabled=progress, mininterval=5.0):
-        res = approximate(scan, net)
+    for scan, res, sq in zip(scans, results, sq_all):
         seg = res.segmentation
         proposed = {o.object_label: o.primitive.label for o in res.objects}
         curv = {k: v.label for k, v in curvature.classify(scan, seg, curvature_clf).items()}
@@ -157,9 +161,6 @@ def object_predictions(scans, net, end_to_end_net, curvature_clf, progress: bool
         nrm, olab = seg.normals.reshape(-1, 3), seg.object_label.ravel()
         peer = {o: _label(efficient_ransac.classify_object(pts[olab == o], nrm[olab == o]))
                 for o in range(seg.n_objects)}
-        sq = {} if superquadric_threshold is None else {
-            o: superquadric.name_of(e, superquadric_threshold)
-            for o, e in superquadric.exponents_of_objects(scan, seg).items()}
         matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
         for i, d in enumerate(scan.meta["objects"]):
             found = int(matched[i])

@@ -182,13 +182,48 @@ def _primitive(exponents, round_exponent: float) -> ObjectPrimitive:
 
 def exponents_of_objects(scan, seg, cfg: SuperquadricConfig = SuperquadricConfig()) -> dict:
     """``{estimated object: (e1, e2) or None}`` of every object of a segmentation (camera at the origin)."""
-    pts = np.asarray(scan.points, float).reshape(-1, 3)
-    lab = np.asarray(seg.object_label).ravel()
-    out = {}
-    for o in range(seg.n_objects):
-        sq = fit(pts[lab == o], cfg, rng=np.random.default_rng(cfg.seed + o))
-        out[o] = None if sq is None else tuple(float(e) for e in sq.exponents)
+    return exponents_of_segmentations([scan], [seg], cfg, workers=1)[0]
+
+
+def exponents_of_segmentations(scans, segs, cfg: SuperquadricConfig = SuperquadricConfig(),
+                               workers: int | None = None) -> list:
+    """:func:`exponents_of_objects` of every ``(scan, segmentation)`` pair, one dict per pair.
+
+    The objects' fits (a tenth of a second or more each) are shared among worker processes
+    (:func:`repro.workers.imap`) from :data:`POOL_FROM_OBJECTS` objects on, or always
+    ``workers`` of them when given; the answers are the same as in one process (each fit
+    has its own seeded generator).
+    """
+    from ..workers import imap
+
+    scans, segs = list(scans), list(segs)
+    jobs, owner = [], []
+    for i, (scan, seg) in enumerate(zip(scans, segs)):
+        pts = np.asarray(scan.points, float).reshape(-1, 3)
+        lab = np.asarray(seg.object_label).ravel()
+        for o in range(seg.n_objects):
+            jobs.append((pts[lab == o], cfg, cfg.seed + o))
+            owner.append((i, o))
+    out = [{} for _ in segs]
+    if workers is None and len(jobs) < POOL_FROM_OBJECTS:
+        workers = 1
+    for (i, o), e in zip(owner, imap(_exponents_of_points, jobs, workers)):
+        out[i][o] = e
     return out
+
+
+POOL_FROM_OBJECTS = 64
+"""Fewest objects whose fits :func:`exponents_of_segmentations` hands to worker processes.
+
+Measured here on 52 simulated objects (~0.07 s a fit): one process 3.7 s, two workers
+4.5 s (a ~2 s start, and each fit ~30 % slower beside the other), so two workers pay off
+from about 60 objects on (chapter 6: 300; chapter 9: 100-200 a call)."""
+
+
+def _exponents_of_points(job):
+    pts, cfg, seed = job
+    sq = fit(pts, cfg, rng=np.random.default_rng(seed))
+    return None if sq is None else tuple(float(e) for e in sq.exponents)
 
 
 def name_of(exponents, round_exponent: float) -> str:
@@ -214,28 +249,26 @@ def object_exponents(scans, seg_cfg=None, cfg: SuperquadricConfig = Superquadric
     primitive's name. On training scenes, what :func:`choose_threshold` learns from; on test scenes, with
     :func:`name_of`, the peer's answers in the rows' order of
     :func:`repro.approximation_experiment.object_predictions`."""
-    exps, truths = [], []
-    for scan in scans:
-        e, t = scan_exponents(scan, seg_cfg, cfg)
-        exps += e
-        truths += t
-    return exps, truths
-
-
-def scan_exponents(scan, seg_cfg=None, cfg: SuperquadricConfig = SuperquadricConfig()):
-    """:func:`object_exponents` of one scan."""
     import warnings
 
     from ..eval.matching import estimate_of_each_object
     from ..segmentation import SegmentationConfig, SegmentationWarning, segment
 
+    scans = list(scans)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SegmentationWarning)
-        seg = segment(scan, seg_cfg or SegmentationConfig())
-    found = exponents_of_objects(scan, seg, cfg)
-    matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
-    return ([found.get(int(m)) if m >= 0 else None for m in matched],
-            [d["primitive"] for d in scan.meta["objects"]])
+        segs = [segment(scan, seg_cfg or SegmentationConfig()) for scan in scans]
+    exps, truths = [], []
+    for scan, seg, found in zip(scans, segs, exponents_of_segmentations(scans, segs, cfg)):
+        matched = estimate_of_each_object(scan.labels["object_id"], seg.object_label, len(scan.meta["objects"]))
+        exps += [found.get(int(m)) if m >= 0 else None for m in matched]
+        truths += [d["primitive"] for d in scan.meta["objects"]]
+    return exps, truths
+
+
+def scan_exponents(scan, seg_cfg=None, cfg: SuperquadricConfig = SuperquadricConfig()):
+    """:func:`object_exponents` of one scan."""
+    return object_exponents([scan], seg_cfg, cfg)
 
 
 def threshold_from_scenes(seeds, seg_cfg=None, cfg: SuperquadricConfig = SuperquadricConfig(), scene=None,
