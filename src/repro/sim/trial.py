@@ -146,7 +146,7 @@ def plan_grasp(world: World, candidates, fit: Fit, cfg: TrialConfig):
     Returns ``(plan or None, reason, tried)``; ``reason`` is the failure category when no
     candidate is feasible.
     """
-    arm, limit = world.arm, cfg.opening - cfg.clearance
+    arm, limit = world.arm, cfg.grasp_config().max_opening     # the usable opening the rules used
     fitting = [g for g in candidates if g.width <= limit]
     if not fitting:
         return None, "wider than the opening", 0
