@@ -63,13 +63,14 @@ def _single_thread_torch() -> None:
     torch.set_num_threads(1)          # one core per worker: the workers share the machine
 
 
-def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
+def imap(func, jobs, workers: int | None = None, initializer=None, initargs=(), pool_from: int = 2):
     """``func(job)`` for every job, in the jobs' order, in worker processes.
 
     ``initializer(*initargs)`` runs once in every worker before its first job (e.g. to
     build a pybullet world). With the local pool: ``workers`` spawned processes (default
-    :func:`default_workers`), and with one worker (or fewer than two jobs) everything
-    runs here, without a pool. On a Dask cluster (:func:`cluster_address`) the cluster's
+    :func:`default_workers`), and with one worker (or fewer than two jobs, or, when
+    ``workers`` is not given, fewer than ``pool_from`` jobs: too few to pay for starting
+    the pool) everything runs here, without a pool. On a Dask cluster (:func:`cluster_address`) the cluster's
     workers run them and ``workers`` is ignored. ``func`` and ``initializer`` must be
     importable module-level functions. Spawned, not forked: torch and pybullet in the
     parent are not fork-safe. Called inside a worker (a job that maps jobs of its own),
@@ -84,6 +85,8 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=()):
     if address:
         yield from _dask_imap(address, func, jobs, initializer, initargs)
         return
+    if workers is None and len(jobs) < pool_from:
+        workers = 1
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")

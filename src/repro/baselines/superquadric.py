@@ -205,9 +205,7 @@ def exponents_of_segmentations(scans, segs, cfg: SuperquadricConfig = Superquadr
             jobs.append((pts[lab == o], cfg, cfg.seed + o))
             owner.append((i, o))
     out = [{} for _ in segs]
-    if workers is None and len(jobs) < POOL_FROM_OBJECTS:
-        workers = 1
-    for (i, o), e in zip(owner, imap(_exponents_of_points, jobs, workers)):
+    for (i, o), e in zip(owner, imap(_exponents_of_points, jobs, workers, pool_from=POOL_FROM_OBJECTS)):
         out[i][o] = e
     return out
 

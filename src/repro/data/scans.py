@@ -31,7 +31,8 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
 
     The scans not in the cache are simulated (and written to it) by worker processes
     (:func:`repro.workers.imap`; one per core) while the caller works on the ones before;
-    fewer than :data:`POOL_FROM` of them are made here, where starting a pool would cost more.
+    fewer than :data:`POOL_FROM` of them are made here (unless ``workers`` is given), where
+    starting a pool would cost more.
 
     Parameters
     ----------
@@ -52,13 +53,10 @@ def load_or_simulate(seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True
     files = [_cache.path(k, item=str(s)) for s in seeds]
     missing = [not (cache and f.is_file()) for f in files]
     jobs = [(s, cfg, str(f) if cache else None) for s, f, m in zip(seeds, files, missing) if m]
-    made = imap(simulate_and_store, jobs, workers if len(jobs) >= POOL_FROM else 1)
+    made = imap(simulate_and_store, jobs, workers, pool_from=POOL_FROM)
     try:
         for seed, f, m in bar(list(zip(seeds, files, missing)), desc="scans", enabled=progress):
-            scan = next(made) if m else _cache.read_or_discard(f, io.load_scan)
-            if scan is None:                             # an unreadable entry, just removed
-                scan = simulate_and_store((seed, cfg, str(f)))
-            yield scan
+            yield next(made) if m else _cached_or_made((seed, cfg, str(f)))
     finally:
         made.close()                                     # stops the pool when the caller stops early
 
@@ -71,7 +69,8 @@ def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True,
     applies ``func``: the data sets made from many scans (segments, objects, features)
     go through here, so that the scans never travel between processes and both cores work.
     ``func`` must be picklable (a module-level function, or a :func:`functools.partial` of one)
-    and its result small next to a scan. Fewer than ``pool_from`` seeds run here.
+    and its result small next to a scan. Fewer than ``pool_from`` seeds run here (unless
+    ``workers`` is given).
 
     Parameters
     ----------
@@ -95,8 +94,7 @@ def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True,
     seeds = [int(s) for s in seeds]
     k = scans_key(cfg)
     jobs = [(func, s, cfg, str(_cache.path(k, item=str(s))) if cache else None) for s in seeds]
-    pool_from = MAP_POOL_FROM if pool_from is None else int(pool_from)
-    results = imap(_apply_to_scan, jobs, workers if len(jobs) >= pool_from else 1)
+    results = imap(_apply_to_scan, jobs, workers, pool_from=MAP_POOL_FROM if pool_from is None else int(pool_from))
     try:
         yield from bar(results, total=len(jobs), desc=desc, enabled=progress, mininterval=5.0)
     finally:
@@ -104,9 +102,16 @@ def map_scans(func, seeds, cfg: SceneConfig = SceneConfig(), cache: bool = True,
 
 
 def _apply_to_scan(job):
-    func, seed, cfg, path = job
+    func, *scan_job = job
+    return func(_cached_or_made(tuple(scan_job)))
+
+
+def _cached_or_made(job) -> "io.Scan":
+    """The scan of ``job = (seed, cfg, path)`` read from ``path``, or (missing, unreadable or
+    ``path`` None) :func:`simulate_and_store`."""
+    path = job[2]
     scan = _cache.read_or_discard(Path(path), io.load_scan) if path is not None else None
-    return func(scan if scan is not None else simulate_and_store((seed, cfg, path)))
+    return scan if scan is not None else simulate_and_store(job)
 
 
 POOL_FROM = 8
