@@ -180,3 +180,61 @@ def test_box_fallback_grasps_a_thin_box_whose_cylinder_is_too_wide():
     # where the box offers nothing inside the opening either, the grasps stay as they were
     none, same = _box_fallback(pts, nrm, plane, GraspConfig(max_opening=0.01), gs)
     assert none is None and same is gs
+
+
+def _tee_points(n_step=0.005):
+    """Top points of a T (a 4 cm grip under an 18 cm bar, 5 cm tall) on a desk at z = 0."""
+    bar = np.mgrid[-0.09:0.09:n_step, 0.0:0.05:n_step].reshape(2, -1).T
+    grip = np.mgrid[-0.02:0.02:n_step, -0.12:0.0:n_step].reshape(2, -1).T
+    xy = np.vstack([bar, grip])
+    return np.column_stack([xy, np.full(len(xy), 0.05)])
+
+
+def test_slab_grasps_cross_the_grip_of_a_shape_too_wide_for_its_box():
+    from repro.grasp import SLAB_RULE, slab_grasps
+
+    pts = _tee_points()
+    plane = np.array([0, 0, 1.0, 0.0])                    # desk z = 0, up +z
+    gs = slab_grasps(pts, plane)
+    assert 1 <= len(gs) <= 3 and all(g.rule == SLAB_RULE and g.feasible for g in gs)
+    best = gs[0]
+    assert best.width == pytest.approx(0.035, abs=1e-9)   # across the grip, not the 18 cm bar
+    assert abs(best.closing[0]) == pytest.approx(1.0) and best.approach.tolist() == [0, 0, -1.0]
+    assert -0.12 < best.position[1] < -0.015 and abs(best.position[0]) < 0.02   # on the grip
+    assert best.position[2] == pytest.approx(0.05) and best.reach == pytest.approx(0.025)
+    assert all(g.width <= GraspConfig().max_opening for g in gs)
+    # the same shape in a camera frame (turned, desk elsewhere) gives the same grasp, turned
+    R = Rotation.from_euler("xyz", [150, 10, 40], degrees=True).as_matrix()
+    t = np.array([0.1, -0.2, 0.9])
+    n = R @ plane[:3]
+    moved = slab_grasps(pts @ R.T + t, np.r_[n, -(n @ t)])
+    assert moved[0].width == pytest.approx(best.width, abs=1e-9)
+    assert moved[0].position == pytest.approx(R @ best.position + t, abs=1e-9)
+    assert abs(moved[0].closing @ (R @ best.closing)) == pytest.approx(1.0)
+    # a plate wider than the hand every way has no slab to grip; too few points, none either
+    plate = np.column_stack([np.mgrid[-0.1:0.1:0.005, -0.1:0.1:0.005].reshape(2, -1).T, np.full(1600, 0.02)])
+    assert slab_grasps(plate, plane) == []
+    assert slab_grasps(pts[:10], plane) == []
+    assert best.to_dict()["reach"] == pytest.approx(0.025)
+
+
+def test_points_fallback_appends_box_and_slab_grasps_after_the_rules():
+    from repro.grasp import SLAB_RULE, fallback_grasps
+    from repro.pipeline import _points_fallback
+
+    pts, nrm, plane, _ = observe(OP.CYLINDER, (0.07, 0.07, 0.10), None, noisy=True)
+    cfg = GraspConfig(points_fallback=True)
+    assert GraspConfig().additions() == [] and cfg.additions() == ["grasps from the points"]
+    cyl = fit_primitive(OP.CYLINDER, pts, plane, nrm)
+    extra = _points_fallback(pts, nrm, plane, cfg)
+    box = fit_primitive(OP.HEXAHEDRON, pts, plane, nrm)
+    boxed = grasps(box, plane, pts, cfg)
+    # first the box's grasps, each with its own reach, then the slabs
+    assert [g.surface for g in extra[:len(boxed)]] == [g.surface for g in boxed]
+    assert all(g.reach == pytest.approx(0.5 * float(np.abs(g.approach @ box.rotation) @ box.extents))
+               for g in extra[:len(boxed)])
+    assert [g.rule for g in extra[len(boxed):]] == [SLAB_RULE] * (len(extra) - len(boxed)) and len(extra) > len(boxed)
+    assert [g.surface for g in _points_fallback(pts, nrm, plane, cfg, with_box=False)] == ["slab"] * (len(extra) - len(boxed))
+    assert len(fallback_grasps(None, pts, plane, cfg)) == len(extra) - len(boxed)
+    # the rule grasps themselves carry no reach (the trial takes half the fitted shape's extent)
+    assert all(g.reach is None and "reach" not in g.to_dict() for g in grasps(cyl, plane, pts, cfg))

@@ -158,7 +158,7 @@ def test_cli_grasp_true_shape(tmp_path, capsys):
     assert "additions" not in row                            # the paper's method unless asked
     assert main(["grasp", "hexahedron", "--true-shape", "--seed", "1000", "--ours"]) == 0
     assert json.loads(capsys.readouterr().out)["additions"] == ["box fallback", "lying cylinder from above",
-                                                                  "sweep check"]
+                                                                  "grasps from the points", "sweep check"]
 
 
 def test_failure_examples_pick_one_failed_trial_per_kind():
@@ -287,3 +287,26 @@ def test_closing_sweep_check_grasps_a_low_box_higher_and_lifts_it():
     assert a.grasp is not None and b.grasp is not None
     assert b.success, b.failure
     assert not a.success and a.failure == "no finger contact"
+
+
+def test_grasps_from_the_points_reach_a_grip_where_primitive_and_box_are_too_wide(tmp_path):
+    import torch
+
+    from repro.network import ShapeNets3D
+    from repro.user_mesh import DEVELOPMENT_MESHES, development_mesh
+
+    torch.manual_seed(0)
+    net = ShapeNets3D().eval()                                 # untrained: any answer, but always the same
+    mesh = development_mesh("handled block", tmp_path)
+    assert (tmp_path / "handled_block.obj").is_file() and mesh.primitive is None
+    assert np.sort(mesh.extents).round(3).tolist() == [0.06, 0.18, 0.24]
+    three = dict(box_fallback=True, sweep_check=True, lying_from_above=True)
+    with sim_world.World(settings.TrialConfig()) as w:       # lying flat: 18 x 24 cm seen from above
+        a = trial.run_mesh_trial(0, mesh, net, settings.TrialConfig(**three), world=w, lying_share=0.0)
+        b = trial.run_mesh_trial(0, mesh, net, settings.TrialConfig(**three, points_fallback=True), world=w,
+                                 lying_share=0.0)
+    assert a.failure == "wider than the opening" and a.grasp is None
+    assert b.grasp is not None and b.grasp["surface"] == "slab" and b.failure != "wider than the opening"
+    assert b.grasp["width"] < 0.06 and 0 < b.grasp["reach"] <= 0.03     # across the 4.5 cm grip, half its height
+    assert settings.TrialConfig(points_fallback=True).additions() == ["grasps from the points"]
+    assert set(DEVELOPMENT_MESHES) == {"handled block", "bent bar"}

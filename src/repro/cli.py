@@ -99,7 +99,8 @@ def _approximate(args) -> int:
     from .segmentation import SegmentationConfig
 
     cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback,
-                                                               lying_from_above=args.lying_from_above),
+                                                               lying_from_above=args.lying_from_above,
+                                                               points_fallback=args.points_fallback),
                          segmentation=SegmentationConfig(object_split=args.split))
     scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
     if args.model:
@@ -129,7 +130,8 @@ def _grasp(args) -> int:
     cfg = TrialConfig(perception="ground_truth" if args.true_shape else "network",
                       graspable_only=not args.any_size, box_fallback=args.box_fallback or args.ours,
                       sweep_check=args.sweep_check or args.ours,
-                      lying_from_above=args.lying_from_above or args.ours)
+                      lying_from_above=args.lying_from_above or args.ours,
+                      points_fallback=args.points_fallback or args.ours)
     what = args.primitive
     if args.mesh:
         from .user_mesh import load_mesh_file
@@ -234,6 +236,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--lying-from-above", action="store_true",
                    help="ours, not the paper's: grasp the curved side of a lying cylinder straight from above "
                         "(chapter 8)")
+    a.add_argument("--points-fallback", action="store_true",
+                   help="ours, not the paper's: after the rule grasps, list the box's grasps and grasps from "
+                        "above across narrow slabs of the object's points (chapter 8)")
     a.set_defaults(func=_approximate)
 
     r = sub.add_parser("grasp", help="one simulated JACO2 grasp trial (chapter 7); prints its outcome as JSON")
@@ -254,7 +259,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "reach the desk (chapter 8)")
     r.add_argument("--lying-from-above", action="store_true",
                    help="ours: grasp the curved side of a lying cylinder straight from above (chapter 8)")
-    r.add_argument("--ours", action="store_true", help="all three of our additions (chapter 8's 'ours')")
+    r.add_argument("--points-fallback", action="store_true",
+                   help="ours: where no grasp before them can be executed, try the box's grasps, then grasps "
+                        "from above across narrow slabs of the object's points (chapter 8)")
+    r.add_argument("--ours", action="store_true", help="all four of our additions (chapter 8's 'ours')")
     r.set_defaults(func=_grasp)
 
     from .benchmarks import BENCHMARKS

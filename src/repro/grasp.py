@@ -28,7 +28,7 @@ import dataclasses
 
 import numpy as np
 
-from .fitting import Fit, cross3, support_frame
+from .fitting import Fit, FitError, _from_support, _min_area_rect, _to_support, cross3, support_frame
 from .primitives import ObjectPrimitive, SurfacePrimitive
 
 
@@ -48,11 +48,19 @@ class GraspConfig:
     of a *lying* cylinder straight from above (the radial direction nearest the desk's up)
     instead of from where its visible points are. From the sensor's side the closing line
     tilts towards the desk and the lower finger meets it before the hand closes (chapter 8).
+
+    ``points_fallback`` (our addition, off in the paper's method): after the grasps of the
+    fitted primitive, offer the hand more candidates, tried only where none before them can
+    be executed: those of the hexahedron fitted to the same points, then grasps from above
+    across the narrowest slabs of the object's own points (:func:`slab_grasps`), e.g. the
+    grip of a power drill lying on its side, whose primitive and box are both wider than
+    the hand (:func:`repro.pipeline.approximate` appends them; chapter 8).
     """
 
     max_opening: float = 0.115
     box_fallback: bool = False
     lying_from_above: bool = False
+    points_fallback: bool = False
 
     def additions(self) -> list[str]:
         """The names of our additions that are on (empty: the paper's rules).
@@ -63,7 +71,8 @@ class GraspConfig:
         ['lying cylinder from above']
         """
         return [name for name, on in (("box fallback", self.box_fallback),
-                                      ("lying cylinder from above", self.lying_from_above)) if on]
+                                      ("lying cylinder from above", self.lying_from_above),
+                                      ("grasps from the points", self.points_fallback)) if on]
 
     def __post_init__(self) -> None:
         if not self.max_opening > 0:
@@ -82,12 +91,17 @@ class Grasp:
     surface: str
     feasible: bool
     from_above: float
+    reach: float | None = None
+    """How far past ``position`` along the approach the hand may go (half the shape's extent
+    along it), where the grasp was not made for the object's fitted shape (the
+    ``points_fallback`` candidates); None: half the fitted shape's extent, as the paper's rules."""
 
     def to_dict(self) -> dict:
         """JSON-friendly form (an entry of ``grasps`` in ``repro approximate``)."""
         return {"position": [float(x) for x in self.position], "approach": [float(x) for x in self.approach],
                 "closing": [float(x) for x in self.closing], "width": float(self.width), "rule": self.rule,
-                "surface": self.surface, "feasible": bool(self.feasible), "from_above": float(self.from_above)}
+                "surface": self.surface, "feasible": bool(self.feasible), "from_above": float(self.from_above),
+                **({"reach": float(self.reach)} if self.reach is not None else {})}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -229,3 +243,95 @@ def grasps(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None, cfg: G
     frame = support_frame(plane)
     cands = [grasp_for(s, fit, plane, cfg, frame) for s in surfaces(fit, plane, points, cfg.lying_from_above)]
     return sorted(cands, key=lambda g: (not g.feasible, -round(g.from_above, 6), g.width))
+
+
+SLAB_RULE = "points: close across the narrowest slab of the object's points"
+"""The ``rule`` of a :func:`slab_grasps` candidate."""
+
+
+def slab_grasps(points: np.ndarray, plane: np.ndarray, cfg: GraspConfig = GraspConfig(), thickness: float = 0.03,
+                step: float = 0.01, directions: int = 36, keep: int = 3, min_points: int = 20,
+                square: float = 0.006) -> list[Grasp]:
+    """Grasps from straight above across narrow slabs of an object's own points (our addition).
+
+    For each of ``directions`` closing directions parallel to the desk (evenly spread,
+    starting from an edge of the footprint's minimum-area rectangle, so that a box-like
+    part is cut square whichever way the object lies), the object's points
+    are cut into slabs ``thickness`` thick across it (the fingers' pads), centred every
+    ``step`` metres; a slab whose points span no more than ``cfg.max_opening`` along the
+    closing direction can be gripped from above between the two fingers, which come down
+    outside its points, where both its ends are faces square to the closing direction: the
+    points of the slab's two outer quarters end within ``square`` metres of each other at
+    either side (so that the pads press on faces, not on a corner or on faces that slant
+    across them and squeeze the object out). A slab is scored by its distance from the object's centre in plan
+    (the torque in the lift) plus its width (a cut square to a bar is its narrowest, and
+    the pads meet its faces squarely); of each direction the best slab is kept, and the
+    ``keep`` best of those are returned, best first. A slab needs ``min_points`` points.
+
+    The grasp is at the top of the slab's points, its ``reach`` half their height above
+    the desk (the paper's grip-depth rule, half the extent along the approach).
+
+    Examples
+    --------
+    A T of a 4 cm grip under an 18 cm bar, 5 cm tall, on a desk at z = 0 seen from above:
+
+    >>> import numpy as np
+    >>> g = np.mgrid[-0.09:0.09:0.005, 0.0:0.05:0.005].reshape(2, -1).T        # the bar
+    >>> h = np.mgrid[-0.02:0.02:0.005, -0.12:0.0:0.005].reshape(2, -1).T       # the grip
+    >>> xy = np.vstack([g, h])
+    >>> pts = np.column_stack([xy, np.full(len(xy), 0.05)])
+    >>> best = slab_grasps(pts, np.array([0, 0, 1.0, 0.0]))[0]
+    >>> round(best.width, 3), np.abs(best.closing.round(3)).tolist(), best.reach
+    (0.035, [1.0, 0.0, 0.0], 0.025)
+    """
+    pts = np.asarray(points, float)
+    pts = pts[np.isfinite(pts).all(1)]
+    if len(pts) < min_points:
+        return []
+    F, q = _to_support(pts, plane)
+    centre = q[:, :2].mean(0)
+    try:
+        a0 = _min_area_rect(q[:, :2])[1]
+    except FitError:                                    # all points on a line: any start will do
+        a0 = 0.0
+    best = []
+    for ang in a0 + np.linspace(0, np.pi, int(directions), endpoint=False):
+        d = np.array([np.cos(ang), np.sin(ang)])
+        e = np.array([-d[1], d[0]])
+        s, t = (q[:, :2] - centre) @ d, (q[:, :2] - centre) @ e
+        found = None
+        for tc in np.arange(np.floor(t.min() / step) * step, t.max() + step / 2, step):
+            inside = np.abs(t - tc) <= thickness / 2
+            if inside.sum() < min_points:
+                continue
+            lo, hi = s[inside].min(), s[inside].max()
+            ends = []
+            for side in (-1, 1):               # the slab's two outer quarters: where the pads' edges press
+                quarter = inside & (side * (t - tc) >= thickness / 4)
+                if quarter.sum() >= 3:
+                    ends.append((s[quarter].min(), s[quarter].max()))
+            if len(ends) < 2 or max(abs(ends[0][0] - ends[1][0]), abs(ends[0][1] - ends[1][1])) > square:
+                continue                       # an end slants across the pads: a corner, or a cut across a bar
+            score = float(np.hypot((lo + hi) / 2, tc)) + (hi - lo)
+            if hi - lo <= cfg.max_opening and (found is None or score < found[0]):
+                found = (score, hi - lo, (lo + hi) / 2, tc, float(q[inside, 2].max()), d)
+        if found is not None:
+            best.append(found)
+    out = []
+    for _, width, sc, tc, top, d in sorted(best, key=lambda b: (round(b[0], 6), b[1]))[:keep]:
+        xy = centre + sc * d + tc * np.array([-d[1], d[0]])
+        position = _from_support(F, plane, [xy[0], xy[1], top])
+        closing = _unit(d[0] * F[0] + d[1] * F[1])
+        out.append(Grasp(position, -F[2], closing, float(width), SLAB_RULE, "slab", feasible=True,
+                         from_above=1.0, reach=0.5 * top))
+    return out
+
+
+def fallback_grasps(box: Fit | None, points: np.ndarray, plane: np.ndarray, cfg: GraspConfig = GraspConfig()) -> list[Grasp]:
+    """The extra candidates of ``cfg.points_fallback``: the grasps of ``box`` (the hexahedron
+    fitted to the object's points; None: none), each with its ``reach``, then :func:`slab_grasps`."""
+    boxed = []
+    if box is not None:
+        boxed = [dataclasses.replace(g, reach=0.5 * float(width_along(box, g.approach)))
+                 for g in grasps(box, plane, points, cfg)]
+    return boxed + slab_grasps(points, plane, cfg)

@@ -205,6 +205,9 @@ def _approximate(scan: Scan, net, cfg: PipelineConfig) -> Approximation:
             gr = grasp.grasps(fit, seg.plane, pts[m], cfg.grasp)
             if cfg.grasp.box_fallback and not any(g.feasible for g in gr):
                 gfit, gr = _box_fallback(pts[m], nrm[m], seg.plane, cfg.grasp, gr)
+            if cfg.grasp.points_fallback:
+                boxed = prim == ObjectPrimitive.HEXAHEDRON or gfit is not None     # the box's grasps are in gr
+                gr = gr + _points_fallback(pts[m], nrm[m], seg.plane, cfg.grasp, with_box=not boxed)
         t3 = time.perf_counter()
         t_fit, t_grasp = t_fit + t2 - t1, t_grasp + t3 - t2
         segments = [{"segment": int(ids[k]), "points": int(counts[ids[k]]),
@@ -227,6 +230,18 @@ def _box_fallback(points, normals, plane, cfg: grasp.GraspConfig, grasps: list) 
         return None, grasps
     boxed = grasp.grasps(box, plane, points, cfg)
     return (box, boxed) if any(g.feasible for g in boxed) else (None, grasps)
+
+
+def _points_fallback(points, normals, plane, cfg: grasp.GraspConfig, with_box: bool = True) -> list:
+    """The candidates ``cfg.points_fallback`` appends (:func:`repro.grasp.fallback_grasps`):
+    the box's grasps (``with_box``, where a box fits) and the slab grasps of the points."""
+    box = None
+    if with_box:
+        try:
+            box = fit_primitive(ObjectPrimitive.HEXAHEDRON, points, plane, normals)
+        except FitError:
+            pass
+    return grasp.fallback_grasps(box, points, plane, cfg)
 
 
 def write_json(result: Approximation, path) -> Path:

@@ -102,7 +102,8 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
         ]
         if (r / "everyday_grasps_ours.csv").is_file():
             f = read("everyday_grasps_ours.csv")
-            out.append(("the same with our three additions (box fallback, closing-sweep check, lying cylinders from above)",
+            out.append(("the same with our four additions (box fallback, closing-sweep check, lying cylinders from above, "
+                        "grasps from the points)",
                         " / ".join(str(int(k)) for k in f.successes) + f" of {int(f.trials.iloc[0])} trials", "—",
                         "8"))
     out.append(("Figure 11: grasp success, hexahedron / cylinder / sphere (pybullet, JACO2)",

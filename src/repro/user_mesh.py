@@ -10,6 +10,8 @@ flat mesh, one wider than the desk) is refused with one line naming the problem.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .everyday import (EverydayConfig, Mesh, MeshError, mesh_in_own_frame, render_everyday_scan, resting_shape,
@@ -52,7 +54,6 @@ def load_mesh_file(path, primitive: ObjectPrimitive | str | None = None, scale: 
     >>> m.primitive.label, [round(float(e), 3) for e in m.extents]
     ('hexahedron', [0.054, 0.078, 0.054])
     """
-    from pathlib import Path
 
     if isinstance(primitive, str):
         names = {o.label: o for o in ObjectPrimitive}
@@ -111,3 +112,53 @@ def simulate_mesh(seed: int, mesh: Mesh, copies: int = 1, cfg: EverydayConfig = 
 USER_MESH_STREAM = 7
 """Random stream of a user's mesh: scans and grasp trials draw from ``[7, seed]`` (the YCB
 meshes' trials from ``[seed, 100 + index]``), apart from every other scene."""
+
+
+DEVELOPMENT_MESHES = {
+    # (length x, width y, height z, centre x, centre y, yaw in degrees) of each box, bottoms at z = 0
+    "handled block": ((0.18, 0.06, 0.06, 0.0, 0.0, 0.0),          # a body with a grip and a foot under it
+                      (0.045, 0.11, 0.05, 0.02, -0.085, 0.0),
+                      (0.09, 0.07, 0.06, 0.02, -0.175, 0.0)),
+    "bent bar": ((0.075, 0.035, 0.035, -0.0727, 0.0128, 20.0),    # three 3.5 cm bars at 20-degree bends
+                 (0.075, 0.035, 0.035, 0.0, 0.0, 0.0),
+                 (0.075, 0.035, 0.035, 0.0727, 0.0128, -20.0)),
+}
+"""Objects no primitive fits, made of boxes, on which chapter 8 develops its grasp additions
+(the YCB meshes stay test-only): a block with a grip too long for the hand whichever way
+its box is taken (as a power drill lying on its side), and a low bent bar (as a banana)."""
+
+
+def box_union_obj(parts, path) -> Path:
+    """Write the boxes ``parts`` (rows as in :data:`DEVELOPMENT_MESHES`) as one OBJ file,
+    one object per box, so that pybullet collides each box's convex hull; returns the path."""
+
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (0.0, 1.0)])
+    faces = np.array([(0, 2, 3), (0, 3, 1), (4, 5, 7), (4, 7, 6), (0, 1, 5), (0, 5, 4),
+                      (2, 6, 7), (2, 7, 3), (0, 4, 6), (0, 6, 2), (1, 3, 7), (1, 7, 5)])
+    c = corners[faces]
+    inward = np.einsum("ij,ij->i", np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]), c.mean(1) - [0, 0, 0.5]) < 0
+    faces[inward] = faces[inward][:, ::-1]                 # every triangle counter-clockwise seen from outside
+    lines = []
+    for k, (sx, sy, sz, cx, cy, yaw) in enumerate(parts):
+        a = np.radians(yaw)
+        R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1.0]])
+        v = (corners * [sx, sy, sz]) @ R.T + [cx, cy, 0.0]
+        lines.append(f"o part{k}")
+        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
+        lines += [f"f {8 * k + i + 1} {8 * k + j + 1} {8 * k + m + 1}" for i, j, m in faces]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def development_mesh(name: str, folder=None) -> Mesh:
+    """One of :data:`DEVELOPMENT_MESHES` as a :class:`~repro.everyday.Mesh` without a primitive
+    (its OBJ written under ``folder``, default ``build/development-meshes``)."""
+    from . import paths
+
+    if name not in DEVELOPMENT_MESHES:
+        raise MeshError(f"unknown development mesh {name!r}; known: {', '.join(DEVELOPMENT_MESHES)}")
+    folder = paths.build_dir() / "development-meshes" if folder is None else folder
+    f = box_union_obj(DEVELOPMENT_MESHES[name], Path(folder) / f"{name.replace(' ', '_')}.obj")
+    return load_mesh_file(f, None, collision=f)

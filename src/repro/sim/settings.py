@@ -74,8 +74,17 @@ class TrialConfig:
         chapter 8: low objects, whose fingertips met the desk while closing).
     sweep_margin : float
         Clearance the closing fingers keep from the desk (metres).
+    sweep_past_top : float
+        How far above the surface it grasps the sweep check may raise a grasp (metres):
+        the long fingertips still reach down past the top of a low object. Chosen on a low
+        bent bar, one of :data:`repro.user_mesh.DEVELOPMENT_MESHES` (chapter 8's
+        development table); 0 gives the check as first chosen.
     lying_from_above : bool
         Approach the curved side of a lying cylinder straight from above (our addition,
+        :class:`repro.grasp.GraspConfig`; chapter 8).
+    points_fallback : bool
+        Where no grasp before them can be executed, try the box's grasps and then grasps
+        from above across narrow slabs of the object's points (our addition,
         :class:`repro.grasp.GraspConfig`; chapter 8).
     """
 
@@ -100,7 +109,9 @@ class TrialConfig:
     box_fallback: bool = False
     sweep_check: bool = False
     sweep_margin: float = 0.003
+    sweep_past_top: float = 0.01
     lying_from_above: bool = False
+    points_fallback: bool = False
     arm: ArmConfig = ArmConfig()
     planner: planning.PlannerConfig = planning.PlannerConfig()
     dt: float = 1.0 / 240.0
@@ -121,9 +132,10 @@ class TrialConfig:
 
     def grasp_config(self) -> GraspConfig:
         """The grasp rules of a trial: the hand's usable opening (``opening - clearance``) and
-        the additions of ours that act on the rules (box fallback, lying cylinders from above)."""
+        the additions of ours that act on the rules (box fallback, lying cylinders from above,
+        grasps from the points)."""
         return GraspConfig(max_opening=self.opening - self.clearance, box_fallback=self.box_fallback,
-                           lying_from_above=self.lying_from_above)
+                           lying_from_above=self.lying_from_above, points_fallback=self.points_fallback)
 
     def additions(self) -> list[str]:
         """The names of our additions that are on: those of :meth:`grasp_config`, then the sweep check.

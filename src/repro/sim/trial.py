@@ -141,7 +141,8 @@ class Plan:
 def plan_grasp(world: World, candidates, fit: Fit, cfg: TrialConfig):
     """The first candidate (in rank order) that is feasible as the module docstring defines it.
 
-    ``fit`` is the object's shape in the world frame (it bounds how deep the hand goes).
+    ``fit`` is the object's shape in the world frame (it bounds how deep the hand goes,
+    unless a candidate carries its own ``reach``).
 
     Returns ``(plan or None, reason, tried)``; ``reason`` is the failure category when no
     candidate is feasible.
@@ -175,20 +176,22 @@ def plan_grasp(world: World, candidates, fit: Fit, cfg: TrialConfig):
     for g in fitting:
         tried += 1
         a = g.approach / np.linalg.norm(g.approach)
-        depth = min(arm.insertion(g.width), 0.5 * float(grasp_rules.width_along(fit, a)))
+        reach = g.reach if g.reach is not None else 0.5 * float(grasp_rules.width_along(fit, a))
+        depth = min(arm.insertion(g.width), reach)
         for sign in (1.0, -1.0):
             R = tool_rotation(a, sign * g.closing)
             target = g.position + a * depth
             q_pre, qs, why = approach_line(target, R)
             if qs is not None and cfg.sweep_check:
                 # our closing-sweep check: where the closing fingers would reach the desk,
-                # grasp that much higher up (once), or give the candidate up
+                # grasp that much higher up (once; at most sweep_past_top above the surface
+                # grasped, the fingertips reaching down past it), or give the candidate up
                 arm.set_kinematic(qs[-1])
                 gap = arm.closing_clearance(world.desk) - cfg.sweep_margin
                 arm.set_kinematic(HOME)
                 if gap < 0:
                     up = -gap / max(abs(float(a[2])), 1e-3)
-                    if up > depth:
+                    if up > depth + cfg.sweep_past_top:
                         q_pre, qs, why = None, None, "fingers close onto the desk"
                     else:
                         target = g.position + a * (depth - up)
