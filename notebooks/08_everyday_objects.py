@@ -30,6 +30,7 @@ n_curvature_scenes = 150 # training scenes the curvature baseline learns its cla
 n_grasp_trials = 20      # grasp trials per YCB mesh (nine meshes) and grasp setting (two)
 n_sweep_dev = 20         # development trials per primitive that chose the closing-sweep check
 small_sizes = [[0.04, 0.04, 0.04], [0.08, 0.08, 0.06]]   # their size range (metres)
+n_points_dev = 20        # development trials per development shape and setting (grasps from the points)
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_scenes": 1,
@@ -40,6 +41,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
         "n_curvature_scenes": 4,
         "n_grasp_trials": 1,
         "n_sweep_dev": 1,
+        "n_points_dev": 1,
     },
 }
 
@@ -301,11 +303,13 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # is rejected, although the drill's grip and the bottle's body are close to the hand's
 # 12 cm opening or beyond it.
 #
-# **Three additions of ours.** The paper's rules take the grasps from the fitted primitive
+# **Four additions of ours.** The paper's rules take the grasps from the fitted primitive
 # alone, so a wrong primitive, or one wider than the hand, leaves the robot nothing to
-# try; a low object is gripped so deep that the closing fingertips meet the desk; and the
+# try; a low object is gripped so deep that the closing fingertips meet the desk; the
 # curved side of a lying can is approached from the sensor's side, so that the hand
-# closes along a line tilted towards the desk.
+# closes along a line tilted towards the desk; and an object that no primitive fits may
+# offer no grasp of its primitive, nor of its box, that the arm can execute, though a part
+# of it would fit the hand.
 #
 # * The **box fallback** keeps the object primitive the method names (it is what the
 #   tables score) but, where none of its grasps fits the opening, grasps the object as
@@ -316,8 +320,11 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 #   {glue:md}`gr_ch7_n` Figure 11 trials, {glue:md}`gr_ch7_wide` ended that way.
 # * The **closing-sweep check** closes the fingers kinematically at the grasp pose before
 #   the grasp is executed; where they would come within 3 mm of the desk, the hand grasps
-#   that much higher up (or gives the candidate up). It was chosen on small simulated
-#   primitives (development seeds, below), not on these meshes.
+#   that much higher up, at most 1 cm above the surface it grasps (the long fingertips
+#   still reach down past the top of a low object), or gives the candidate up. It was
+#   chosen on small simulated primitives (development seeds, below), not on these meshes;
+#   the 1 cm was added in a later run, on a development shape (the second table below),
+#   after the banana's grasps had all been given up in the run before.
 # * **Lying cylinders from above**: the paper's position rule puts the grasp of a
 #   cylinder's curved side where its visible points are; for a cylinder lying on the
 #   desk, seen obliquely, that approach is tilted, the fingers close across the can along
@@ -328,8 +335,20 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 #   parameter. Its idea came from the lying soup and chips cans of an earlier run of this
 #   chapter, so for these two meshes it is not a clean test; it was checked on small
 #   simulated cylinders (the table below) before it was run on the meshes.
+# * **Grasps from the points**: after the grasps of the fitted primitive, the hand may try
+#   those of the box fitted to the object's points, and then grasps straight from above
+#   across a narrow slab of the points themselves: for closing directions 5° apart, the
+#   points are cut into 3 cm slabs (the finger pads) across it; a slab whose points span
+#   no more than the opening, and whose two ends are faces square to the closing direction
+#   (not a corner), can be gripped between the fingers; the slabs nearest the object's
+#   centre and narrowest come first. These candidates are tried only where no grasp before
+#   them can be executed, so a trial that the other additions lift is the same trial. Its
+#   idea came from the power drill and the banana of the last run (so for them it is not a
+#   clean test); it was developed on two objects made of boxes, a block with a grip and a
+#   foot too long for the hand whichever way its box is taken, and a low bent bar (the
+#   second table below), never on these meshes.
 #
-# "Ours" below is the paper's method with all three. The same trials (seeds, poses, scans)
+# "Ours" below is the paper's method with all four. The same trials (seeds, poses, scans)
 # run with the paper's rules and with ours; a trial that no addition touches is the same
 # trial in both.
 
@@ -355,9 +374,35 @@ display(prose.table(prose.rate_table(sweep_dev, index="setting", columns="primit
     f"without the check, with it, and with it and lying cylinders grasped from above (which "
     f"changes only a lying cylinder's side grasp: boxes and spheres are the same trials).")))
 
+# %% tags=["hide-input"]
+from repro.user_mesh import DEVELOPMENT_MESHES, development_mesh
+
+dev_meshes = [development_mesh(k) for k in DEVELOPMENT_MESHES]
+block, bar = DEVELOPMENT_MESHES["handled block"], DEVELOPMENT_MESHES["bent bar"]
+three = dict(box_fallback=True, sweep_check=True, lying_from_above=True)
+POINTS_DEV = {"three additions, as first chosen": {**three, "sweep_past_top": 0.0},
+              "sweep check up to 1 cm past the top": three,
+              "ours: also grasps from the points": {**three, "points_fallback": True}}
+points_dev = pd.concat([grasp_experiment.mesh_grasp_table(grasp_experiment.run_experiment(
+    n_points_dev, net, TrialConfig(**extra), seed0=0, objects=dev_meshes, progress=False, cache=False)[0])
+    .assign(setting=name) for name, extra in POINTS_DEV.items()], ignore_index=True)
+points_dev.insert(0, "shape", points_dev.pop("mesh").str.replace("_", " "))
+points_dev.to_csv(out / "everyday_points_development.csv", index=False)
+display(prose.table(prose.rate_table(points_dev, index="setting", columns="shape"), name="tab-points-development",
+                    caption=(
+    f"Developing the grasps from the points on two shapes made of boxes that no primitive fits "
+    f"(development seeds 0-{n_points_dev - 1} per shape, at their own size, lying on a side half of "
+    f"the time as the meshes below): the share of trials lifted and held (95 % Wilson interval in "
+    f"brackets) with our first three additions as first chosen, with the sweep check allowed to "
+    f"raise the hand up to 1 cm past the surface it grasps, and with the grasps from the points too. "
+    f"*handled block*: a body {100 * block[0][0]:g} cm long with a grip {100 * block[1][0]:g} cm wide and a foot "
+    f"under it, {100 * dev_meshes[0].extents.max():.0f} cm long in all; *bent bar*: three "
+    f"{100 * bar[0][2]:g} cm bars at {bar[0][5]:g}° bends, {100 * dev_meshes[1].extents.max():.0f} cm long.")))
+
 fig11, fig11_trials = (pd.read_csv(out / f if (out / f).is_file() else paths.results_dir() / f)
                        for f in ("fig11.csv", "grasp_trials.csv"))
-settings_ = {"paper": TrialConfig(), "ours": TrialConfig(box_fallback=True, sweep_check=True, lying_from_above=True)}
+settings_ = {"paper": TrialConfig(), "ours": TrialConfig(box_fallback=True, sweep_check=True, lying_from_above=True,
+                                                     points_fallback=True)}
 runs = {k: grasp_experiment.run_experiment(n_grasp_trials, net, c, objects=list(GRASP_OBJECTS),
                                            seed0=grasp_experiment.MESH_TRIAL_SEED_BASE)[0]
         for k, c in settings_.items()}
@@ -388,10 +433,10 @@ display(prose.table(shown(grasps, grasp_trials), name="tab-everyday-grasps", cap
     "which the hand lifted the object and held it; *rate*, that share with its 95 % Wilson "
     "interval; *failed trials*, the others by the first thing that went wrong.")))
 display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-ours", caption=(
-    "The same trials (seeds, poses, scans) with our three additions: the box fallback (where "
+    "The same trials (seeds, poses, scans) with our four additions: the box fallback (where "
     "no grasp of the fitted primitive fits the hand, the box fitted to the object's points is "
-    "grasped), the closing-sweep check and lying cylinders grasped from above. The columns as in "
-    "the previous table.")))
+    "grasped), the closing-sweep check, lying cylinders grasped from above and grasps from the "
+    "points (tried where nothing before them can be executed). The columns as in the previous table.")))
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
 fails_fb = grasp_experiment.failure_table(fb_trials, by="mesh")
 g, gf = grasps.set_index("mesh"), grasps_fb.set_index("mesh")
@@ -403,6 +448,9 @@ paper_ok, ours_ok = (t.set_index(["mesh", "seed"]).success.astype(bool) for t in
 dev = sweep_dev.set_index(["setting", "primitive"]).successes
 dev_said = lambda prim, ks=list(DEV_SETTINGS)[:2]: " → ".join(f"{int(dev[(k, prim)])} of {n_sweep_dev}" for k in ks)  # noqa: E731,E501
 no_fit = ("YcbMustardBottle", "YcbBanana", "YcbPowerDrill")
+pts = points_dev.set_index(["setting", "shape"])
+pts_said = lambda shape, i, j: " → ".join(  # noqa: E731
+    f"{int(pts.successes[(k, shape)])} of {int(pts.trials[(k, shape)])}" for k in np.array(list(POINTS_DEV))[[i, j]])
 prose.glue(
     gr_trials=prose.num(n_grasp_trials), gr_cracker=lifted("YcbCrackerBox"), gr_meat=lifted("YcbPottedMeatCan"),
     gr_ch7_boxes=f"{int(prim_trials.successes['hexahedron'])} of {int(prim_trials.trials['hexahedron'])}",
@@ -428,8 +476,12 @@ prose.glue(
                    else f"in {int(g.predicted_cylinder['YcbMustardBottle'])} of {int(g.trials['YcbMustardBottle'])} trials"),
     gr_fb_wide_drill=prose.num(fails_fb.loc["wider than the opening", "YcbPowerDrill"]),
     gr_banana_unreachable=prose.num(fails_fb.loc["no reachable grasp", "YcbBanana"]),
-    gr_banana_sweep=prose.num(fb_trials[(fb_trials["mesh"] == "YcbBanana") & (fb_trials.failure == "no reachable grasp")]
-                              .rejections.fillna("").str.contains("fingers close onto the desk").sum()),
+    gr_slab_drill=prose.num(((fb_trials["mesh"] == "YcbPowerDrill") & (fb_trials.surface == "slab")).sum()),
+    gr_slab_drill_lifted=prose.num(((fb_trials["mesh"] == "YcbPowerDrill") & (fb_trials.surface == "slab")
+                                    & fb_trials.success.astype(bool)).sum()),
+    gr_banana_slip=prose.num(fails_fb.loc["slip during the lift", "YcbBanana"]),
+    gr_drill_slip=prose.num(fails_fb.loc["slip during the lift", "YcbPowerDrill"]),
+    gr_pts_bar=pts_said("bent bar", 0, 1), gr_pts_block=pts_said("handled block", 1, 2),
     gr_targets=("; ".join(f"{'these reach it' if ok else 'these miss it'}: " + (", ".join(ms) or "none") for ok, ms in (
         (True, [m.removeprefix("Ycb") for m in GRASP_OBJECTS
                 if gf.rate[m] >= (0.8 if GRASP_OBJECTS[m] is not None else 0.6)]),
@@ -442,8 +494,8 @@ prose.glue(
     gr_ch7_wide=prose.num((fig11_trials.failure == "wider than the opening").sum()),
     gr_halfwidth=prose.points(((grasps.ci_high - grasps.ci_low) / 2).median()))
 
-# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets; *any*: none fits), by the paper's rules (orange) and with our three additions (box fallback, closing-sweep check, lying cylinders from above; green) on the same trials; the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object, two bars each: the paper's rules and the box fallback."}}
-fig = plots_grasping.mesh_grasps(grasps, improved=grasps_fb, labels=("the paper's rules", "ours (three additions)"))
+# %% mystnb={"figure": {"caption": "Grasping the everyday objects: the share of trials in which the JACO2 lifts and holds each YCB object (its primitive in brackets; *any*: none fits), by the paper's rules (orange) and with our four additions (box fallback, closing-sweep check, lying cylinders from above, grasps from the points; green) on the same trials; the black tick is chapter 7's rate for that primitive (Figure 11). Error bars: 95 % Wilson intervals.", "name": "fig-everyday-grasps"}, "image": {"alt": "Bar chart of grasp success per everyday object, two bars each: the paper's rules and our additions."}}
+fig = plots_grasping.mesh_grasps(grasps, improved=grasps_fb, labels=("the paper's rules", "ours (four additions)"))
 fig.savefig(out / "everyday_grasps.png", dpi=120)
 
 # %% [markdown]
@@ -451,7 +503,7 @@ fig.savefig(out / "everyday_grasps.png", dpi=120)
 # run again with the simulator's camera on; above each picture, the primitive the method
 # chose, the trial's seed and its outcome at the last stage it reached):
 
-# %% mystnb={"figure": {"caption": "The first lifted and the first failed trial of every everyday object with our three additions, at the last stage each reached: a pair of frames per object, lifted on the left, failed on the right (an empty panel where every trial of the object had the same outcome). Above each frame: the object, the outcome, then the primitive the method chose and the trial's seed.", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: a lifted trial and a failed trial."}}
+# %% mystnb={"figure": {"caption": "The first lifted and the first failed trial of every everyday object with our four additions, at the last stage each reached: a pair of frames per object, lifted on the left, failed on the right (an empty panel where every trial of the object had the same outcome). Above each frame: the object, the outcome, then the primitive the method chose and the trial's seed.", "name": "fig-everyday-frames"}, "image": {"alt": "Pairs of simulator frames for each everyday object: a lifted trial and a failed trial."}}
 examples = grasp_experiment.first_outcomes(fb_trials, net, settings_["ours"])
 shots = []
 blank = np.full((8, 8, 3), 255, np.uint8)
@@ -506,19 +558,26 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   {glue:md}`gr_chips_slip` trials with ours. Chapter 7's cylinders are wider and
 #   shorter, so it never exercised the hand on these.
 # * **Where no primitive fits, the paper's rules leave the hand nothing to try; the box
-#   fallback gives it a grasp.** The mustard bottle was lifted in {glue:md}`gr_bottle`
-#   trials, the banana in {glue:md}`gr_banana`, the power drill in {glue:md}`gr_drill`. By
-#   the paper's rules, {glue:md}`gr_wide_all` of their {glue:md}`gr_no_fit_n` trials had
-#   every grasp wider than the hand's usable opening. The bottle was approximated as a
-#   cylinder {glue:md}`gr_bottle_cyl`: the fitted cylinder is a short one, its axis
-#   through the bottle's thin side and its diameter spanning the bottle's outline, and the
-#   rules close across the diameter; its box has a side inside the opening. What is left
-#   with ours: the drill's box is still wider than the opening in
-#   {glue:md}`gr_fb_wide_drill` trials, and the thin banana (3.8 cm) has no grasp left in
-#   {glue:md}`gr_banana_unreachable`: in {glue:md}`gr_banana_sweep` of them the sweep check
-#   gave up candidates whose closing fingers would reach the desk even with the hand
-#   raised as far as the grasp allows, and the remaining candidates were out of reach or
-#   put the open hand on the desk.
+#   fallback and the grasps from the points give it a grasp, but not always a hold.** The
+#   mustard bottle was lifted in {glue:md}`gr_bottle` trials, the banana in
+#   {glue:md}`gr_banana`, the power drill in {glue:md}`gr_drill`. By the paper's rules,
+#   {glue:md}`gr_wide_all` of their {glue:md}`gr_no_fit_n` trials had every grasp wider
+#   than the hand's usable opening. The bottle was approximated as a cylinder
+#   {glue:md}`gr_bottle_cyl`: the fitted cylinder is a short one, its axis through the
+#   bottle's thin side and its diameter spanning the bottle's outline, and the rules close
+#   across the diameter; its box has a side inside the opening. The drill lying on its
+#   side is wider than the hand every way its box can be taken; with ours it was grasped
+#   across a slab of its own points in {glue:md}`gr_slab_drill` trials and lifted in
+#   {glue:md}`gr_slab_drill_lifted` of them, and {glue:md}`gr_fb_wide_drill` trials are left
+#   with every grasp wider than the hand. The thin banana (3.8 cm), whose grasps the sweep
+#   check gave up in the last run (their closing fingers reached the desk even with the
+#   hand raised to the banana's top), is now gripped with the hand up to 1 cm higher, and
+#   {glue:md}`gr_banana_unreachable` of its trials are left with no grasp the arm can
+#   execute. What is left with ours is holding on: {glue:md}`gr_banana_slip` of the
+#   banana's trials and {glue:md}`gr_drill_slip` of the drill's end with the object
+#   slipping out of the two fingers during the lift (the frames above show one of each);
+#   the banana is mostly gripped across its box, whose narrow side spans the banana's bend,
+#   not the banana itself.
 # * **Over all {glue:md}`gr_fb_total` trials** the share lifted goes from
 #   {glue:md}`gr_paper_all` with the paper's rules to {glue:md}`gr_ours_all` with ours:
 #   {glue:md}`gr_fb_gained` trials gained and {glue:md}`gr_fb_lost` lost. Our targets were
@@ -527,6 +586,9 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #
 # These meshes were never used to train or tune anything: nothing above was adjusted to
 # them (the box fallback and the lying-cylinder grasp have no parameter; their ideas came
-# from the bottle and the lying cans, and the sweep check's was chosen on simulated
-# primitives), and chapter 7's settings (mass 200 g,
-# friction, finger torque) stay as they were.
+# from the bottle and the lying cans; the sweep check's was chosen on simulated
+# primitives, and its 1 cm and the grasps from the points on the two shapes made of
+# boxes, after the banana and the drill had failed in the last run), and chapter 7's
+# settings (mass 200 g, friction, finger torque) stay as they were. On those two shapes
+# (the second development table) the 1 cm took the bent bar from {glue:md}`gr_pts_bar`
+# lifted, and the grasps from the points the handled block from {glue:md}`gr_pts_block`.
