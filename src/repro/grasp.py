@@ -305,6 +305,8 @@ def slab_grasps(points: np.ndarray, plane: np.ndarray, cfg: GraspConfig = GraspC
             if inside.sum() < min_points:
                 continue
             lo, hi = s[inside].min(), s[inside].max()
+            if hi - lo > cfg.max_opening:
+                continue                       # wider than the hand
             ends = []
             for side in (-1, 1):               # the slab's two outer quarters: where the pads' edges press
                 quarter = inside & (side * (t - tc) >= thickness / 4)
@@ -313,13 +315,13 @@ def slab_grasps(points: np.ndarray, plane: np.ndarray, cfg: GraspConfig = GraspC
             if len(ends) < 2 or max(abs(ends[0][0] - ends[1][0]), abs(ends[0][1] - ends[1][1])) > square:
                 continue                       # an end slants across the pads: a corner, or a cut across a bar
             score = float(np.hypot((lo + hi) / 2, tc)) + (hi - lo)
-            if hi - lo <= cfg.max_opening and (found is None or score < found[0]):
-                found = (score, hi - lo, (lo + hi) / 2, tc, float(q[inside, 2].max()), d)
+            if found is None or score < found[0]:
+                found = (score, hi - lo, (lo + hi) / 2, tc, float(q[inside, 2].max()), d, e)
         if found is not None:
             best.append(found)
     out = []
-    for _, width, sc, tc, top, d in sorted(best, key=lambda b: (round(b[0], 6), b[1]))[:keep]:
-        xy = centre + sc * d + tc * np.array([-d[1], d[0]])
+    for _, width, sc, tc, top, d, e in sorted(best, key=lambda b: (round(b[0], 6), b[1]))[:keep]:
+        xy = centre + sc * d + tc * e
         position = _from_support(F, plane, [xy[0], xy[1], top])
         closing = _unit(d[0] * F[0] + d[1] * F[1])
         out.append(Grasp(position, -F[2], closing, float(width), SLAB_RULE, "slab", feasible=True,

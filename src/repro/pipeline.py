@@ -224,9 +224,8 @@ def _box_fallback(points, normals, plane, cfg: grasp.GraspConfig, grasps: list) 
     """``(box fit, its grasps)`` where a hexahedron fitted to the object's points offers a grasp
     inside the opening, else ``(None, grasps)`` unchanged (the box fallback of
     :class:`repro.grasp.GraspConfig`)."""
-    try:
-        box = fit_primitive(ObjectPrimitive.HEXAHEDRON, points, plane, normals)
-    except FitError:
+    box = _fitted_box(points, normals, plane)
+    if box is None:
         return None, grasps
     boxed = grasp.grasps(box, plane, points, cfg)
     return (box, boxed) if any(g.feasible for g in boxed) else (None, grasps)
@@ -235,13 +234,15 @@ def _box_fallback(points, normals, plane, cfg: grasp.GraspConfig, grasps: list) 
 def _points_fallback(points, normals, plane, cfg: grasp.GraspConfig, with_box: bool = True) -> list:
     """The candidates ``cfg.points_fallback`` appends (:func:`repro.grasp.fallback_grasps`):
     the box's grasps (``with_box``, where a box fits) and the slab grasps of the points."""
-    box = None
-    if with_box:
-        try:
-            box = fit_primitive(ObjectPrimitive.HEXAHEDRON, points, plane, normals)
-        except FitError:
-            pass
-    return grasp.fallback_grasps(box, points, plane, cfg)
+    return grasp.fallback_grasps(_fitted_box(points, normals, plane) if with_box else None, points, plane, cfg)
+
+
+def _fitted_box(points, normals, plane) -> Fit | None:
+    """The hexahedron fitted to an object's points (chapter 4's fit), or None where none fits."""
+    try:
+        return fit_primitive(ObjectPrimitive.HEXAHEDRON, points, plane, normals)
+    except FitError:
+        return None
 
 
 def write_json(result: Approximation, path) -> Path:
