@@ -358,3 +358,48 @@ def test_map_scans_in_worker_processes_gives_what_one_process_gives(tmp_path, mo
     for (xa, ya), (xb, yb) in zip(pooled, here):
         np.testing.assert_array_equal(xa, xb)
         np.testing.assert_array_equal(ya, yb)
+
+
+@pytest.mark.parametrize("scale, lateral_px", [(1.0, 0.5), (2.5, 0.3)])
+def test_compiled_kinect_v2_noise_is_bit_for_bit_the_array_form(scale, lateral_px):
+    """The compiled kernel against the model's numpy array form (as first written), to the bit."""
+    from repro.camera import _v2_noisy_points, axial_sigma
+
+    rng = np.random.default_rng(3)
+    intr = KINECT_V2
+    idx = np.sort(rng.choice(intr.width * intr.height, 50_000, replace=False))
+    z = rng.uniform(0.5, 4.5, idx.size)
+    th = np.where(rng.random(idx.size) < 0.01, math.pi / 2, rng.uniform(0.0, math.pi / 2, idx.size))
+    g = rng.standard_normal((3, idx.size), dtype=np.float32)
+    got = np.full((intr.width * intr.height, 3), np.nan, np.float32)
+    _v2_noisy_points(z, th, idx, g, scale, scale * lateral_px, intr.fx, intr.fy, intr.cx, intr.cy, intr.width, got)
+    zn = (z + g[0] * (scale * axial_sigma(z, th))).astype(np.float32)
+    v, u = np.divmod(idx, intr.width)
+    want = np.full_like(got, np.nan)
+    want[idx, 0] = (u + g[1] * (scale * lateral_px) - intr.cx) * (zn / intr.fx)
+    want[idx, 1] = (v + g[2] * (scale * lateral_px) - intr.cy) * (zn / intr.fy)
+    want[idx, 2] = zn
+    assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_box_rays_column_by_column_match_the_row_form():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        T = np.eye(4)
+        T[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+        T[:3, 3] = [rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(0.6, 1.5)]
+        half = rng.uniform(0.02, 0.15, 3)
+        dirs = np.column_stack([rng.uniform(-0.4, 0.4, (500, 2)), np.ones(500)])
+        dirs[:5, :2] = 0.0                              # rays along an axis of the camera: 1/0 slabs
+        t, face, n = raycast.intersect_box(dirs, T, half)
+        o, d = raycast._to_local(T, dirs)                # the (N, 3) form, as first written
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (-half - o) * (1.0 / d), (half - o) * (1.0 / d)
+        tmin = np.where(np.isnan(np.minimum(t1, t2)), -np.inf, np.minimum(t1, t2))
+        tmax = np.where(np.isnan(np.maximum(t1, t2)), np.inf, np.maximum(t1, t2))
+        enter, axis = tmin.max(1), tmin.argmax(1)
+        hit = (enter <= tmax.min(1)) & (enter > 0)
+        assert hit.any()
+        assert np.array_equal(t, np.where(hit, enter, np.inf))
+        sign = -np.sign(d[np.arange(len(d)), axis])
+        assert np.array_equal(face, np.where(hit, 2 * axis + (sign < 0), -1))

@@ -10,6 +10,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numba
+
 import numpy as np
 
 
@@ -333,7 +335,7 @@ def _apply_kinect1_noise(depth, theta, intr, rng, noise: KinectV1Noise):
     p_drop = np.where(near_edge, np.maximum(p_drop, noise.edge_dropout), p_drop)
     keep_v = rng.random(idx.size) >= p_drop
     idx, th = idx[keep_v], th[keep_v]
-    z = depth.ravel()[idx].astype(np.float64)
+    z = np.asarray(depth.ravel()[idx], dtype=np.float64)
     g = rng.standard_normal((3, idx.size))
     k = noise.focal_px * noise.baseline_m * noise.subpixel
     sigma_d = noise.scale * kinect1_axial_sigma(z, th) * k / (z * z)     # the axial spread, in disparity steps
@@ -347,6 +349,33 @@ def _apply_kinect1_noise(depth, theta, intr, rng, noise: KinectV1Noise):
     keep = np.zeros(depth.shape, bool)
     keep.ravel()[idx] = True
     return pts.reshape(depth.shape + (3,)), keep
+
+
+@numba.njit(cache=True)
+def _v2_noisy_points(z, th, idx, g, scale, lateral, fx, fy, cx, cy, width, out):
+    """The Kinect V2 model's noisy points, written into ``out`` (flattened ``(H W, 3)``) at ``idx``.
+
+    Axial noise ``g[0]`` times ``scale`` :func:`axial_sigma` on the exact depths ``z`` at the
+    incidence angles ``th``; then the point moves in the image plane by ``g[1:]`` times
+    ``lateral`` pixels. One compiled pass instead of a dozen array passes; the arithmetic
+    (and the float32 / float64 of each step) is numpy's, so the scans are bit for bit the same.
+    """
+    half_pi = math.pi / 2
+    hi = math.pi / 2 - 1e-3
+    lat = np.float32(lateral)
+    fx32, fy32 = np.float32(fx), np.float32(fy)
+    for k in range(idx.size):
+        zk = z[k]
+        t = min(max(th[k], 0.0), hi)
+        r = t / (half_pi - t)
+        mm = 1.5 - 0.5 * zk + 0.3 * zk * zk + 0.1 * zk * math.sqrt(zk) * r * r
+        zn = np.float32(zk + np.float64(g[0, k]) * (scale * (mm * 1e-3)))
+        i = idx[k]
+        v = i // width
+        u = i - v * width
+        out[i, 0] = np.float32((np.float64(u) + np.float64(g[1, k] * lat) - cx) * np.float64(zn / fx32))
+        out[i, 1] = np.float32((np.float64(v) + np.float64(g[2, k] * lat) - cy) * np.float64(zn / fy32))
+        out[i, 2] = zn
 
 
 def apply_kinect_noise(depth: np.ndarray, theta: np.ndarray, intr: Intrinsics,
@@ -375,16 +404,11 @@ def apply_kinect_noise(depth: np.ndarray, theta: np.ndarray, intr: Intrinsics,
     p_drop = np.where(at_edge, np.maximum(p_drop, noise.edge_dropout), p_drop)
     keep_v = rng.random(idx.size) >= p_drop
     idx, th = idx[keep_v], th[keep_v]
-    z = depth.ravel()[idx]
+    z = np.asarray(depth.ravel()[idx], dtype=np.float64)
     g = rng.standard_normal((3, idx.size), dtype=np.float32)   # axial, lateral u, lateral v
-    z = (z + g[0] * (noise.scale * axial_sigma(z, th))).astype(np.float32)
-    v, u = np.divmod(idx, intr.width)
-    # Lateral: the point moves in the image plane by lateral_px pixels (metres at depth z).
     pts = np.full((depth.size, 3), np.nan, dtype=np.float32)
-    lateral = noise.scale * noise.lateral_px
-    pts[idx, 0] = (u + g[1] * lateral - intr.cx) * (z / intr.fx)
-    pts[idx, 1] = (v + g[2] * lateral - intr.cy) * (z / intr.fy)
-    pts[idx, 2] = z
+    _v2_noisy_points(z, np.asarray(th, dtype=np.float64), idx, g, float(noise.scale), float(noise.scale * noise.lateral_px),
+                     float(intr.fx), float(intr.fy), float(intr.cx), float(intr.cy), int(intr.width), pts)
     pts = pts.reshape(depth.shape + (3,))
     keep = np.zeros(depth.shape, bool)
     keep.ravel()[idx] = True

@@ -48,19 +48,26 @@ def intersect_box(dirs, T_cam_obj, half):
     """
     o, d = _to_local(T_cam_obj, dirs)
     half = np.asarray(half, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        t1 = (-half - o) * inv
-        t2 = (half - o) * inv
-    tmin = np.minimum(t1, t2)
-    tmax = np.maximum(t1, t2)
-    tmin = np.where(np.isnan(tmin), -np.inf, tmin)
-    tmax = np.where(np.isnan(tmax), np.inf, tmax)
-    t_enter = tmin.max(axis=1)
-    axis = tmin.argmax(axis=1)
-    t_exit = tmax.min(axis=1)
+    n = len(d)
+    # slab by slab, one axis (column) at a time: numpy's loops over rows of length 3 are
+    # slow; the values are the same as the (N, 3) form's
+    t_enter, t_exit = np.full(n, -np.inf), np.full(n, np.inf)
+    axis = np.zeros(n, np.intp)
+    for k in range(3):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d[:, k]
+            t1 = (-half[k] - o[k]) * inv
+            t2 = (half[k] - o[k]) * inv
+        tmin = np.minimum(t1, t2)
+        tmax = np.maximum(t1, t2)
+        tmin[np.isnan(tmin)] = -np.inf
+        tmax[np.isnan(tmax)] = np.inf
+        later = tmin > t_enter if k else np.ones(n, bool)    # the first axis of the largest entry
+        axis[later] = k
+        t_enter = np.maximum(t_enter, tmin)
+        t_exit = np.minimum(t_exit, tmax)
     hit = (t_enter <= t_exit) & (t_enter > 0)
-    idx = np.arange(len(d))
+    idx = np.arange(n)
     sign = -np.sign(d[idx, axis])      # the entry face faces the camera
     face = np.where(hit, 2 * axis + (sign < 0), -1)
     n_local = np.zeros_like(d)

@@ -543,8 +543,12 @@ def desk_depth(T_world_camera: np.ndarray, intr: Intrinsics, desk_half_size: flo
     along = rays @ plane[:3]
     with np.errstate(divide="ignore"):
         t_desk = -plane[3] / along
-    xy = (rays @ T_world_camera[:2, :3].T) * t_desk[:, None] + T_world_camera[:2, 3]
-    on_desk = (t_desk > 0) & np.all(np.abs(xy) <= desk_half_size, axis=1)
+    # x and y one column at a time: numpy's (N, 2) broadcasts and axis-1 reductions run a
+    # slow loop of length 2 (5 ms each at 512x424); the values are the same
+    xy = rays @ T_world_camera[:2, :3].T
+    on_desk = t_desk > 0
+    for k in (0, 1):
+        on_desk &= np.abs(xy[:, k] * t_desk + T_world_camera[k, 3]) <= desk_half_size
     return (rays, ray_norm, plane, np.where(on_desk, t_desk, np.inf), np.where(on_desk, -along / ray_norm, 0.0),
             on_desk)
 
