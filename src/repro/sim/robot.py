@@ -163,8 +163,9 @@ class Jaco2:
 
     def set_kinematic(self, q) -> None:
         """Move the arm to ``q`` without physics (planning, collision checks)."""
+        reset = self.client.resetJointState       # looked up once: each lookup costs a wrapper call
         for j, v in zip(ARM_JOINTS, q):
-            self.client.resetJointState(self.body, j, float(v))
+            reset(self.body, j, float(v))
 
     def hold(self, q) -> None:
         """Position-control the arm joints towards ``q``."""
@@ -271,9 +272,10 @@ class Jaco2:
     # --- contacts ----------------------------------------------------------------------
     def touching(self, body, links=None, margin: float = 0.0) -> bool:
         """Whether any arm link (or one of ``links``) is within ``margin`` of ``body``."""
-        c = self.client
-        links = range(2, c.getNumJoints(self.body)) if links is None else links
-        return any(c.getClosestPoints(self.body, body, margin, linkIndexA=link) for link in links)
+        closest = self.client.getClosestPoints
+        if links is None:                 # all links past the base: one query over the whole arm
+            return any(pt[3] >= 2 for pt in closest(self.body, body, margin))
+        return any(closest(self.body, body, margin, linkIndexA=link) for link in links)
 
     def closing_clearance(self, body, angles=None, reach: float = 0.05) -> float:
         """Smallest distance between the fingers and ``body`` while they close from open to
