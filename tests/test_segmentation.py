@@ -365,3 +365,19 @@ def test_reused_segmentations_give_the_fresh_result_once_per_scan_and_configurat
         np.testing.assert_array_equal(getattr(a, name), getattr(fresh, name))
     assert not a.segment_label.flags.writeable           # shared, so nobody may change it
     assert segment(scan) is not a and segment(scan).segment_label.flags.writeable   # outside: fresh again
+
+
+def test_grid_normals_read_non_finite_mask_points_as_nan_to_num_does():
+    from repro.segmentation import _grid_normals, grid_normals
+
+    rng = np.random.default_rng(2)
+    v, u = np.mgrid[:40, :50]
+    p = np.stack([0.002 * u, 0.002 * v, 1.0 + 0.001 * u + 0.0005 * rng.random(u.shape)], axis=-1)
+    p[3, 4] = np.nan
+    p[10, 10, 2] = np.inf
+    p[20, 30, 0] = -np.inf
+    mask = rng.random(u.shape) < 0.8
+    mask[3, 4] = mask[10, 10] = mask[20, 30] = True
+    got = grid_normals(p, mask)
+    assert np.array_equal(got, _grid_normals(np.nan_to_num(p), mask, 1), equal_nan=True)
+    assert np.isfinite(got[mask]).all(axis=1).mean() > 0.8

@@ -334,8 +334,8 @@ def units_problem(points: np.ndarray) -> str | None:
     >>> print(units_problem(np.array([[100.0, 0.0, 900.0], [0.0, 100.0, 1100.0]])))
     points lie 906 units from the camera (median): is the scan in millimetres? repro expects metres (divide the coordinates by 1000)
     """
-    p = np.asarray(points, np.float64).reshape(-1, 3)
-    p = p[np.all(np.isfinite(p), axis=1)][::17]           # a sample is plenty
+    p = np.asarray(points).reshape(-1, 3)[::17]            # a sample is plenty
+    p = np.asarray(p[np.isfinite(p).all(axis=1)], np.float64)
     if not len(p):
         return None
     r = float(np.median(np.linalg.norm(p, axis=1)))

@@ -274,6 +274,16 @@ def refine_plane(points: np.ndarray, model: np.ndarray, distance: float, rounds:
 # ----------------------------------------------------------------------------- normals
 
 @numba.njit(cache=True)
+def _finite(x):  # pragma: no cover - compiled
+    """``x`` as numpy.nan_to_num gives it: NaN 0, infinities the largest finite doubles."""
+    if math.isfinite(x):
+        return x
+    if math.isnan(x):
+        return 0.0
+    return 1.7976931348623157e308 if x > 0 else -1.7976931348623157e308
+
+
+@numba.njit(cache=True)
 def _window_means(points, mask, k):  # pragma: no cover - compiled
     """Mean of the mask points in the (2k+1)^2 window around every mask pixel."""
     h, w = mask.shape
@@ -287,9 +297,9 @@ def _window_means(points, mask, k):  # pragma: no cover - compiled
             for y in range(max(v - k, 0), min(v + k + 1, h)):
                 for x in range(max(u - k, 0), min(u + k + 1, w)):
                     if mask[y, x]:
-                        sx += points[y, x, 0]
-                        sy += points[y, x, 1]
-                        sz += points[y, x, 2]
+                        sx += _finite(points[y, x, 0])
+                        sy += _finite(points[y, x, 1])
+                        sz += _finite(points[y, x, 2])
                         n += 1
             means[v, u, 0] = sx / n
             means[v, u, 1] = sy / n
@@ -351,7 +361,7 @@ def grid_normals(points: np.ndarray, mask: np.ndarray, radius: int = 1) -> np.nd
     m = np.ascontiguousarray(mask, np.bool_)
     if p.shape[:2] != m.shape:
         raise ValueError(f"points {p.shape} and mask {m.shape} differ in size")
-    return _grid_normals(np.nan_to_num(p), m, int(radius))
+    return _grid_normals(p, m, int(radius))        # non-finite mask points are read as nan_to_num's
 
 
 def knn_normals(points: np.ndarray, k: int = 12) -> np.ndarray:
@@ -834,8 +844,8 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
     pts = np.asarray(scan.points, np.float64)
     shape = pts.shape[:-1]
     flat = pts.reshape(-1, 3)
-    with np.errstate(invalid="ignore", over="ignore"):
-        valid = np.isfinite(flat.sum(axis=1))      # NaN or inf in any coordinate
+    with np.errstate(invalid="ignore", over="ignore"):   # NaN or inf in any coordinate (column by
+        valid = np.isfinite(flat[:, 0] + flat[:, 1] + flat[:, 2])   # column: numpy's rows of 3 are slow)
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
     problem = units_problem(flat[valid])
