@@ -848,12 +848,13 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
         valid = np.isfinite(flat[:, 0] + flat[:, 1] + flat[:, 2])   # column: numpy's rows of 3 are slow)
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
-    problem = units_problem(flat[valid])
+    finite = flat[valid]
+    problem = units_problem(finite)
     if problem:
         raise SegmentationError(problem)
     notes: list[str] = []
     clock = _Clock(timings)
-    plane = fit_support_plane(flat[valid], cfg)
+    plane = fit_support_plane(finite, cfg)
     clock("support plane")
     with np.errstate(invalid="ignore"):
         height = flat @ plane[:3] + plane[3]

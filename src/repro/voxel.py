@@ -66,9 +66,23 @@ def canonical_frame(points: np.ndarray, view_dir=None):
             R[i] *= -1
     if np.linalg.det(R) < 0:                      # keep a proper rotation: flip the free axis
         R[1] *= -1
-    proj = q @ R.T
-    centre = c + R.T @ ((proj.max(0) + proj.min(0)) / 2)
+    hi, lo = column_extremes(q @ R.T)
+    centre = c + R.T @ ((hi + lo) / 2)
     return R, centre
+
+
+def column_extremes(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(a.max(0), a.min(0))`` of an (N, K) array with few columns, column by column.
+
+    The same values: numpy's axis-0 reductions of a thin array run its slow short loop
+    (10x slower here on 4000 x 3).
+
+    >>> column_extremes(np.array([[0.0, 5.0], [2.0, -1.0]]))
+    (array([2., 5.]), array([ 0., -1.]))
+    """
+    a = np.asarray(a)
+    return (np.array([a[:, k].max() for k in range(a.shape[1])]),
+            np.array([a[:, k].min() for k in range(a.shape[1])]))
 
 
 def voxelize(points: np.ndarray, cfg: VoxelConfig = VoxelConfig(), view_dir=None) -> np.ndarray:
@@ -88,12 +102,15 @@ def voxelize(points: np.ndarray, cfg: VoxelConfig = VoxelConfig(), view_dir=None
     ((30, 30, 30), True)
     """
     p = np.asarray(points, np.float64)
-    p = p[np.all(np.isfinite(p), axis=1)]
+    finite = np.isfinite(p)
+    if not finite.all():
+        p = p[finite[:, 0] & finite[:, 1] & finite[:, 2]]
     if len(p) < 3:
         raise ValueError(f"a segment needs at least 3 finite points to voxelize, got {len(p)}")
     R, centre = canonical_frame(p, view_dir)
     q = (p - centre) @ R.T
-    extent = (q.max(0) - q.min(0)).max()
+    hi, lo = column_extremes(q)
+    extent = (hi - lo).max()
     scale = (cfg.core - 1e-6) / extent if extent > 0 else 1.0
     # x, y: the extent's midpoint on the grid centre; z (the thin axis of most surfaces):
     # on the middle of a voxel, so a flat patch never straddles a voxel boundary.
