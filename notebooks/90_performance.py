@@ -77,6 +77,17 @@ display(prose.table(benchmarks.shown(scans), name="tab-bench-scans", caption=(
     + benchmarks.COLUMNS)))
 
 # %% [markdown]
+# A profile of the renderer showed little of its time in the ray casting itself: most of
+# it went to numpy passes over arrays whose rows hold two or three numbers (the desk's x
+# and y, a box's three slabs), where numpy runs a slow inner loop of that length, and to
+# the noise model's dozen passes and scatters over every pixel. The renderer now works
+# one column at a time, and the Kinect V2 noise runs as one compiled (numba) pass that
+# keeps numpy's float32 or float64 at every step, so each scan is bit for bit the scan it
+# was before and no cached data set had to be made again (a test holds the compiled pass
+# to the array form, to the bit). The same short loops, and a copy of the whole cloud, came
+# out of the segmentation's first steps and the voxelization.
+
+# %% [markdown]
 # ## Segmentation (chapter 2)
 #
 # Support plane, normals, objects, step 1 and step 2 of one 512 × 424 frame with 10
