@@ -127,9 +127,10 @@ display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", capti
 # %% [markdown]
 # ## The whole method on one frame (chapters 4 and 5)
 #
-# `repro.pipeline.approximate` on a 512 × 424 frame with 10 objects, the trained network
-# loaded: segmentation, voxelization and network, fitting, grasps. Target: at most 150 ms
-# median on 2 cores.
+# The warm `repro.pipeline.Pipeline` (network loaded and compiled stages warmed up once, as
+# for a live sensor; its results are `repro.pipeline.approximate`'s) on a 512 × 424 frame
+# with 10 objects: segmentation, voxelization and network, fitting, grasps. Target: at
+# most 150 ms median on 2 cores.
 #
 # Two things brought it there. The graph steps of the segmentation (pixel-neighbour
 # edges, Euclidean clusters, the adjacency of step 1) are compiled with numba rather than

@@ -155,3 +155,23 @@ def test_cli_names_millimetres_and_truncated_files(small_net, tmp_path, capsys):
     assert main(["approximate", str(cut), "--model", str(model), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "truncated" in err and "Traceback" not in err
+
+
+def test_warm_pipeline_gives_what_approximate_gives(small_net, tmp_path):
+    from repro.pipeline import Pipeline
+
+    def without_timings(result):
+        d = result.to_dict()
+        d.pop("timings_ms")
+        return d
+
+    net = small_net[0]
+    scans = [simulate(s, SceneConfig(n_objects=3)) for s in (11, 12)]
+    io.save_npz(scans[1], tmp_path / "b.npz")
+    cfg = PipelineConfig()
+    pipe = Pipeline(net, cfg)
+    got = list(pipe.frames([scans[0], tmp_path / "b.npz"]))
+    assert [without_timings(r) for r in got] == [without_timings(approximate(s, net, cfg)) for s in scans]
+    assert got[0].objects and pipe.net is net
+    with pytest.raises(io.ScanFormatError, match="no such file"):
+        Pipeline(net, warm_up=False).file(tmp_path / "missing.npz")

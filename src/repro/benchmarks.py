@@ -131,21 +131,20 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
 
 
 def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=None) -> pd.DataFrame:
-    """``repro.pipeline.approximate`` on 512x424 frames with 10 objects, per stage, model loaded.
+    """The warm ``repro.pipeline.Pipeline`` on 512x424 frames with 10 objects, per stage.
 
     Our target: <= 150 ms median on 2 cores.
     Uses the cached default network of chapter 3 unless ``net`` is given.
     """
-    from .pipeline import approximate, default_model
+    from .pipeline import Pipeline
     from .scene import SceneConfig, simulate
 
-    net = net if net is not None else default_model()
+    pipe = Pipeline(net)                           # model loaded, numba and torch warmed up
     scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
-    approximate(scans[0], net)                     # warm-up (numba, torch)
     stages = {}
     totals = []
     for s in scans:
-        t = approximate(s, net).timings
+        t = pipe(s).timings
         totals.append(t["total"])
         for k in ("segmentation", "network", "fitting", "grasps"):
             stages[k] = stages.get(k, 0.0) + t[k]

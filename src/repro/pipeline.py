@@ -259,3 +259,57 @@ def write_json(result: Approximation, path) -> Path:
 def approximate_file(path, net=None, cfg: PipelineConfig = PipelineConfig()) -> Approximation:
     """:func:`approximate` on a scan file (``.npz``, ``.pcd`` or ``.ply``)."""
     return approximate(load_scan(path), net, cfg)
+
+
+class Pipeline:
+    """The whole method kept warm for frame after frame (a live sensor, a folder of scans).
+
+    :func:`approximate` without a network loads the cached one from disk on every call,
+    and the first call in a process also loads the segmentation's compiled stages and
+    sets up torch's kernels (about a second). A ``Pipeline`` does all of that once, when it
+    is made, and then only the work of each frame is left. Its results are those of
+    :func:`approximate` with the same network and configuration.
+
+    Parameters
+    ----------
+    net : ShapeNets3D, optional
+        The surface classifier (default: the cached network of :func:`default_model`).
+    cfg : PipelineConfig
+    warm_up : bool
+        Run the method once on a small simulated scan now, so that the first real frame
+        costs what every later one does.
+
+    Raises
+    ------
+    NoTrainedModel
+        ``net`` is not given and no trained network is cached.
+
+    Examples
+    --------
+    A folder of scans, the network loaded once::
+
+        pipe = Pipeline()
+        for result in pipe.frames(sorted(Path("scans").glob("*.pcd"))):
+            print([o.primitive.label for o in result.objects])
+    """
+
+    def __init__(self, net=None, cfg: PipelineConfig = PipelineConfig(), warm_up: bool = True) -> None:
+        self.net = net if net is not None else default_model()
+        self.cfg = cfg
+        if warm_up:
+            from .scene import SceneConfig, simulate
+
+            self(simulate(0, SceneConfig(n_objects=2)))
+
+    def __call__(self, scan: Scan) -> Approximation:
+        """:func:`approximate` of one scan, with this pipeline's network and configuration."""
+        return approximate(scan, self.net, self.cfg)
+
+    def file(self, path) -> Approximation:
+        """The approximation of a scan file (``.npz``, ``.pcd`` or ``.ply``; :func:`repro.io.load_scan`)."""
+        return self(load_scan(path))
+
+    def frames(self, scans):
+        """Yield the approximation of every scan of the iterable ``scans`` (scans or file paths), in order."""
+        for scan in scans:
+            yield self(scan) if isinstance(scan, Scan) else self.file(scan)
