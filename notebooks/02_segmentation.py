@@ -300,9 +300,23 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # locally where two segments meet (the idea of Stein et al.'s LCCP, with the paper's
 # step-1 segments in place of supervoxels). Its two settings were chosen on the mOSD
 # learn split and on contact scenes of a training seed range; the test split and the
-# contact test scenes only report. It is the default of the command line (`repro segment`
-# and `repro approximate`; `--split euclidean` gives the paper's), since a user's scans
-# are real table tops; chapters 3 to 8 reproduce the paper and keep its split.
+# contact test scenes only report.
+#
+# Third, the convexity split **with stack cuts** (`object_split="convexity+stacks"`,
+# `repro.object_split.stacked_groups`). Where a box stands on another, step 1 often grows
+# one piece over both (their fronts nearly continue each other; at the seam the depth step
+# and the change of normal are within the noise of a flat face), and no judgment of
+# connections between pieces can cut inside a piece. But the stack leaves a concave
+# connection inside the merged object, between a face that looks up (the lower box's top)
+# and a piece rising above it: at that top's height every piece of the object with enough
+# points above and below is cut, and the pieces are joined again as before, except across
+# that height. Its three settings (a face "looks up" within 30 degrees; 1 cm of height;
+# 60 points a part) were chosen on 20 contact scenes of the tuning seed range and checked
+# on 40 more of them; on the mOSD learn split it never fires, so it was not tuned on real
+# data at all. It is the default of the command line (`repro segment` and `repro
+# approximate`; `--split convexity` leaves the stack cuts out, `--split euclidean` gives
+# the paper's), since a user's scans are real table tops; chapters 3 to 8 reproduce the
+# paper and keep its split.
 
 # %% tags=["hide-input"]
 from repro.contact import simulate_contact
@@ -311,7 +325,8 @@ from repro.data.seeds import CONTACT_TEST
 from repro.eval.objects import evaluate_split, side_by_side, split_table
 from repro.plots_split import split_examples, split_rates
 
-splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity")}
+splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity"),
+          "convexity split with stack cuts (ours)": SegmentationConfig(object_split="convexity+stacks")}
 part_owner = lambda label: label // 10                    # noqa: E731  (mOSD: parts of one object)
 real_rows = []
 for split in ("learn", "test"):
@@ -327,13 +342,13 @@ test_table = object_split_real[object_split_real.split == "test"]
 groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
           if g in set(test_table.group)]
 display(prose.table(side_by_side(test_table, order=groups), name="tab-split-real", caption=(
-    "The two object splits on the real mOSD test recordings, by scene group. *objects*: the "
+    "The three object splits on the real mOSD test recordings, by scene group. *objects*: the "
     "labelled objects of the group; *found whole*: the share that one estimated object covers "
     "(at least 80 % of its points, at most 20 % of the estimate from other labels); *under-"
     "segmented*: the share merged with another object. Every column, over-segmentation and the "
-    "weighted overlap included, for both splits of mOSD: `results/object_split_real.csv`.")))
+    "weighted overlap included, for every split and both halves of mOSD: `results/object_split_real.csv`.")))
 
-# %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the two object splits."}}
+# %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split, without and with stack cuts.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the three object splits."}}
 fig = split_rates(test_table, groups, list(splits), "mOSD test split: objects found whole, by scene group")
 fig.savefig(out / "object_split_real.png", dpi=110)
 
@@ -345,8 +360,22 @@ object_split_contact = pd.concat(contact_rows, ignore_index=True)[
     ["method", "kind", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
 object_split_contact.to_csv(out / "object_split_contact.csv", index=False)
 display(prose.table(side_by_side(object_split_contact, by="kind"), name="tab-split-contact", caption=(
-    "The two object splits on simulated scenes whose objects touch, by kind of contact; the "
+    "The three object splits on simulated scenes whose objects touch, by kind of contact; the "
     "columns as in the previous table (all columns: `results/object_split_contact.csv`).")))
+
+# %% mystnb={"figure": {"caption": "The first three simulated contact test scenes that hold a stack (chosen by their content, not by how the splits fare), cropped to the objects: the scan's colour image, then the objects of Euclidean clustering and of the convexity split without and with stack cuts (one colour per estimated object).", "name": "fig-split-contact"}, "image": {"alt": "Rows of simulated contact scenes: colour image and the object labels of the three splits."}}
+with_stack = [s for s in contact_scans if "stack" in s.meta["kinds"]][:3]
+rows = []
+for scan in with_stack:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        labels = [segment(scan, c).object_label for c in splits.values()]
+    ys, xs = np.nonzero(scan.labels["object_id"] >= 0)
+    crop = (slice(max(ys.min() - 8, 0), ys.max() + 8), slice(max(xs.min() - 8, 0), xs.max() + 8))
+    rows.append((f"seed {scan.meta['seed']}", scan.rgb[crop], *(lab[crop] for lab in labels)))
+if rows:                                 # (the smoke profile's two scenes may hold no stack)
+    fig = split_examples(rows, titles=("colour", "Euclidean clustering", "convexity split", "with stack cuts"))
+    fig.savefig(out / "object_split_contact_examples.png", dpi=90)
 
 # %% tags=["hide-input"]
 no_contact = []
@@ -360,7 +389,7 @@ nc = object_split_no_contact.set_index("method")
 display(prose.table(prose.tidy(nc.assign(**{c: nc[c].map(prose.pct) for c in ("objects_separated", "surfaces_found_whole")})
     .rename(columns={"objects_separated": "objects separated", "surfaces_found_whole": "surfaces found whole"})),
     name="tab-split-no-contact", caption=(
-    "The two object splits on the simulated test scenes of the section above (the paper's scenes: "
+    "The three object splits on the simulated test scenes of the section above (the paper's scenes: "
     "no object touches another). *objects separated*: the share of objects that one found object "
     "holds (at least 90 % of its assigned pixels, at least 90 % pure); *surfaces found whole*: the "
     "share of visible surfaces found as one segment after step 2.")))
@@ -371,25 +400,28 @@ def rate(table, method, group, col="found_whole", key="group"):
     return float(row[col].iloc[0]) if len(row) else float("nan")
 
 
-E, C = splits
+E, C, S = splits
 unseparated = (1 - nc.objects_separated) * nc.objects       # objects not separated, per split
+real_learn = object_split_real[object_split_real.split == "learn"]
+rates = {}
+for m, method in (("e", E), ("c", C), ("s", S)):       # every split's rates, by the same names
+    rates.update({f"split_test_{m}": rate(test_table, method, "all"),
+                  f"split_test_under_{m}": rate(test_table, method, "all", "under_segmented"),
+                  f"split_learn_{m}": rate(real_learn, method, "all"),
+                  **{f"split_{short}_{m}": rate(test_table, method, group) for short, group in (
+                      ("stacked", "stacked boxes"), ("mixed", "mixed"), ("complex", "complex"),
+                      ("cyl", "cylindric"), ("boxes", "boxes"))},
+                  **{f"split_contact{short}_{m}": rate(object_split_contact, method, kind, key="kind")
+                     for short, kind in (("", "all"), ("_stack", "stack"), ("_aligned", "aligned row"),
+                                         ("_side", "side by side"))}})
 prose.glue(
-    split_test_e=prose.pct(rate(test_table, E, "all")), split_test_c=prose.pct(rate(test_table, C, "all")),
-    split_test_under_e=prose.pct(rate(test_table, E, "all", "under_segmented")),
-    split_test_under_c=prose.pct(rate(test_table, C, "all", "under_segmented")),
-    split_stacked_e=prose.pct(rate(test_table, E, "stacked boxes")), split_stacked_c=prose.pct(rate(test_table, C, "stacked boxes")),
-    split_mixed_c=prose.pct(rate(test_table, C, "mixed")), split_complex_c=prose.pct(rate(test_table, C, "complex")),
-    split_cyl_c=prose.pct(rate(test_table, C, "cylindric")), split_boxes_c=prose.pct(rate(test_table, C, "boxes")),
-    split_learn_c=prose.pct(rate(object_split_real[object_split_real.split == "learn"], C, "all")),
-    split_contact_e=prose.pct(rate(object_split_contact, E, "all", key="kind")),
-    split_contact_c=prose.pct(rate(object_split_contact, C, "all", key="kind")),
-    split_contact_stack_c=prose.pct(rate(object_split_contact, C, "stack", key="kind")),
-    split_contact_aligned_c=prose.pct(rate(object_split_contact, C, "aligned row", key="kind")),
+    **{k: prose.pct(v) for k, v in rates.items()},
     split_contact_scenes=prose.num(len(contact_scans)),
     **{f"split_{what}_{m}": prose.pct(float(nc.loc[method, col]))
-       for m, method in (("e", E), ("c", C))
+       for m, method in (("e", E), ("c", C), ("s", S))
        for what, col in (("sep", "objects_separated"), ("surf", "surfaces_found_whole"))},
-    split_unseparated_more=prose.num(unseparated[C] - unseparated[E]))
+    split_unseparated_more=prose.num(unseparated[C] - unseparated[E]),
+    split_unseparated_more_s=prose.num(unseparated[S] - unseparated[E]))
 
 # %% [markdown]
 # On the real test split Euclidean clustering finds {glue:md}`split_test_e` of the
@@ -402,29 +434,44 @@ prose.glue(
 # stacked boxes of the test split are still hard for it ({glue:md}`split_stacked_e` with
 # Euclidean clustering, {glue:md}`split_stacked_c` with ours): towers of three boxes and
 # boxes standing flush in a row, whose faces continue each other in one plane, so that
-# no geometric cue separates them (colour would). Our targets (90 % in every group but
-# the complex scenes, at most 5 % under-segmented) are not met yet.
+# no geometric cue separates them (colour would). With the stack cuts the split finds
+# {glue:md}`split_test_s` whole ({glue:md}`split_learn_s` on the learn split, where the
+# cuts never fire), {glue:md}`split_test_under_s` under-segmented; stacked boxes
+# {glue:md}`split_stacked_s`, mixed scenes {glue:md}`split_mixed_s`, complex ones
+# {glue:md}`split_complex_s`. Our targets (90 % in every group but the complex scenes, at
+# most 5 % under-segmented) are not met yet.
 #
 # On the {glue:md}`split_contact_scenes` simulated contact test scenes the convexity
 # split finds {glue:md}`split_contact_c` of the objects whole against Euclidean
 # clustering's {glue:md}`split_contact_e`; stacks ({glue:md}`split_contact_stack_c`) and
-# aligned rows ({glue:md}`split_contact_aligned_c`) are where it still merges: a box set
-# back only millimetres on another, or boxes flush in a row, leave the paper's step 1 one
-# surface across both objects, and a surface is never cut. (Cutting the pieces finer, with
-# a step-1 normal threshold of 10 to 20 degrees for the split alone, made it worse on the
-# tuning scenes: more pieces meant more connections to misjudge.)
+# aligned rows ({glue:md}`split_contact_aligned_c`) are where it merges: a box set back
+# only millimetres on another, or boxes flush in a row, leave the paper's step 1 one
+# surface across both objects, and a judgment of connections never cuts a surface. On the
+# tuning scenes 47 of the 55 stacked boxes that it merged had such a piece. (Cutting the
+# pieces finer, with a step-1 normal threshold of 10 to 20 degrees for the split alone,
+# made it worse there: the seam's normal change and depth step lie within a flat face's
+# noise, so more pieces meant more connections to misjudge.) The stack cuts cut exactly
+# those pieces ({numref}`fig-split-contact`): with them the split finds {glue:md}`split_contact_s` of the contact
+# objects whole, stacks {glue:md}`split_contact_stack_s`, aligned rows
+# {glue:md}`split_contact_aligned_s`, rows that are not aligned
+# {glue:md}`split_contact_side_s` (without: {glue:md}`split_contact_side_c`). By
+# construction they cannot cut boxes flush in a row (no face looks up between them) or a
+# stack whose lower box's top is hidden (an upper box as wide as the lower one, or a
+# camera too low to see it).
 #
 # On the paper's own test scenes, where nothing touches ({numref}`tab-split-no-contact`),
 # the convexity split finds {glue:md}`split_surf_c` of the surfaces whole (Euclidean
 # clustering: {glue:md}`split_surf_e`) and separates {glue:md}`split_sep_c` of the objects
 # (Euclidean clustering: {glue:md}`split_sep_e`), a difference of
-# {glue:md}`split_unseparated_more` object(s). The split only ever cuts Euclidean
+# {glue:md}`split_unseparated_more` object(s); with the stack cuts {glue:md}`split_surf_s`
+# of the surfaces whole and {glue:md}`split_sep_s` of the objects separated
+# ({glue:md}`split_unseparated_more_s` more than Euclidean clustering loses). The split only ever cuts Euclidean
 # clusters further, so an object it loses has lost a part of itself to a separate estimate.
 #
 # Some hard cases of the real test split, side by side (colour: the recording's own
 # image; then each split's objects, one colour each):
 
-# %% mystnb={"figure": {"caption": "Hard cases of the real mOSD test split, one scene a row: the recording's colour image, then the objects of Euclidean clustering and of the convexity split (one colour per estimated object; white: support and background; below each panel the number of objects found).", "name": "fig-split-examples"}, "image": {"alt": "Rows of mOSD scenes: colour image and the object labels of the two splits."}}
+# %% mystnb={"figure": {"caption": "Hard cases of the real mOSD test split, one scene a row: the recording's colour image, then the objects of Euclidean clustering, of the convexity split and of the convexity split with stack cuts (one colour per estimated object; white: support and background; below each panel the number of objects found).", "name": "fig-split-examples"}, "image": {"alt": "Rows of mOSD scenes: colour image and the object labels of the three splits."}}
 hard = ["test17", "test19", "test44", "test50", "test60"]
 hard = [n for n in hard if n in mosd.scenes("test")][:mosd_scenes or None] or mosd.scenes("test")[:2]
 rows = []
@@ -436,27 +483,28 @@ for name in hard:
     if not scan.organized:
         continue
     rows.append((name, mosd.thumbnail(name), *labels))
-fig = split_examples(rows)
+fig = split_examples(rows, titles=("colour", "Euclidean clustering", "convexity split", "with stack cuts"))
 fig.savefig(out / "object_split_examples.png", dpi=90)
 
 
-# %% tags=["hide-input"] mystnb={"figure": {"caption": "PCL's stereo scan of a mug: the colour image, then the objects of Euclidean clustering and of the convexity split (one colour per estimated object), cropped to the objects.", "name": "fig-split-mug"}, "image": {"alt": "A mug that Euclidean clustering keeps as one object and the convexity split cuts into rim, wall and handle."}}
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "PCL's stereo scan of a mug: the colour image, then the objects of Euclidean clustering and of the convexity split without and with stack cuts (one colour per estimated object), cropped to the objects.", "name": "fig-split-mug"}, "image": {"alt": "A mug that Euclidean clustering keeps as one object and the convexity split cuts into rim, wall and handle."}}
 mug = io.load_scan(paths.data_dir() / "real" / "table_scene_mug_stereo_textured.pcd")
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", SegmentationWarning)
     mug_labels = [segment(mug, c).object_label for c in splits.values()]
 whole = mug_labels[0] == np.bincount(mug_labels[0][mug_labels[0] >= 0]).argmax()     # the mug, to Euclidean clustering
-parts = np.bincount(mug_labels[1][whole & (mug_labels[1] >= 0)])
-prose.glue(mug_parts=prose.num(int((parts >= 0.05 * whole.sum()).sum())))
+n_parts = [int((np.bincount(lab[whole & (lab >= 0)]) >= 0.05 * whole.sum()).sum()) for lab in mug_labels[1:]]
+prose.glue(mug_parts=prose.num(n_parts[0]), mug_parts_s=prose.num(n_parts[1]))
 ys, xs = np.nonzero(mug_labels[0] >= 0)
 crop = (slice(max(ys.min() - 10, 0), ys.max() + 10), slice(max(xs.min() - 10, 0), xs.max() + 10))
-fig = split_examples([("PCL mug (stereo)", mug.rgb[crop], *(lab[crop] for lab in mug_labels))])
+fig = split_examples([("PCL mug (stereo)", mug.rgb[crop], *(lab[crop] for lab in mug_labels))],
+                     titles=("colour", "Euclidean clustering", "convexity split", "with stack cuts"))
 
 # %% [markdown]
 # Where the convexity split cuts what Euclidean clustering keeps whole: PCL's stereo scan
 # of a mug (chapter 4 approximates it), above. Seen from above, the mug's rim and inside,
 # its outer wall and its handle meet along connections that the split judges concave:
 # it makes {glue:md}`mug_parts` objects (each with at least 5 % of the mug's points) of
-# what Euclidean clustering keeps as one. A handle meets its mug concavely by its shape,
+# what Euclidean clustering keeps as one ({glue:md}`mug_parts_s` with the stack cuts). A handle meets its mug concavely by its shape,
 # and this scan's stereo noise blurs the rim. The mug is outside everything the split was
 # tuned on; `repro approximate --split euclidean` keeps such an object whole.

@@ -79,6 +79,46 @@ def test_convexity_split_separates_touching_boxes_that_euclidean_clustering_merg
     assert ((obj >= 0) == (lab >= 0)).all()
 
 
+def _flush_stack(seed: int = 0):
+    """A 12 cm box on a 20 cm one, their fronts flush: step 1 grows one front piece over both boxes."""
+    a = np.eye(4)
+    a[:3, 3] = [0.0, 0.0, 0.05]
+    b = np.eye(4)
+    b[:3, 3] = [-0.02, -0.03, 0.13]                 # front face at y = -0.08, as the lower box's
+    boxes = (ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.array([0.20, 0.16, 0.10]), a),
+             ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.array([0.12, 0.10, 0.06]), b))
+    spec = SceneSpec(look_at((0.55, -0.45, 0.65), (0.0, 0.0, 0.06)), boxes)
+    return render_scan(spec, SceneConfig(), np.random.default_rng(seed))
+
+
+def test_stack_cuts_separate_a_box_standing_flush_on_a_box():
+    """Convexity alone cannot cut a front piece grown over two boxes; the cut at the lower top's height can."""
+    scan = _flush_stack()
+    truth = scan.labels["object_id"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        convex = segment(scan, SegmentationConfig(object_split="convexity"))
+        stacks = segment(scan, SegmentationConfig(object_split="convexity+stacks"))
+    assert convex.n_objects == 1 and not score_split(truth, convex.object_label).found.any()
+    assert stacks.n_objects == 2 and score_split(truth, stacks.object_label).found.all()
+    lab, obj = stacks.segment_label.ravel(), stacks.object_label.ravel()
+    for s in np.unique(lab[lab >= 0]):                  # segments never cross the new objects
+        assert len(np.unique(obj[lab == s])) == 1
+
+
+def test_stack_cuts_change_nothing_without_a_stack():
+    """Boxes side by side, and a scene of the paper's (nothing touches): the same objects with and without."""
+    from repro.scene import simulate
+
+    for scan in (_stack(False), simulate(2, SceneConfig(n_objects=6))):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            a = segment(scan, SegmentationConfig(object_split="convexity"))
+            b = segment(scan, SegmentationConfig(object_split="convexity+stacks"))
+        assert np.array_equal(a.object_label, b.object_label)
+        assert np.array_equal(a.segment_label, b.segment_label)
+
+
 def test_convexity_split_keeps_simulated_scenes_as_they_are():
     from repro.scene import simulate
 
@@ -115,7 +155,8 @@ def test_contact_scenes_touch_are_reproducible_and_go_through_the_command_line(t
 
 
 def test_the_commands_split_by_convexity_unless_told_otherwise(tmp_path):
-    """``repro segment`` and ``repro approximate`` default to the convexity split; ``--split euclidean`` is the paper's."""
+    """``repro segment`` and ``repro approximate`` default to the convexity split with stack cuts; ``--split
+    euclidean`` is the paper's."""
     import json
 
     import torch
@@ -137,4 +178,4 @@ def test_the_commands_split_by_convexity_unless_told_otherwise(tmp_path):
         assert main(["approximate", str(scan), "--model", str(model), "--out", str(res), *extra]) == 0
         result = json.loads(res.read_text())
         n[split] = (int(np.load(seg)["object_label"].max()) + 1, len(result["objects"]), result["object_split"])
-    assert n == {None: (2, 2, "convexity"), "euclidean": (1, 1, "euclidean")}
+    assert n == {None: (2, 2, "convexity+stacks"), "euclidean": (1, 1, "euclidean")}

@@ -73,7 +73,7 @@ def bench_segmentation(n: int = 30, seed0: int = BENCH_SEGMENTATION.start) -> pd
 
     scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
     times, stages, convex = [], {}, []
-    cfg = SegmentationConfig(object_split="convexity")
+    cfg = SegmentationConfig(object_split="convexity+stacks")   # the command line's default
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         segment(scans[0])
@@ -247,7 +247,7 @@ def bench_against_open3d(frames: dict | None = None, repeats: int = 3) -> pd.Dat
     from .io import open3d
     from .segmentation import SegmentationConfig, segment
 
-    convexity = SegmentationConfig(object_split="convexity")
+    convexity = SegmentationConfig(object_split="convexity+stacks")   # the command line's default
     o3d = open3d()
     o3d.utility.random.seed(0)
     frames = real_frames() if frames is None else frames

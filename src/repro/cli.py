@@ -173,9 +173,11 @@ def _bench(args) -> int:
 
 
 def _split_option(parser) -> None:
-    parser.add_argument("--split", choices=["convexity", "euclidean"], default="convexity",
-                        help="object split: convexity (default, ours: separates objects that touch, chapter 2) or "
-                             "euclidean (Euclidean clustering, the paper's: only objects with a gap between them)")
+    parser.add_argument("--split", choices=["convexity+stacks", "convexity", "euclidean"], default="convexity+stacks",
+                        help="object split: convexity+stacks (default, ours: separates objects that touch, and "
+                             "stacked ones where one front grew over both, chapter 2), convexity (the same without "
+                             "the stack cuts) or euclidean (Euclidean clustering, the paper's: only objects with a "
+                             "gap between them)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,18 @@ open away from each other) and smooth when the normals differ by less than
 concave connection (box on box: about 90 degrees) and a step cut. A
 gently concave one (the inside of a bowl or a mug) stays joined: chosen on the mOSD
 learn split, where 45 degrees keeps bowls and mugs whole and still cuts stacked boxes.
+
+**Stacks** (:func:`stacked_groups`, the split ``"convexity+stacks"``). Where a box stands
+on a box, the paper's step 1 often grows one piece over both: their fronts (or sides)
+nearly continue each other, and at the seam the depth step and the change of normal are
+no larger than the noise of a flat face. Such a piece cannot be cut by judging
+connections between pieces. But a stack leaves a trace the judgment does see: a concave
+connection, inside one group, between a face that looks up (the lower box's top) and a
+piece that rises above it (the upper box). That face's height is the contact height, so
+every piece of the group with enough points both above and below it is cut there, and
+the group's pieces are joined again, never across the contact (the constrained cuts of
+Schoeler et al. 2015, "Constrained planar cuts", with the cut plane taken as the
+supporting face instead of fitted to the concave edges).
 """
 
 from __future__ import annotations
@@ -98,20 +110,145 @@ def convex_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, la
     ([0, 0], [0, 1])
     """
     labels = np.asarray(labels)
+    n_seg, pa, pb, join, _ = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs,
+                                                min_band, step)
+    return _groups(n_seg, pa, pb, join)
+
+
+def judged_connections(points, normals, edges, labels, radius: float = 0.03, smooth_angle: float = 45.0,
+                       min_pairs: int = 4, min_band: int = 15, step: float = 0.01):
+    """Every connection between adjacent pieces and whether :func:`convex_groups` joins it.
+
+    Returns
+    -------
+    n_pieces : int
+    a, b : (C,) int
+        The two pieces of each connection (``a < b``).
+    join : (C,) bool
+    mids : (C, 3)
+        The middle of each connection's shared boundary.
+    """
     n_seg = int(labels.max()) + 1 if labels.size and labels.max() >= 0 else 0
-    if n_seg == 0:
-        return np.zeros(0, np.int64)
-    pa, pb, _, boundary = piece_connections(labels, edges, min_pairs)
+    pa, pb, _, boundary = piece_connections(labels, edges, min_pairs) if n_seg else (np.zeros(0, np.int64),) * 4
     if not len(pa):
-        return np.arange(n_seg)
+        return n_seg, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 3))
     order = np.argsort(labels, kind="stable")            # the points of each piece, as one slice
     start = np.searchsorted(labels[order], np.arange(n_seg + 1))
     mids = np.array([0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0) for g in boundary])
     join = _judge_connections(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(normals, np.float64),
                               order, start, pa.astype(np.int64), pb.astype(np.int64), mids, radius * radius,
                               math.cos(math.radians(smooth_angle)), step, min_band)
+    return n_seg, pa.astype(np.int64), pb.astype(np.int64), join, mids
+
+
+def _groups(n_seg: int, pa, pb, join) -> np.ndarray:
+    """Connected components of the pieces over the joined connections."""
+    if n_seg == 0:
+        return np.zeros(0, np.int64)
     graph = coo_matrix((np.ones(int(join.sum())), (pa[join], pb[join])), shape=(n_seg, n_seg))
     return connected_components(graph, directed=False)[1]
+
+
+def _mean_normals(labels, n_seg, normals):
+    """Unit mean normal of every piece."""
+    own = labels >= 0
+    mean_n = np.stack([np.bincount(labels[own], normals[own, c], minlength=n_seg) for c in range(3)], 1)
+    return mean_n / np.maximum(np.linalg.norm(mean_n, axis=1, keepdims=True), 1e-12)
+
+
+def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
+                   plane: np.ndarray, radius: float = 0.03, smooth_angle: float = 45.0,
+                   min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01):
+    """:func:`convex_groups`, with stacked objects cut apart at their contact height (see the module).
+
+    Parameters
+    ----------
+    points, normals, edges, labels, radius, smooth_angle, min_pairs
+        As :func:`convex_groups`.
+    plane : (4,)
+        The support plane ``(n, c)``: ``n . p + c`` is a point's height above it (metres),
+        ``n`` the unit normal out of the desk.
+    min_piece : int
+        A piece is cut only when at least this many of its points lie more than
+        ``margin`` above and as many more than ``margin`` below the contact height.
+    face_angle : float
+        A piece whose mean normal is within this angle (degrees) of ``up`` is a face
+        that looks up (the top of a box something may stand on).
+    margin : float
+        Metres: what rises less than this above a contact height does not stand on it.
+
+    Returns
+    -------
+    pieces : (N,) int
+        ``labels`` with the cut pieces' upper parts as new pieces (-1 kept).
+    group : (P,) int
+        Group of each of those pieces, as :func:`convex_groups`.
+
+    Examples
+    --------
+    A 5 cm box flush on a 10 cm box, seen from the front: step 1 grew one front piece over
+    both; the lower box's top (right of the upper box) meets the upper box's side along a
+    concave edge. Convexity alone keeps one object; the front is cut at the top's height.
+
+    >>> from scipy.spatial import cKDTree
+    >>> def patch(u, v, f):                   # f(a, b) on a 5 mm grid over u x v
+    ...     a, b = np.meshgrid(np.arange(*u, 0.005), np.arange(*v, 0.005))
+    ...     return np.stack(f(a.ravel(), b.ravel()), 1)
+    >>> front = patch((0, 0.1), (0, 0.2), lambda x, z: (x, 0 * x, z))
+    >>> front = front[(front[:, 2] < 0.1) | (front[:, 0] < 0.05)]
+    >>> top = patch((0.055, 0.1), (0.005, 0.1), lambda x, y: (x, y, 0 * x + 0.1))
+    >>> side = patch((0.005, 0.1), (0.1, 0.2), lambda y, z: (0 * y + 0.05, y, z))
+    >>> pts, n = np.r_[front, top, side], [len(front), len(top), len(side)]
+    >>> nrm = np.repeat([[0, -1.0, 0], [0, 0, 1.0], [1.0, 0, 0]], n, axis=0)
+    >>> lab = np.repeat([0, 1, 2], n)
+    >>> e = np.array(sorted(cKDTree(pts).query_pairs(0.008)))
+    >>> convex_groups(pts, nrm, e, lab).tolist()
+    [0, 0, 0]
+    >>> pieces, group = stacked_groups(pts, nrm, e, lab, np.array([0, 0, 1.0, 0]))
+    >>> obj = group[pieces]
+    >>> lower = np.r_[obj[:n[0]][front[:, 2] < 0.1], obj[n[0]:n[0] + n[1]]]
+    >>> upper = np.r_[obj[:n[0]][front[:, 2] > 0.1], obj[n[0] + n[1]:]]
+    >>> len(set(lower)), len(set(upper)), set(lower) & set(upper)
+    (1, 1, set())
+    """
+    labels = np.asarray(labels)
+    up, offset = np.asarray(plane[:3], np.float64), float(plane[3])
+    height = np.asarray(points, np.float64) @ up + offset
+    n_seg, pa, pb, join, _ = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs)
+    group = _groups(n_seg, pa, pb, join)
+    if not len(pa):
+        return labels, group
+    looks_up = _mean_normals(labels, n_seg, normals) @ up > math.cos(math.radians(face_angle))
+    new, n_new, contacts = labels.copy(), n_seg, set()
+    for k in np.flatnonzero(~join & (group[pa] == group[pb])):     # concave, yet joined some other way
+        for face, riser in ((pa[k], pb[k]), (pb[k], pa[k])):
+            if not looks_up[face] or looks_up[riser]:
+                continue
+            h0 = float(np.median(height[labels == face]))
+            if height[labels == riser].max() <= h0 + margin or (group[face], h0) in contacts:
+                continue
+            contacts.add((int(group[face]), h0))
+            for piece in np.flatnonzero(group == group[face]):
+                m = np.flatnonzero(new == piece)
+                if piece == face or ((height[m] > h0 + margin).sum() < min_piece
+                                     or (height[m] < h0 - margin).sum() < min_piece):
+                    continue
+                new[m[height[m] > h0]] = n_new
+                n_new += 1
+    if n_new == n_seg:
+        return labels, group
+    n2, pa2, pb2, join2, mids2 = judged_connections(points, normals, edges, new, radius, smooth_angle, min_pairs)
+    parent = np.zeros(n2, np.int64)                  # the piece each new piece was cut from
+    parent[new[new >= 0]] = labels[new >= 0]
+    join2 &= parent[pa2] != parent[pb2]              # the parts of a cut piece never join each other directly
+    mid_h = mids2 @ up + offset                      # heights of the boundary middles
+    med = np.zeros(n2)                               # median heights of the pieces of the cut groups
+    for p in np.flatnonzero(np.isin(group[parent], [g for g, _ in contacts])):
+        med[p] = np.median(height[new == p])
+    for g, h0 in contacts:                           # nor anything across the contact, within its group
+        above = med > h0 + margin
+        join2 &= ~((group[parent[pa2]] == g) & (above[pa2] != above[pb2]) & (np.abs(mid_h - h0) < 2 * margin))
+    return new, _groups(n2, pa2, pb2, join2)
 
 
 @numba.njit(cache=True)

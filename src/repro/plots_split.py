@@ -5,8 +5,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-SPLIT_COLOURS = ("#8c8c8c", "#1f77b4")
-"""Euclidean clustering (grey, the paper's) and the convexity split (blue, ours)."""
+SPLIT_COLOURS = ("#8c8c8c", "#9ecae1", "#1f77b4")
+"""Euclidean clustering (grey, the paper's), the convexity split (light blue, ours) and
+the convexity split with stack cuts (blue, ours)."""
 
 
 def split_rates(table, groups, methods, title: str, measure: str = "found_whole"):
@@ -18,13 +19,13 @@ def split_rates(table, groups, methods, title: str, measure: str = "found_whole"
         t = table[table.method == m].set_index("group")
         vals = [100 * float(t[measure].get(g, np.nan)) for g in groups]
         bars = ax.bar(x + (i - (len(methods) - 1) / 2) * w, vals, w, color=colour, label=m)
-        ax.bar_label(bars, fmt="%.0f", fontsize=10.5, padding=1)
+        ax.bar_label(bars, fmt="%.0f", fontsize=10.5 if len(methods) < 3 else 8.5, padding=1)
     labels = [f"{g.replace(' ', chr(10))}\n({int(table[(table.group == g)].objects.iloc[0])})" for g in groups]
     ax.set_xticks(x, labels)
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
     ax.set_ylim(0, 110)
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods), frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=min(len(methods), 2), frameon=False)
     fig.tight_layout()
     return fig
 

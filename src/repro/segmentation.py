@@ -24,7 +24,9 @@ Pipeline for one scan (:func:`segment`):
    under :data:`MIN_REPORTED_CLUSTER` points, stray returns, without one). With
    ``object_split="convexity"`` (ours, beyond the paper) the clusters are cut further,
    after step 1, where their step-1 segments meet along concave connections
-   (:mod:`repro.object_split`), so objects that touch come apart.
+   (:mod:`repro.object_split`), so objects that touch come apart; with
+   ``object_split="convexity+stacks"`` stacked objects are also cut at the height of the
+   face one stands on, where step 1 grew one piece over both.
 4. **Step 1** (Eq. 1, after Aldoma et al.): region growing in which a neighbour ``j`` of
    the current point ``h`` joins the segment when ``|p_h - p_j| < t_d`` and the angle
    between ``n_j`` and the segment's running mean normal is below ``t_n``. The paper
@@ -57,9 +59,10 @@ from scipy.sparse.csgraph import connected_components
 from .io import Scan, open3d, units_problem
 
 
-OBJECT_SPLITS = ("euclidean", "convexity")
-"""Object splits: Euclidean clustering alone (the paper's), or its clusters cut further
-along concave connections of their step-1 pieces (:mod:`repro.object_split`)."""
+OBJECT_SPLITS = ("euclidean", "convexity", "convexity+stacks")
+"""Object splits: Euclidean clustering alone (the paper's); its clusters cut further along
+concave connections of their step-1 pieces; and that, with stacked objects also cut at
+their contact height (both :mod:`repro.object_split`)."""
 
 MIN_REPORTED_CLUSTER = 10
 """Dropped clusters of fewer points (stray returns, mostly pairs of lone pixels) get no warning."""
@@ -746,19 +749,26 @@ def _empty(shape, normals, plane, support, notes) -> Segmentation:
     return Segmentation(minus, minus.copy(), minus.copy(), normals, plane, support, notes)
 
 
-def _split_by_convexity(pts, nrm, le, lab1, obj, members, cfg):
+def _split_by_convexity(pts, nrm, le, lab1, obj, members, cfg, plane=None):
     """Objects re-made from the step-1 segments joined across convex or smooth connections.
 
-    The step-1 segments (small ones absorbed by their neighbours) are the pieces. Returns
+    The step-1 segments (small ones absorbed by their neighbours) are the pieces; with
+    ``plane`` (the split ``"convexity+stacks"``) pieces of stacked objects are first cut
+    at their contact height (:func:`repro.object_split.stacked_groups`). Returns
     the new object of every point (groups under ``min_object_points`` points dropped,
     numbered by their first pixel like Euclidean clusters), the step-1 labels (cut where a
     small fragment straddles two new objects; none on dropped points) and the edges
     inside one new object.
     """
-    from .object_split import convex_groups
+    from .object_split import convex_groups, stacked_groups
 
     pieces = absorb_fragments(lab1, le, cfg.min_segment_points)
-    group = convex_groups(pts, nrm, le, pieces, cfg.convex_radius, cfg.convex_smooth_angle, cfg.min_boundary_pairs)
+    if plane is None:
+        group = convex_groups(pts, nrm, le, pieces, cfg.convex_radius, cfg.convex_smooth_angle,
+                              cfg.min_boundary_pairs)
+    else:
+        pieces, group = stacked_groups(pts, nrm, le, pieces, plane, cfg.convex_radius, cfg.convex_smooth_angle,
+                                       cfg.min_boundary_pairs, cfg.min_segment_points)
     new = np.where(pieces >= 0, group[np.maximum(pieces, 0)], -1)
     size = np.bincount(new[new >= 0], minlength=len(group))
     new[(new >= 0) & (size[np.maximum(new, 0)] < cfg.min_object_points)] = -1
@@ -903,8 +913,9 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
     nrm = normals[members]
     lab1 = region_growing(flat[members], nrm, le, None, cfg.t_d, cfg.t_n)
     clock("step 1")
-    if cfg.object_split == "convexity":
-        obj, lab1, le = _split_by_convexity(flat[members], nrm, le, lab1, obj, members, cfg)
+    if cfg.object_split in ("convexity", "convexity+stacks"):
+        obj, lab1, le = _split_by_convexity(flat[members], nrm, le, lab1, obj, members, cfg,
+                                            plane if cfg.object_split == "convexity+stacks" else None)
         clock("convexity split")
     lab2 = merge_segments(lab1, nrm, le, cfg.boundary_angle, cfg.merge_ratio, cfg.min_boundary_pairs,
                           cfg.min_segment_points) if cfg.step2 else lab1

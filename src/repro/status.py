@@ -54,11 +54,15 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
         real, contact = read("object_split_real.csv"), read("object_split_contact.csv")
         pick = lambda t, key, m: _pct(t[(t[key] == "all") & t.method.str.startswith(m)].found_whole.iloc[0])  # noqa: E731
         test = real[real.split == "test"]
+        stacks = real.method.str.startswith("convexity split with stack cuts").any()
+        methods = ["Euclidean", "convexity split (", "convexity split with stack cuts"][:3 if stacks else 2]
         out += [
-            ("real Kinect recordings (mOSD test split): objects found whole, Euclidean clustering / our convexity split",
-             f"{pick(test, 'group', 'Euclidean')} / {pick(test, 'group', 'convexity')}", "—", "2"),
-            ("simulated objects that touch (contact scenes): found whole, Euclidean clustering / our convexity split",
-             f"{pick(contact, 'kind', 'Euclidean')} / {pick(contact, 'kind', 'convexity')}", "—", "2"),
+            ("real Kinect recordings (mOSD test split): objects found whole, Euclidean clustering / our convexity "
+             "split" + (" / with stack cuts" if stacks else ""),
+             " / ".join(pick(test, "group", m) for m in methods), "—", "2"),
+            ("simulated objects that touch (contact scenes): found whole, Euclidean clustering / our convexity split"
+             + (" / with stack cuts" if stacks else ""),
+             " / ".join(pick(contact, "kind", m) for m in methods), "—", "2"),
         ]
     if (r / "fig8_real.csv").is_file():
         f7r, f8r = read("fig7_real.csv"), read("fig8_real.csv")
