@@ -12,20 +12,20 @@ the convexity split with stack cuts (blue, ours)."""
 
 def split_rates(table, groups, methods, title: str, measure: str = "found_whole"):
     """Grouped bars: ``measure`` of each method in each group (a table from :func:`repro.eval.objects.split_table`)."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    fig, ax = plt.subplots(figsize=(7.5 + 1.8 * max(len(methods) - 2, 0), 4.6))
     x = np.arange(len(groups))
     w = 0.8 / len(methods)
     for i, (m, colour) in enumerate(zip(methods, SPLIT_COLOURS)):
         t = table[table.method == m].set_index("group")
         vals = [100 * float(t[measure].get(g, np.nan)) for g in groups]
         bars = ax.bar(x + (i - (len(methods) - 1) / 2) * w, vals, w, color=colour, label=m)
-        ax.bar_label(bars, fmt="%.0f", fontsize=10.5 if len(methods) < 3 else 8.5, padding=1)
+        ax.bar_label(bars, fmt="%.0f", fontsize=10.5 if len(methods) < 3 else 9, padding=1)
     labels = [f"{g.replace(' ', chr(10))}\n({int(table[(table.group == g)].objects.iloc[0])})" for g in groups]
     ax.set_xticks(x, labels)
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
     ax.set_ylim(0, 110)
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=min(len(methods), 2), frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods), frameon=False)
     fig.tight_layout()
     return fig
 
