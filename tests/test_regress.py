@@ -169,3 +169,29 @@ def test_a_small_group_at_all_right_allows_a_second_draw_either_way():
     assert regress.compare_tables(other, ref, varying=True) == []
     assert regress.compare_tables(ref, other, varying=True) == []
     assert len(regress.compare_tables(ref.assign(**{"end-to-end": [26 / 28, 9 / 16]}), ref, varying=True)) == 1
+
+
+def test_interval_bounds_of_large_samples_move_with_the_rate_they_bound():
+    # chapter 6's end-to-end network: 297 of 300 on one machine type, 293 on another (1.3 points)
+    import pandas as pd
+
+    from repro.eval.rates import wilson_interval
+    from repro.regress import compare_tables
+
+    def row(k, n=300):
+        lo, hi = wilson_interval(k, n)
+        return {"method": "m", "n": n, "successes": k, "rate": k / n, "ci_low": lo, "ci_high": hi}
+
+    ref = pd.DataFrame([row(297)])
+    assert compare_tables(pd.DataFrame([row(293)]), ref) == []
+    assert compare_tables(pd.DataFrame([row(285)]), ref)               # 4 points: drift
+
+
+def test_chapter_9_groups_allow_four_standard_errors_and_no_more():
+    # the network trained on real segments alone: 16 of 16 stacked boxes on one machine type, 10 on another
+    ref = pd.DataFrame({"group": ["boxes", "stacked boxes"], "objects": [28, 16], "proposed (real)": [27 / 28, 1.0]})
+    other = ref.assign(**{"proposed (real)": [27 / 28, 10 / 16]})
+    assert regress.compare_tables(other, ref, varying=True)                       # 3 standard errors: flagged
+    assert regress.compare_tables(other, ref, varying=True, sigmas=4.0) == []
+    assert regress.compare_tables(ref.assign(**{"proposed (real)": [27 / 28, 8 / 16]}), ref, varying=True,
+                                  sigmas=4.0)
