@@ -192,7 +192,7 @@ e2e, _, _ = end_to_end.train_or_load(data, train_cfg, progress=False)
 REAL, BOTH = "proposed, trained on real segments", "proposed, trained on simulated + real segments"
 OURS = "ours: convexity split + simulated + real network"
 SQ_OURS = "ours: convexity split + superquadric"
-CONVEX = SegmentationConfig(object_split="convexity")
+CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
 with reused_segmentations():       # every method below on the same segmentations, each computed once
     scenes = list(test_scenes) or mosd.scenes("test")
     scans = [rx.labelled_scan(s, table) for s in scenes]
@@ -338,7 +338,7 @@ display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig
     "Object primitives of the labelled test objects, all of them: *n*, the objects with a primitive; "
     "*right*, those the method names right; the share right with its 95 % Wilson interval; *paper*, "
     "the paper's rate on its own real recordings. The superquadric peer and the last two rows go "
-    "beyond the paper. The last two: chapter 2's convexity split in place of Euclidean clustering, "
+    "beyond the paper. The last two: chapter 2's convexity split (with its stack cuts) in place of Euclidean clustering, "
     "with the network trained on simulated and real segments (what `repro approximate` does by "
     "default), and with the superquadric peer (its threshold learnt again on the learn split's "
     "convexity-split objects).")))
@@ -416,7 +416,7 @@ fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in
 # {glue:md}`v8_real_both`. We chose the one that keeps the simulated training as well,
 # not on that difference. The simulated experiments of chapters 4 to 8 keep chapter 3's
 # network (`--network simulated`). Its object split is, by default, our convexity split
-# (*ours* in the tables above; `--split euclidean` gives the paper's).
+# with stack cuts (*ours* in the tables above; `--split euclidean` gives the paper's).
 
 # %% [markdown]
 # ## Failures
@@ -530,8 +530,8 @@ _ = axes[0].set_ylabel("share of gaps")
 # objects against end-to-end, trained on simulated and real segments:
 # {glue:md}`v8_both`; trained on real segments alone: {glue:md}`v8_real`.
 #
-# **Beyond the paper: the convexity split.** With chapter 2's convexity split in place of
-# Euclidean clustering (and the network trained on simulated and real segments, as
+# **Beyond the paper: the convexity split.** With chapter 2's convexity split (with its
+# stack cuts) in place of Euclidean clustering (and the network trained on simulated and real segments, as
 # `repro approximate` runs by default), {glue:md}`r8_ours` of the objects are named
 # right, {glue:md}`ours_stacked` of the stacked boxes. Against the same network with the
 # paper's split: {glue:md}`v8_ours_both`; against end-to-end 3D ShapeNets (with the
