@@ -86,6 +86,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # and checked on seeds 110–129; the sweeps below show how the scores move around them.
 
 # %% tags=["hide-input"]
+import inspect
 import warnings
 from dataclasses import asdict
 from pathlib import Path
@@ -310,8 +311,9 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # connection inside the merged object, between a face that looks up (the lower box's top)
 # and a piece rising above it: at that top's height every piece of the object with enough
 # points above and below is cut, and the pieces are joined again as before, except across
-# that height. Its three settings (a face "looks up" within 30 degrees; 1 cm of height;
-# 60 points a part) were chosen on 20 contact scenes of the tuning seed range and checked
+# that height. Its three settings (a face "looks up" within {glue:md}`stack_face_angle`
+# degrees; {glue:md}`stack_margin_cm` cm of height; {glue:md}`stack_min_points` points a
+# part) were chosen on 20 contact scenes of the tuning seed range and checked
 # on 40 more of them; on the mOSD learn split it never fires, so it was not tuned on real
 # data at all. It is the default of the command line (`repro segment` and `repro
 # approximate`; `--split convexity` leaves the stack cuts out, `--split euclidean` gives
@@ -323,6 +325,7 @@ from repro.contact import simulate_contact
 from repro.data import mosd
 from repro.data.seeds import CONTACT_TEST
 from repro.eval.objects import evaluate_split, side_by_side, split_table
+from repro.object_split import stacked_groups
 from repro.plots_split import split_examples, split_rates
 
 splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity"),
@@ -414,7 +417,11 @@ for m, method in (("e", E), ("c", C), ("s", S)):       # every split's rates, by
                   **{f"split_contact{short}_{m}": rate(object_split_contact, method, kind, key="kind")
                      for short, kind in (("", "all"), ("_stack", "stack"), ("_aligned", "aligned row"),
                                          ("_side", "side by side"))}})
+stack_defaults = inspect.signature(stacked_groups).parameters       # the stack cuts' settings
 prose.glue(
+    stack_face_angle=prose.num(stack_defaults["face_angle"].default),
+    stack_margin_cm=prose.num(100 * stack_defaults["margin"].default),
+    stack_min_points=prose.num(SegmentationConfig().min_segment_points),   # passed as min_piece
     **{k: prose.pct(v) for k, v in rates.items()},
     split_contact_scenes=prose.num(len(contact_scans)),
     **{f"split_{what}_{m}": prose.pct(float(nc.loc[method, col]))
@@ -447,7 +454,7 @@ prose.glue(
 # aligned rows ({glue:md}`split_contact_aligned_c`) are where it merges: a box set back
 # only millimetres on another, or boxes flush in a row, leave the paper's step 1 one
 # surface across both objects, and a judgment of connections never cuts a surface. On the
-# tuning scenes 47 of the 55 stacked boxes that it merged had such a piece. (Cutting the
+# tuning scenes most of the stacked boxes that it merged had such a piece. (Cutting the
 # pieces finer, with a step-1 normal threshold of 10 to 20 degrees for the split alone,
 # made it worse there: the seam's normal change and depth step lie within a flat face's
 # noise, so more pieces meant more connections to misjudge.) The stack cuts cut exactly

@@ -146,10 +146,11 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
 
 
 FOR_REAL_SCANS = "simulated + real"
-"""The training set of ``repro approximate``'s default network (``--network real``). It and the
-network trained on real segments alone are within two points of each other on the real test
-split, on surfaces and on objects (chapter 9); this one is the default because it keeps the
-simulated training as well, not because of that split's difference."""
+"""The training set of ``repro approximate``'s default network (``--network real``). On the real
+test split a paired test tells it and the network trained on real segments alone apart neither
+on surfaces nor on objects (chapter 9; which one is ahead changes with the CPU that trains
+them); this one is the default because it keeps the simulated training as well, not because of
+that split's difference."""
 
 TRAIN_REAL_MINUTES = "about 12 minutes on 2 cores from nothing, 5 once `repro train` has run"
 
