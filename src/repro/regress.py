@@ -68,7 +68,7 @@ VARYING_ROWS = ("step 2 off", "noise off", "noise doubled", "(30 scenes)", "(N =
 scenes, 3 epochs). They amplify any difference in the trained network, so a network
 trained on another CPU shows there most: compared within 5 points (counts 5 %), or 3
 binomial standard errors, like CGAL's rows. (The small networks' rows moved by 3 to 4
-points between an AVX2 and an AVX-512 machine on 2026-12-21.)"""
+points between an AVX2 machine and one with native bfloat16 on 2026-12-21.)"""
 
 
 VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv",
@@ -88,7 +88,7 @@ GROUP_FILES = ("fig7_real_groups.csv", "fig8_real_groups.csv")
 """Chapter 9's rates per scene group (14 to 62 objects each, of networks trained on a
 few hundred real segments): 4 standard errors instead of 3. On 2026-12-21 the network
 trained on real segments alone named 16 and 10 of the 16 stacked boxes right on an
-AVX2 and an AVX-512 machine (3 pooled standard errors: 4.8 items)."""
+AVX2 machine and one with native bfloat16 (3 pooled standard errors: 4.8 items)."""
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
 """Column names with these words hold shares in [0, 1], compared within 2 points."""
