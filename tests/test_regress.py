@@ -195,3 +195,20 @@ def test_chapter_9_groups_allow_four_standard_errors_and_no_more():
     assert regress.compare_tables(other, ref, varying=True, sigmas=4.0) == []
     assert regress.compare_tables(ref.assign(**{"proposed (real)": [27 / 28, 8 / 16]}), ref, varying=True,
                                   sigmas=4.0)
+
+
+def test_cgal_rows_are_compared_as_two_independent_draws():
+    # chapter 8's 325 surfaces at scale 1.5: two runs gave 285 and 267 (CI, 2026-12-21)
+    from repro.eval.rates import wilson_interval
+    def row(k):
+        lo, hi = wilson_interval(k, 325)
+        return pd.DataFrame({"scale": [1.5, 1.5], "method": ["Efficient RANSAC (CGAL)", "RANSAC"], "n": [325, 325],
+                             "successes": [k, 285], "rate": [k / 325, 285 / 325], "ci_low": [lo, 0.8367],
+                             "ci_high": [hi, 0.9083]})
+    ref = row(285)
+    ref.loc[1, ["ci_low", "ci_high"]] = ref.loc[0, ["ci_low", "ci_high"]].to_numpy()
+    seen, drift = row(267), row(240)
+    for t in (seen, drift):
+        t.loc[1, ["ci_low", "ci_high"]] = ref.loc[1, ["ci_low", "ci_high"]].to_numpy()
+    assert regress.compare_tables(seen, ref, varying=True) == []
+    assert len(regress.compare_tables(drift, ref, varying=True)) == 4       # 14 points: drift

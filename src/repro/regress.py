@@ -16,9 +16,9 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   whichever is more;
 * measurements (sizes in metres, angles, pixels, centimetres: columns so named) within
   5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
-* rows of CGAL's Efficient RANSAC within 5 points (counts 5 %), or 3 binomial standard
-  errors of the row's rate where that is more (small samples): its generator is seeded
-  from the clock; 5 points (counts 5 %) for the out-of-distribution ablation rows
+* rows of CGAL's Efficient RANSAC within 5 points (counts 5 %), or 3 standard errors of
+  the difference of two independent draws at the row's rate where that is more: its
+  generator is seeded from the clock, so both tables are draws; 5 points (counts 5 %) for the out-of-distribution ablation rows
   (:data:`VARYING_ROWS`), which amplify any change of the trained network;
 * the tables of networks meeting data unlike their training (chapter 8's everyday shapes,
   chapter 9's real recordings, chapter 2's contact scenes) and of grasp trials under
@@ -61,7 +61,8 @@ SIZE_COLUMNS = ("n", "trials", "objects", "segments")
 trial in 30 is 3.3 points), or by 2 points, whichever is more."""
 UNSEEDED_ROWS = ("CGAL",)
 """Rows (or columns) whose name contains one of these come from CGAL's Efficient RANSAC,
-whose random generator cannot be seeded from Python: compared within 5 points (counts 5 %)."""
+whose random generator cannot be seeded from Python: compared as two independent draws
+(:func:`_unseeded_tolerance`)."""
 VARYING_ROWS = ("step 2 off", "noise off", "noise doubled", "(30 scenes)", "(N = 30)")
 """The ablation rows where the chapter-3 network meets segments unlike its training data
 (step 2 off, noise off or doubled), and those of the small ablation networks (15 or 30
@@ -153,23 +154,40 @@ def column_kind(name: str, values: pd.Series) -> str:
     return "auto"
 
 
-def _unseeded_tolerance(ref: pd.DataFrame, i: int, size: float, cell) -> dict:
-    """Tolerance of a cell of CGAL's (clock-seeded) results: 5 points, or 3 binomial
-    standard errors of the row's rate at the row's sample size where that is more.
+def _unseeded_tolerance(ref: pd.DataFrame, i: int, size: float, cell, new: pd.DataFrame | None = None,
+                        col=None, sigmas: float = 3.0) -> dict:
+    """Tolerance of a cell of CGAL's (clock-seeded) results: 5 points, or ``sigmas`` standard
+    errors of the difference of two independent draws at the row's sample size where that
+    is more.
 
-    Its draws change from run to run, so its rates scatter like a random quantity: on
-    the 150 everyday objects of chapter 8 two runs gave 126 and 118 successes.
+    Its draws change from run to run, so the reference and the new table are two draws of
+    one random quantity and their difference scatters by ``sqrt(2 p (1 - p) / n)``, ``p``
+    pooled over both runs' ``rate``: on the 150 everyday objects of chapter 8 two runs gave
+    126 and 118 successes, on its 325 surfaces at scale 1.5 two runs gave 285 and 267
+    (2026-12-21: 5.5 points, beyond 3 standard errors of one draw). A Wilson bound may move
+    as far as the successes that tolerance allows move it.
+
+    >>> t = pd.DataFrame({"n": [325], "successes": [285], "rate": [285 / 325]})
+    >>> round(_unseeded_tolerance(t, 0, 325, 285, t.assign(successes=267, rate=267 / 325))["rate_tol"], 3)
+    0.084
     """
     tol = 0.05
-    p = pd.to_numeric(ref["rate"], errors="coerce").iloc[i] if "rate" in ref.columns else float("nan")
     if size:
-        p = p if pd.notna(p) and 0 <= p <= 1 else 0.5
-        tol = max(tol, 3 * math.sqrt(p * (1 - p) / size))
+        share = "rate" if "rate" in ref.columns else col     # the row's rate, else a rate cell's own value
+        rates = [pd.to_numeric(t[share], errors="coerce").iloc[i] for t in (ref, new)
+                 if t is not None and share in t.columns and len(t) > i]
+        rates = [float(r) for r in rates if pd.notna(r) and 0 <= r <= 1] or [0.5]
+        p = sum(rates) / len(rates)
+        tol = max(tol, sigmas * math.sqrt(2 * p * (1 - p) / size))
+    out = {"rate_tol": tol}
+    if size and str(col).startswith("ci_"):
+        items = max(1, math.floor(tol * size + 1e-9))
+        out["rate_tol"] = max(tol, _interval_step(ref, i, size, str(col), items) + 1e-9)
     try:
-        share = max(0.05, tol * size / max(abs(float(cell)), 1.0))
+        out["count_share"] = max(0.05, tol * size / max(abs(float(cell)), 1.0))
     except (TypeError, ValueError):
-        share = 0.05
-    return {"rate_tol": tol, "count_share": share}
+        out["count_share"] = 0.05
+    return out
 
 
 def _statistical_tolerance(ref: pd.DataFrame, i: int, size: float, col, kind: str,
@@ -256,7 +274,7 @@ def compare_tables(new: pd.DataFrame, ref: pd.DataFrame, name: str = "", varying
         floor = next((f for suffix, f in UNIT_FLOORS if str(col).endswith(suffix) or suffix in str(col)), 1e-3)
         for i, (a, b) in enumerate(zip(new[col], ref[col])):
             if unseeded[i] or unseeded_col:
-                loose = _unseeded_tolerance(ref, i, sizes[i], b)
+                loose = _unseeded_tolerance(ref, i, sizes[i], b, new, col)
             elif varying:
                 loose = _statistical_tolerance(ref, i, sizes[i], col, kind, new, sigmas)
             elif kind == "rate" and sizes[i] and str(col).startswith("ci_"):
