@@ -326,7 +326,7 @@ from repro.data import mosd
 from repro.data.seeds import CONTACT_TEST
 from repro.eval.objects import evaluate_split, side_by_side, split_table
 from repro.object_split import stacked_groups
-from repro.plots_split import split_examples, split_rates
+from repro.plots_split import crop_to, split_examples, split_rates
 
 splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity"),
           "convexity split with stack cuts (ours)": SegmentationConfig(object_split="convexity+stacks")}
@@ -373,8 +373,7 @@ for scan in with_stack:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SegmentationWarning)
         labels = [segment(scan, c).object_label for c in splits.values()]
-    ys, xs = np.nonzero(scan.labels["object_id"] >= 0)
-    crop = (slice(max(ys.min() - 8, 0), ys.max() + 8), slice(max(xs.min() - 8, 0), xs.max() + 8))
+    crop = crop_to(scan.labels["object_id"] >= 0, margin=8)
     rows.append((f"seed {scan.meta['seed']}", scan.rgb[crop], *(lab[crop] for lab in labels)))
 if rows:                                 # (the smoke profile's two scenes may hold no stack)
     fig = split_examples(rows, titles=("colour", "Euclidean clustering", "convexity split", "with stack cuts"))
@@ -502,8 +501,7 @@ with warnings.catch_warnings():
 whole = mug_labels[0] == np.bincount(mug_labels[0][mug_labels[0] >= 0]).argmax()     # the mug, to Euclidean clustering
 n_parts = [int((np.bincount(lab[whole & (lab >= 0)]) >= 0.05 * whole.sum()).sum()) for lab in mug_labels[1:]]
 prose.glue(mug_parts=prose.num(n_parts[0]), mug_parts_s=prose.num(n_parts[1]))
-ys, xs = np.nonzero(mug_labels[0] >= 0)
-crop = (slice(max(ys.min() - 10, 0), ys.max() + 10), slice(max(xs.min() - 10, 0), xs.max() + 10))
+crop = crop_to(mug_labels[0] >= 0, margin=10)
 fig = split_examples([("PCL mug (stereo)", mug.rgb[crop], *(lab[crop] for lab in mug_labels))],
                      titles=("colour", "Euclidean clustering", "convexity split", "with stack cuts"))
 

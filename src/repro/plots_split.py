@@ -30,6 +30,20 @@ def split_rates(table, groups, methods, title: str, measure: str = "found_whole"
     return fig
 
 
+def crop_to(mask: np.ndarray, margin: int = 8) -> tuple[slice, slice]:
+    """The image window around the true pixels of ``mask``, ``margin`` pixels wider on every side.
+
+    >>> m = np.zeros((20, 30), bool); m[5:8, 10:12] = True
+    >>> crop_to(m, 2)
+    (slice(3, 9, None), slice(8, 13, None))
+    """
+    ys, xs = np.nonzero(mask)
+    if not len(ys):
+        return slice(None), slice(None)
+    return (slice(max(int(ys.min()) - margin, 0), int(ys.max()) + margin),
+            slice(max(int(xs.min()) - margin, 0), int(xs.max()) + margin))
+
+
 def split_examples(rows, titles=("colour", "Euclidean clustering", "convexity split")):
     """One row per scene: an image and the object labels of each split (``rows``: ``(name, image, labels...)``)."""
     fig, axes = plt.subplots(len(rows), len(titles), figsize=(2.5 * len(titles), 2.2 * len(rows) + 0.4), squeeze=False)
