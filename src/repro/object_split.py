@@ -158,12 +158,13 @@ def _mean_normals(labels, n_seg, normals):
 
 def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
                    plane: np.ndarray, radius: float = 0.03, smooth_angle: float = 45.0,
-                   min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01):
+                   min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01,
+                   min_band: int = 15, step: float = 0.01):
     """:func:`convex_groups`, with stacked objects cut apart at their contact height (see the module).
 
     Parameters
     ----------
-    points, normals, edges, labels, radius, smooth_angle, min_pairs
+    points, normals, edges, labels, radius, smooth_angle, min_pairs, min_band, step
         As :func:`convex_groups`.
     plane : (4,)
         The support plane ``(n, c)``: ``n . p + c`` is a point's height above it (metres),
@@ -214,22 +215,24 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
     labels = np.asarray(labels)
     up, offset = np.asarray(plane[:3], np.float64), float(plane[3])
     height = np.asarray(points, np.float64) @ up + offset
-    n_seg, pa, pb, join, _ = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs)
+    n_seg, pa, pb, join, _ = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs,
+                                                min_band, step)
     group = _groups(n_seg, pa, pb, join)
     if not len(pa):
         return labels, group
+    members = _members(labels, n_seg)                  # the points of every piece
     looks_up = _mean_normals(labels, n_seg, normals) @ up > math.cos(math.radians(face_angle))
     new, n_new, contacts = labels.copy(), n_seg, set()
     for k in np.flatnonzero(~join & (group[pa] == group[pb])):     # concave, yet joined some other way
         for face, riser in ((pa[k], pb[k]), (pb[k], pa[k])):
             if not looks_up[face] or looks_up[riser]:
                 continue
-            h0 = float(np.median(height[labels == face]))
-            if height[labels == riser].max() <= h0 + margin or (group[face], h0) in contacts:
+            h0 = float(np.median(height[members[face]]))
+            if height[members[riser]].max() <= h0 + margin or (group[face], h0) in contacts:
                 continue
             contacts.add((int(group[face]), h0))
             for piece in np.flatnonzero(group == group[face]):
-                m = np.flatnonzero(new == piece)
+                m = members[piece][new[members[piece]] == piece]     # what earlier cuts left of it
                 if piece == face or ((height[m] > h0 + margin).sum() < min_piece
                                      or (height[m] < h0 - margin).sum() < min_piece):
                     continue
@@ -237,18 +240,52 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
                 n_new += 1
     if n_new == n_seg:
         return labels, group
-    n2, pa2, pb2, join2, mids2 = judged_connections(points, normals, edges, new, radius, smooth_angle, min_pairs)
+    n2, pa2, pb2, join2, mids2 = _rejudged(points, normals, edges, labels, new, n_seg, pa, pb, join, radius,
+                                          smooth_angle, min_pairs, min_band, step)
     parent = np.zeros(n2, np.int64)                  # the piece each new piece was cut from
     parent[new[new >= 0]] = labels[new >= 0]
     join2 &= parent[pa2] != parent[pb2]              # the parts of a cut piece never join each other directly
     mid_h = mids2 @ up + offset                      # heights of the boundary middles
     med = np.zeros(n2)                               # median heights of the pieces of the cut groups
+    members2 = _members(new, n2)
     for p in np.flatnonzero(np.isin(group[parent], [g for g, _ in contacts])):
-        med[p] = np.median(height[new == p])
+        med[p] = np.median(height[members2[p]])
     for g, h0 in contacts:                           # nor anything across the contact, within its group
         above = med > h0 + margin
         join2 &= ~((group[parent[pa2]] == g) & (above[pa2] != above[pb2]) & (np.abs(mid_h - h0) < 2 * margin))
     return new, _groups(n2, pa2, pb2, join2)
+
+
+def _members(labels: np.ndarray, n: int) -> list:
+    """The point indices of every label ``0..n-1`` (one argsort, instead of a mask per label)."""
+    order = np.argsort(labels, kind="stable")
+    start = np.searchsorted(labels[order], np.arange(n + 1))
+    return [order[start[i]:start[i + 1]] for i in range(n)]
+
+
+def _rejudged(points, normals, edges, labels, new, n_seg, pa, pb, join, radius, smooth_angle, min_pairs,
+              min_band, step):
+    """:func:`judged_connections` of the cut pieces ``new``, judging afresh only the connections
+    that touch a cut piece: between two uncut pieces the boundary, and so the judgment, is
+    that of the first pass (``labels``, ``pa``, ``pb``, ``join``)."""
+    n2 = int(new.max()) + 1
+    pa2, pb2, _, boundary = piece_connections(new, edges, min_pairs)
+    pa2, pb2 = pa2.astype(np.int64), pb2.astype(np.int64)
+    mids = np.array([0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0) for g in boundary]).reshape(-1, 3)
+    cut = np.zeros(n2, bool)
+    cut[np.unique(labels[(new != labels) & (labels >= 0)])] = True     # pieces that lost points
+    cut[n_seg:] = True                                                 # and the parts cut off them
+    fresh = cut[pa2] | cut[pb2]
+    before = dict(zip(zip(pa.tolist(), pb.tolist()), join.tolist()))
+    join2 = np.array([before.get((a, b), True) for a, b in zip(pa2.tolist(), pb2.tolist())], bool)
+    if fresh.any():
+        order = np.argsort(new, kind="stable")
+        start = np.searchsorted(new[order], np.arange(n2 + 1))
+        join2[fresh] = _judge_connections(np.ascontiguousarray(points, np.float64),
+                                          np.ascontiguousarray(normals, np.float64), order, start, pa2[fresh],
+                                          pb2[fresh], np.ascontiguousarray(mids[fresh]), radius * radius,
+                                          math.cos(math.radians(smooth_angle)), step, min_band)
+    return n2, pa2, pb2, join2, mids
 
 
 @numba.njit(cache=True)
