@@ -301,7 +301,14 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # locally where two segments meet (the idea of Stein et al.'s LCCP, with the paper's
 # step-1 segments in place of supervoxels). Its two settings were chosen on the mOSD
 # learn split and on contact scenes of a training seed range; the test split and the
-# contact test scenes only report.
+# contact test scenes only report. A connection is measured on the points of each segment
+# within {glue:md}`convex_radius_cm` cm of the middle of their shared boundary; where one
+# of the two holds fewer than {glue:md}`convex_min_band` points there, it cannot be
+# measured and joins (the split errs towards whole objects). That minimum was three times
+# larger until the tuning contact scenes showed a cylinder's top joined to the front of
+# the box behind it through a band just short of it; at the present value boxes and cans
+# side by side are found whole more often there, with the mOSD learn split and the
+# simulated scenes of the paper's kind unchanged.
 #
 # Third, the convexity split **with stack cuts** (`object_split="convexity+stacks"`,
 # `repro.object_split.stacked_groups`). Where a box stands on another, step 1 often grows
@@ -418,6 +425,8 @@ for m, method in (("e", E), ("c", C), ("s", S)):       # every split's rates, by
                                          ("_side", "side by side"))}})
 stack_defaults = inspect.signature(stacked_groups).parameters       # the stack cuts' settings
 prose.glue(
+    convex_radius_cm=prose.num(100 * SegmentationConfig().convex_radius),
+    convex_min_band=prose.num(stack_defaults["min_band"].default),
     stack_face_angle=prose.num(stack_defaults["face_angle"].default),
     stack_margin_cm=prose.num(100 * stack_defaults["margin"].default),
     stack_min_points=prose.num(SegmentationConfig().min_segment_points),   # passed as min_piece

@@ -179,3 +179,26 @@ def test_the_commands_split_by_convexity_unless_told_otherwise(tmp_path):
         result = json.loads(res.read_text())
         n[split] = (int(np.load(seg)["object_label"].max()) + 1, len(result["objects"]), result["object_split"])
     assert n == {None: (2, 2, "convexity+stacks"), "euclidean": (1, 1, "euclidean")}
+
+
+def _valley(spacing: float = 0.005):
+    """Two planes meeting along a concave edge (a valley seen from above), one piece each."""
+    x = np.arange(-0.05, 0.0501, spacing)
+    xx, yy = np.meshgrid(x, x)
+    p = np.stack([xx, yy, 1.0 - np.abs(xx)], -1).reshape(-1, 3)
+    n = np.stack([-np.sign(xx) / 2 ** .5, 0 * xx, -np.ones_like(xx) / 2 ** .5], -1).reshape(-1, 3)
+    i = np.arange(len(p)).reshape(xx.shape)
+    e = np.concatenate([np.stack([i[:, :-1].ravel(), i[:, 1:].ravel()], 1),
+                        np.stack([i[:-1].ravel(), i[1:].ravel()], 1)])
+    return p, n, e, (xx.ravel() > 0).astype(int)
+
+
+def test_a_connection_with_a_thin_band_is_judged_down_to_min_band_points():
+    from repro.object_split import convex_groups
+
+    p, n, e, lab = _valley()
+    # within 12 mm of the boundary's middle each plane holds 8 points: measurable at
+    # min_band 5 (the default), not at 15, where the split errs towards one object
+    assert convex_groups(p, n, e, lab, radius=0.012).tolist() == [0, 1]
+    assert convex_groups(p, n, e, lab, radius=0.012, min_band=15).tolist() == [0, 0]
+    assert convex_groups(p, n, e, lab, radius=0.03, min_band=15).tolist() == [0, 1]    # a wide band: cut either way

@@ -61,7 +61,7 @@ def piece_connections(labels: np.ndarray, edges: np.ndarray, min_pairs: int = 4)
 
 def convex_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
                   radius: float = 0.03, smooth_angle: float = 45.0, min_pairs: int = 4,
-                  min_band: int = 15, step: float = 0.01) -> np.ndarray:
+                  min_band: int = 5, step: float = 0.01) -> np.ndarray:
     """The object of each piece: pieces joined across convex or smooth connections (see the module).
 
     Parameters
@@ -83,7 +83,11 @@ def convex_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, la
         Connections over fewer boundary edges are ignored (corner contacts).
     min_band : int
         A piece with fewer points near the connection cannot be measured there; such a
-        connection joins (the split errs towards whole objects).
+        connection joins (the split errs towards whole objects). Five points give a
+        centroid and a mean normal; chosen on the tuning contact scenes, where 15 (the
+        earlier value) joined a cylinder's top to the front of the box behind it, as the
+        top's band held 14 points (60 scenes: side by side 82.0 -> 88.5 % found whole;
+        the mOSD learn split and 30 validation scenes of the paper's kind unchanged).
 
     Returns
     -------
@@ -116,7 +120,7 @@ def convex_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, la
 
 
 def judged_connections(points, normals, edges, labels, radius: float = 0.03, smooth_angle: float = 45.0,
-                       min_pairs: int = 4, min_band: int = 15, step: float = 0.01):
+                       min_pairs: int = 4, min_band: int = 5, step: float = 0.01):
     """Every connection between adjacent pieces and whether :func:`convex_groups` joins it.
 
     Returns
@@ -159,7 +163,7 @@ def _mean_normals(labels, n_seg, normals):
 def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
                    plane: np.ndarray, radius: float = 0.03, smooth_angle: float = 45.0,
                    min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01,
-                   min_band: int = 15, step: float = 0.01):
+                   min_band: int = 5, step: float = 0.01):
     """:func:`convex_groups`, with stacked objects cut apart at their contact height (see the module).
 
     Parameters
