@@ -351,8 +351,11 @@ object_split_real.to_csv(out / "object_split_real.csv", index=False)
 test_table = object_split_real[object_split_real.split == "test"]
 groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
           if g in set(test_table.group)]
-display(prose.table(side_by_side(test_table, order=groups), name="tab-split-real", caption=(
-    "The three object splits on the real mOSD test recordings, by scene group. *objects*: the "
+short = dict(zip(splits, ("Euclidean (paper)", "convexity (ours)", "+ stack cuts (ours)")))   # headings
+display(prose.table(side_by_side(test_table, order=groups, labels=short), name="tab-split-real", caption=(
+    "The three object splits on the real mOSD test recordings, by scene group: Euclidean "
+    "clustering (the paper's), our convexity split, and the convexity split with stack cuts "
+    "(*+ stack cuts*). *objects*: the "
     "labelled objects of the group; *found whole*: the share that one estimated object covers "
     "(at least 80 % of its points, at most 20 % of the estimate from other labels); *under-"
     "segmented*: the share merged with another object. Every column, over-segmentation and the "
@@ -369,7 +372,7 @@ contact_rows = [split_table(evaluate_split(contact_scans, c), by="kind").assign(
 object_split_contact = pd.concat(contact_rows, ignore_index=True)[
     ["method", "kind", "objects", "found_whole", "over_segmented", "under_segmented", "weighted_overlap"]]
 object_split_contact.to_csv(out / "object_split_contact.csv", index=False)
-display(prose.table(side_by_side(object_split_contact, by="kind"), name="tab-split-contact", caption=(
+display(prose.table(side_by_side(object_split_contact, by="kind", labels=short), name="tab-split-contact", caption=(
     "The three object splits on simulated scenes whose objects touch, by kind of contact; the "
     "columns as in the previous table (all columns: `results/object_split_contact.csv`).")))
 

@@ -133,10 +133,11 @@ def evaluate_split(scans, cfg=None, owner=None, meta_keys=("scene", "group")) ->
 
 
 def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
-                 measures=("found_whole", "under_segmented")) -> pd.DataFrame:
+                 measures=("found_whole", "under_segmented"), labels: dict | None = None) -> pd.DataFrame:
     """Rows of :func:`split_table` for several ``method`` values, one row per ``by`` value:
     the object count once, then each measure as a percentage per method (``"found whole,
-    <method>"``), in ``order`` of ``by`` values where given.
+    <method>"``, or ``labels[method]`` in place of the method's name: short headings keep
+    a table of three methods within the page), in ``order`` of ``by`` values where given.
 
     Examples
     --------
@@ -155,5 +156,5 @@ def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
     for m in measures:
         heading = m.replace("_segmented", "-segmented").replace("_", " ")
         for method in methods:
-            out[f"{heading}, {method}"] = [pct(t.loc[(k, method), m]) for k in keys]
+            out[f"{heading}, {(labels or {}).get(method, method)}"] = [pct(t.loc[(k, method), m]) for k in keys]
     return out
