@@ -136,13 +136,28 @@ def judged_connections(points, normals, edges, labels, radius: float = 0.03, smo
     pa, pb, _, boundary = piece_connections(labels, edges, min_pairs) if n_seg else (np.zeros(0, np.int64),) * 4
     if not len(pa):
         return n_seg, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 3))
-    order = np.argsort(labels, kind="stable")            # the points of each piece, as one slice
-    start = np.searchsorted(labels[order], np.arange(n_seg + 1))
-    mids = np.array([0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0) for g in boundary])
-    join = _judge_connections(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(normals, np.float64),
-                              order, start, pa.astype(np.int64), pb.astype(np.int64), mids, radius * radius,
+    pa, pb, mids = pa.astype(np.int64), pb.astype(np.int64), _boundary_middles(points, edges, boundary)
+    join = _judge(points, normals, _piece_slices(labels, n_seg), pa, pb, mids, radius, smooth_angle, step, min_band)
+    return n_seg, pa, pb, join, mids
+
+
+def _piece_slices(labels: np.ndarray, n: int):
+    """``(order, start)``: the points of piece ``i`` are ``order[start[i]:start[i + 1]]`` (one argsort)."""
+    order = np.argsort(labels, kind="stable")
+    return order, np.searchsorted(labels[order], np.arange(n + 1))
+
+
+def _boundary_middles(points, edges, boundary) -> np.ndarray:
+    """(C, 3): the middle of each connection's boundary edges (``boundary`` as :func:`piece_connections`)."""
+    return np.array([0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0) for g in boundary]).reshape(-1, 3)
+
+
+def _judge(points, normals, slices, pa, pb, mids, radius, smooth_angle, step, min_band) -> np.ndarray:
+    """:func:`_judge_connections` with its arguments in the compiled function's types."""
+    order, start = slices
+    return _judge_connections(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(normals, np.float64),
+                              order, start, pa, pb, np.ascontiguousarray(mids, np.float64), radius * radius,
                               math.cos(math.radians(smooth_angle)), step, min_band)
-    return n_seg, pa.astype(np.int64), pb.astype(np.int64), join, mids
 
 
 def _groups(n_seg: int, pa, pb, join) -> np.ndarray:
@@ -244,16 +259,17 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
                 n_new += 1
     if n_new == n_seg:
         return labels, group
-    n2, pa2, pb2, join2, mids2 = _rejudged(points, normals, edges, labels, new, n_seg, pa, pb, join, radius,
-                                          smooth_angle, min_pairs, min_band, step)
+    n2, slices2 = n_new, _piece_slices(new, n_new)
+    pa2, pb2, join2, mids2 = _rejudged(points, normals, edges, labels, new, slices2, n_seg, pa, pb, join, radius,
+                                       smooth_angle, min_pairs, min_band, step)
     parent = np.zeros(n2, np.int64)                  # the piece each new piece was cut from
     parent[new[new >= 0]] = labels[new >= 0]
     join2 &= parent[pa2] != parent[pb2]              # the parts of a cut piece never join each other directly
     mid_h = mids2 @ up + offset                      # heights of the boundary middles
     med = np.zeros(n2)                               # median heights of the pieces of the cut groups
-    members2 = _members(new, n2)
+    order2, start2 = slices2
     for p in np.flatnonzero(np.isin(group[parent], [g for g, _ in contacts])):
-        med[p] = np.median(height[members2[p]])
+        med[p] = np.median(height[order2[start2[p]:start2[p + 1]]])
     for g, h0 in contacts:                           # nor anything across the contact, within its group
         above = med > h0 + margin
         join2 &= ~((group[parent[pa2]] == g) & (above[pa2] != above[pb2]) & (np.abs(mid_h - h0) < 2 * margin))
@@ -262,20 +278,19 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
 
 def _members(labels: np.ndarray, n: int) -> list:
     """The point indices of every label ``0..n-1`` (one argsort, instead of a mask per label)."""
-    order = np.argsort(labels, kind="stable")
-    start = np.searchsorted(labels[order], np.arange(n + 1))
+    order, start = _piece_slices(labels, n)
     return [order[start[i]:start[i + 1]] for i in range(n)]
 
 
-def _rejudged(points, normals, edges, labels, new, n_seg, pa, pb, join, radius, smooth_angle, min_pairs,
+def _rejudged(points, normals, edges, labels, new, slices, n_seg, pa, pb, join, radius, smooth_angle, min_pairs,
               min_band, step):
-    """:func:`judged_connections` of the cut pieces ``new``, judging afresh only the connections
-    that touch a cut piece: between two uncut pieces the boundary, and so the judgment, is
-    that of the first pass (``labels``, ``pa``, ``pb``, ``join``)."""
-    n2 = int(new.max()) + 1
+    """The connections of the cut pieces ``new`` (``slices``: their :func:`_piece_slices`) as
+    :func:`judged_connections` gives them, judging afresh only those that touch a cut piece:
+    between two uncut pieces the boundary, and so the judgment, is that of the first pass
+    (``labels``, ``pa``, ``pb``, ``join``). Returns ``a, b, join, mids``."""
+    n2 = len(slices[1]) - 1
     pa2, pb2, _, boundary = piece_connections(new, edges, min_pairs)
-    pa2, pb2 = pa2.astype(np.int64), pb2.astype(np.int64)
-    mids = np.array([0.5 * (points[edges[g, 0]] + points[edges[g, 1]]).mean(0) for g in boundary]).reshape(-1, 3)
+    pa2, pb2, mids = pa2.astype(np.int64), pb2.astype(np.int64), _boundary_middles(points, edges, boundary)
     cut = np.zeros(n2, bool)
     cut[np.unique(labels[(new != labels) & (labels >= 0)])] = True     # pieces that lost points
     cut[n_seg:] = True                                                 # and the parts cut off them
@@ -283,13 +298,9 @@ def _rejudged(points, normals, edges, labels, new, n_seg, pa, pb, join, radius, 
     before = dict(zip(zip(pa.tolist(), pb.tolist()), join.tolist()))
     join2 = np.array([before.get((a, b), True) for a, b in zip(pa2.tolist(), pb2.tolist())], bool)
     if fresh.any():
-        order = np.argsort(new, kind="stable")
-        start = np.searchsorted(new[order], np.arange(n2 + 1))
-        join2[fresh] = _judge_connections(np.ascontiguousarray(points, np.float64),
-                                          np.ascontiguousarray(normals, np.float64), order, start, pa2[fresh],
-                                          pb2[fresh], np.ascontiguousarray(mids[fresh]), radius * radius,
-                                          math.cos(math.radians(smooth_angle)), step, min_band)
-    return n2, pa2, pb2, join2, mids
+        join2[fresh] = _judge(points, normals, slices, pa2[fresh], pb2[fresh], mids[fresh], radius, smooth_angle,
+                              step, min_band)
+    return pa2, pb2, join2, mids
 
 
 @numba.njit(cache=True)
