@@ -15,16 +15,16 @@ def split_rates(table, groups, methods, title: str, measure: str = "found_whole"
     fig, ax = plt.subplots(figsize=(7.5 + 1.8 * max(len(methods) - 2, 0), 4.6))
     x = np.arange(len(groups))
     w = 0.8 / len(methods)
+    crowded = len(methods) > 2                       # three labels side by side overlap: turn them
     for i, (m, colour) in enumerate(zip(methods, SPLIT_COLOURS)):
         t = table[table.method == m].set_index("group")
         vals = [100 * float(t[measure].get(g, np.nan)) for g in groups]
         bars = ax.bar(x + (i - (len(methods) - 1) / 2) * w, vals, w, color=colour, label=m)
-        crowded = len(methods) > 2                   # three labels side by side overlap: turn them
         ax.bar_label(bars, fmt="%.0f", fontsize=9 if crowded else 10.5, padding=2, rotation=90 if crowded else 0)
     labels = [f"{g.replace(' ', chr(10))}\n({int(table[(table.group == g)].objects.iloc[0])})" for g in groups]
     ax.set_xticks(x, labels)
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
-    ax.set_ylim(0, 118 if len(methods) > 2 else 110)
+    ax.set_ylim(0, 118 if crowded else 110)
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods), frameon=False)
     fig.tight_layout()

@@ -18,8 +18,9 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   5 % or a unit floor (1 mm, 0.5 degree, 0.1 cm, 2 pixels), whichever is more;
 * rows of CGAL's Efficient RANSAC within 5 points (counts 5 %), or 3 standard errors of
   the difference of two independent draws at the row's rate where that is more: its
-  generator is seeded from the clock, so both tables are draws; 5 points (counts 5 %) for the out-of-distribution ablation rows
-  (:data:`VARYING_ROWS`), which amplify any change of the trained network;
+  generator is seeded from the clock, so both tables are draws; the same for the
+  out-of-distribution ablation rows (:data:`VARYING_ROWS`), which amplify any change of
+  the trained network;
 * the tables of networks meeting data unlike their training (chapter 8's everyday shapes,
   chapter 9's real recordings, chapter 2's contact scenes) and of grasp trials under
   pybullet physics (:data:`VARYING_FILES`) within 5 points, or 3 binomial standard
@@ -67,8 +68,8 @@ VARYING_ROWS = ("step 2 off", "noise off", "noise doubled", "(30 scenes)", "(N =
 """The ablation rows where the chapter-3 network meets segments unlike its training data
 (step 2 off, noise off or doubled), and those of the small ablation networks (15 or 30
 scenes, 3 epochs). They amplify any difference in the trained network, so a network
-trained on another CPU shows there most: compared within 5 points (counts 5 %), or 3
-binomial standard errors, like CGAL's rows. (The small networks' rows moved by 3 to 4
+trained on another CPU shows there most: compared like CGAL's rows
+(:func:`_unseeded_tolerance`). (The small networks' rows moved by 3 to 4
 points between an AVX2 machine and one with native bfloat16 on 2026-12-21.)"""
 
 
