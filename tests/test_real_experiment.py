@@ -136,3 +136,58 @@ def test_simulated_and_real_training_set_repeats_each_real_segment():
     g, y = real_training.with_real(sim, np.zeros(5, int), real, np.array([1, 2]))
     assert len(g) == 5 + 2 * real_training.REAL_REPEAT and (g[5:] == 1).all()
     assert np.bincount(y).tolist() == [5, real_training.REAL_REPEAT, real_training.REAL_REPEAT]
+
+
+@pytest.fixture(scope="module")
+def untrained_net():
+    """An untrained network with fixed weights: its answers are arbitrary, but the same for the same segment."""
+    import torch
+
+    from repro import network
+
+    torch.manual_seed(0)
+    return network.ShapeNets3D().eval()
+
+
+def test_surface_rows_are_the_rows_of_the_default_experiment_on_its_segmentation(untrained_net):
+    scans = [rx.labelled_scan("learn2")]
+    rows = rx.surface_rows(scans, untrained_net)
+    assert list(rows.columns) == ["scene", "segment", "truth", "proposed"] and len(rows) > 0
+    from repro.approximation_experiment import surface_predictions
+
+    full = surface_predictions(scans, untrained_net, progress=False, cgal=False, workers=1)
+    pd.testing.assert_frame_equal(rows, full[["scene", "segment", "truth", "proposed"]])
+    assert list(rows.proposed) == rx.proposed_labels(scans, untrained_net)
+    assert set(rows.scene) == {"learn2"} and rows.segment.is_unique
+
+
+def test_a_smaller_step2_angle_joins_fewer_segments_and_the_sweep_scores_every_object(untrained_net):
+    import dataclasses
+
+    from repro.segmentation import SegmentationConfig
+
+    scans = [rx.labelled_scan("learn2")]
+    sweep = rx.step2_sweep(scans, untrained_net, angles=(5.0, 20.0))
+    assert list(sweep.boundary_angle) == [5.0, 20.0]
+    assert sweep.segments.iloc[0] >= sweep.segments.iloc[1]
+    assert (sweep.objects == len(scans[0].meta["objects"])).all()
+    assert (sweep.objects_right <= sweep.objects).all() and (sweep.segments_right <= sweep.segments).all()
+    grouped = rx.segment_groups(rx.surface_rows(scans, untrained_net, dataclasses.replace(
+        SegmentationConfig(), boundary_angle=5.0)), scans, dataclasses.replace(SegmentationConfig(), boundary_angle=5.0))
+    assert grouped.found_whole.notna().all() and len(grouped) == sweep.segments.iloc[0]
+
+
+def test_the_largest_step2_angle_within_two_objects_of_the_best_is_chosen():
+    t = pd.DataFrame({"boundary_angle": [5.0, 10.0, 15.0, 20.0], "segments": [10, 10, 8, 4],
+                      "segments_right": [6, 6, 4, 2], "objects": [97] * 4, "objects_right": [87, 87, 57, 47]})
+    assert rx.choose_step2_angle(t) == 10.0
+    t.loc[0, "objects_right"] = 89                   # 10 is still within 2 of 97 objects of the best
+    assert rx.choose_step2_angle(t) == 10.0
+    t.loc[0, "objects_right"] = 90                   # now it is not
+    assert rx.choose_step2_angle(t) == 5.0
+    t.loc[2, "objects_right"] = 91
+    assert rx.choose_step2_angle(t) == 15.0
+    long = rx.step2_rates(t)
+    assert list(long.columns) == ["boundary_angle", "scored", "n", "successes", "rate"] and len(long) == 8
+    assert long.iloc[1].to_dict() == {"boundary_angle": 5.0, "scored": "objects", "n": 97, "successes": 90,
+                                      "rate": 90 / 97}

@@ -227,11 +227,12 @@ def found_whole(scan: Scan, object_label: np.ndarray) -> np.ndarray:
     return np.array([bool(found.get(i, False)) for i in range(len(scan.meta["objects"]))])
 
 
-def _split_of_each(scans):
-    """``(scan, segmentation, found_whole)`` of every scan, with the pipeline's segmentation settings."""
+def _split_of_each(scans, cfg: SegmentationConfig | None = None):
+    """``(scan, segmentation, found_whole)`` of every scan, with ``cfg`` (default: the pipeline's segmentation
+    settings)."""
     from .pipeline import PipelineConfig
 
-    cfg = PipelineConfig().segmentation
+    cfg = cfg or PipelineConfig().segmentation
     for scan in scans:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SegmentationWarning)
@@ -250,12 +251,12 @@ def with_found_whole(objects: pd.DataFrame, scans) -> pd.DataFrame:
     return objects.merge(pd.DataFrame(extra), on=["scene", "object"], how="left")
 
 
-def segment_groups(pred: pd.DataFrame, scans) -> pd.DataFrame:
-    """``pred`` (rows of :func:`repro.approximation_experiment.surface_predictions`) with the scene
-    ``group`` and ``found_whole``: whether the segment's object (the majority mOSD object of its points)
-    was found whole by the split."""
+def segment_groups(pred: pd.DataFrame, scans, seg_cfg: SegmentationConfig | None = None) -> pd.DataFrame:
+    """``pred`` (rows of :func:`repro.approximation_experiment.surface_predictions`, or of :func:`surface_rows`
+    with ``seg_cfg``, the segmentation they were made with) with the scene ``group`` and ``found_whole``:
+    whether the segment's object (the majority mOSD object of its points) was found whole by the split."""
     extra = []
-    for scan, seg, whole in _split_of_each(scans):
+    for scan, seg, whole in _split_of_each(scans, seg_cfg):
         lab, idx = seg.segment_label.ravel(), scan.labels["object_id"].ravel()
         for i in np.unique(lab[lab >= 0]):
             o = idx[lab == i]
@@ -325,21 +326,9 @@ def rule_check(table: pd.DataFrame | None = None, path=None) -> pd.DataFrame:
 
 def proposed_labels(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30) -> list:
     """The network's surface primitive of every segment with ground truth, in the rows' order of
-    :func:`repro.approximation_experiment.surface_predictions` (to score another network on the same segments)."""
-    from . import network
-    from .data.segments import label_segments
-
-    out = []
-    for scan in scans:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SegmentationWarning)
-            seg = segment(scan, seg_cfg)
-        lab = seg.segment_label.ravel()
-        ids, proba = network.segment_likelihoods(net, scan.points.reshape(-1, 3).astype(np.float64), lab,
-                                                 min_points=min_points)
-        truth, _ = label_segments(lab, scan.labels["surface_primitive"], ids)
-        out += [SurfacePrimitive(int(np.argmax(p))).label for t, p in zip(truth, proba) if t >= 0]
-    return out
+    :func:`repro.approximation_experiment.surface_predictions` (to score another network on the same
+    segments): :func:`surface_rows`' answers alone."""
+    return list(surface_rows(scans, net, seg_cfg, min_points)["proposed"])
 
 
 def proposed_object_labels(scans, net, cfg=None) -> list:
@@ -375,3 +364,85 @@ def group_table(objects: pd.DataFrame, methods, names=None) -> pd.DataFrame:
         rows.append(row)
     return pd.DataFrame(rows)
 
+
+
+STEP2_ANGLES = (5.0, 10.0, 15.0, 20.0)
+"""Step 2's boundary angles (degrees) that :func:`step2_sweep` tries on the learn split; 20 is chapter 2's."""
+
+
+def surface_rows(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
+                 method: str = "proposed") -> pd.DataFrame:
+    """The network's surface primitive of every segment with ground truth under ``seg_cfg``.
+
+    Columns ``scene, segment, truth`` and ``method``, as the rows of
+    :func:`repro.approximation_experiment.surface_predictions` (without the baselines), so that a
+    segmentation other than the default one can be scored on its own segments.
+    """
+    from . import network
+    from .data.segments import label_segments
+
+    rows = []
+    for scan in scans:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            seg = segment(scan, seg_cfg)
+        lab = seg.segment_label.ravel()
+        ids, proba = network.segment_likelihoods(net, scan.points.reshape(-1, 3).astype(np.float64), lab,
+                                                 min_points=min_points)
+        truth, _ = label_segments(lab, scan.labels["surface_primitive"], ids)
+        rows += [{"scene": scan.meta["seed"], "segment": int(i), "truth": SurfacePrimitive(int(t)).label,
+                  method: SurfacePrimitive(int(np.argmax(p))).label}
+                 for i, t, p in zip(ids, truth, proba) if t >= 0]
+    return pd.DataFrame(rows, columns=["scene", "segment", "truth", method])
+
+
+def step2_sweep(scans, net, angles=STEP2_ANGLES, base: SegmentationConfig = SegmentationConfig()) -> pd.DataFrame:
+    """The proposed method with ``net`` on ``scans`` for each boundary angle of step 2 (the learn split's choice).
+
+    One row per angle: ``boundary_angle``, ``segments`` (with a surface primitive) and
+    ``segments_right``, ``objects`` (with a primitive) and ``objects_right``, the object
+    split and everything else as in ``base``. Step 2 joins neighbouring step-1 segments whose
+    normals agree within the angle across most of their boundary (chapter 2).
+    """
+    import dataclasses
+
+    from .pipeline import PipelineConfig
+
+    rows = []
+    for a in angles:
+        cfg = dataclasses.replace(base, boundary_angle=float(a))
+        surf = surface_rows(scans, net, cfg)
+        objs = proposed_object_labels(scans, net, PipelineConfig(segmentation=cfg))
+        truth = [d["primitive"] for s in scans for d in s.meta["objects"]]
+        rows.append({"boundary_angle": float(a), "segments": len(surf),
+                     "segments_right": int((surf["proposed"] == surf.truth).sum()), "objects": len(truth),
+                     "objects_right": int(sum(p == t for p, t in zip(objs, truth)))})
+    return pd.DataFrame(rows)
+
+
+def choose_step2_angle(sweep: pd.DataFrame, slack: float = 0.02) -> float:
+    """The largest angle of :func:`step2_sweep`'s table (the nearest to chapter 2's) that names within
+    ``slack`` of the objects (rounded, at least one) as many right as the best angle does.
+
+    Angles that tie within a couple of objects are the same to the data; taking the largest
+    of them changes chapter 2's setting least and does not flip with the network's last digits
+    (another CPU trains a slightly different one).
+
+    >>> choose_step2_angle(pd.DataFrame({"boundary_angle": [5.0, 10.0, 20.0], "segments": [10, 8, 4],
+    ...                                  "segments_right": [7, 6, 2], "objects": [97] * 3,
+    ...                                  "objects_right": [88, 86, 47]}))
+    10.0
+    """
+    allowed = max(1, round(slack * float(sweep.objects.max())))
+    ok = sweep[sweep.objects_right >= sweep.objects_right.max() - allowed]
+    return float(ok.boundary_angle.max())
+
+
+def step2_rates(sweep: pd.DataFrame) -> pd.DataFrame:
+    """:func:`step2_sweep`'s table in rows of ``boundary_angle, scored, n, successes, rate`` (``scored``:
+    ``segments`` or ``objects``), as the result tables give rates."""
+    rows = [{"boundary_angle": r.boundary_angle, "scored": what, "n": int(getattr(r, what)),
+             "successes": int(getattr(r, f"{what}_right")),
+             "rate": getattr(r, f"{what}_right") / max(getattr(r, what), 1)}
+            for r in sweep.itertuples() for what in ("segments", "objects")]
+    return pd.DataFrame(rows)
