@@ -22,7 +22,7 @@
 profile = "full"
 output_dir = ""          # where CSV/PNG results go; empty means build/results
 test_scenes = []         # mOSD test scenes to score; empty: all of the test split here
-sq_learn_scenes = []     # learn scenes the superquadric peer's threshold is learnt on; empty: all of them
+sq_learn_scenes = []     # learn scenes the thresholds chosen here (superquadric, step 2) are learnt on; empty: all
 n_train_scenes = 150     # chapter 3's simulated training set (loaded from the cache)
 n_val_scenes = 60
 epochs = 5
@@ -92,6 +92,8 @@ from repro.eval import rates
 from repro.pipeline import PipelineConfig
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.segmentation import SegmentationConfig, reused_segmentations
+
+import dataclasses
 
 warnings.simplefilter("ignore")
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
@@ -192,6 +194,9 @@ e2e, _, _ = end_to_end.train_or_load(data, train_cfg, progress=False)
 REAL, BOTH = "proposed, trained on real segments", "proposed, trained on simulated + real segments"
 OURS = "ours: convexity split + simulated + real network"
 SQ_OURS = "ours: convexity split + superquadric"
+STEP2 = "proposed, step 2's angle chosen on the learn split"
+STEP2_OURS = "ours: convexity split + step 2's angle from the learn split"
+STEP2_REAL = "proposed, step 2's angle from the learn split, trained on real segments"
 CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
 with reused_segmentations():       # every method below on the same segmentations, each computed once
     scenes = list(test_scenes) or mosd.scenes("test")
@@ -210,6 +215,19 @@ with reused_segmentations():       # every method below on the same segmentation
     sq_threshold_convex = superquadric.choose_threshold(*superquadric.object_exponents(learn_scans, CONVEX))
     objects[SQ_OURS] = [superquadric.name_of(e, sq_threshold_convex)
                         for e in superquadric.object_exponents(scans, CONVEX)[0]]
+    step2_sweep = rx.step2_sweep(learn_scans, nets["simulated"])      # the learn split only
+    step2_angle = rx.choose_step2_angle(step2_sweep)
+    step2_cfg = dataclasses.replace(SegmentationConfig(), boundary_angle=step2_angle)
+    pred_step2 = rx.segment_groups(rx.surface_rows(scans, nets["simulated"], step2_cfg, method=STEP2), scans,
+                                   step2_cfg)
+    objects[STEP2] = rx.proposed_object_labels(scans, nets["simulated"], PipelineConfig(segmentation=step2_cfg))
+    objects[STEP2_OURS] = rx.proposed_object_labels(scans, nets["simulated"], PipelineConfig(
+        segmentation=dataclasses.replace(CONVEX, boundary_angle=step2_angle)))
+    step2_data = dataclasses.replace(data, segmentation=step2_cfg)     # the learn split's segments at that angle
+    net_step2_real = real_training.train_on("real", step2_data, train_cfg, progress=False,
+                                            real_only_epochs=real_only_epochs)
+    pred_step2[STEP2_REAL] = rx.proposed_labels(scans, net_step2_real, step2_cfg)
+    objects[STEP2_REAL] = rx.proposed_object_labels(scans, net_step2_real, PipelineConfig(segmentation=step2_cfg))
     objects = rx.with_found_whole(objects, scans)
 print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive, {len(objects)} objects "
       f"with an object primitive ({sum(len(s.meta['other_objects']) for s in scans)} other objects apart); "
@@ -259,8 +277,13 @@ display(prose.table(prose.tidy(split_quality.set_index("group").assign(**{
 
 # %% tags=["hide-input"]
 surface_methods = ["proposed", REAL, BOTH, "RANSAC", CGAL_METHOD]
-fig7_all = success_table(pred, surface_methods, paper.FIG7_SURFACE_PRIMITIVE)
-fig7_whole = success_table(pred[pred.found_whole], surface_methods, paper.FIG7_SURFACE_PRIMITIVE)
+fig7_all = pd.concat([success_table(pred, surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
+                      success_table(pred_step2, [STEP2, STEP2_REAL], paper.FIG7_SURFACE_PRIMITIVE)],
+                     ignore_index=True)
+fig7_whole = pd.concat([success_table(pred[pred.found_whole], surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
+                        success_table(pred_step2[pred_step2.found_whole], [STEP2, STEP2_REAL],
+                                      paper.FIG7_SURFACE_PRIMITIVE)],
+                       ignore_index=True)
 cols = ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
 fig7_real = pd.concat([fig7_all[cols].assign(objects="all"), fig7_whole[cols].assign(objects="found whole")])
 fig7_real.to_csv(out / "fig7_real.csv", index=False)
@@ -268,7 +291,9 @@ display(prose.table(prose.method_table(fig7_all, per_class=False), name="tab-fig
     "Surface primitives on the real test segments, all of them: *n*, the segments; *right*, those "
     "whose surface primitive the method names right; the share right with its 95 % Wilson "
     "interval; *paper*, the rate the paper reports on its own real recordings. The first row is "
-    "the reproduction's network (trained on simulated scans, chapter 3).")))
+    "the reproduction's network (trained on simulated scans, chapter 3). The last two rows are that network "
+    "and one trained on the learn split's real segments alone, both on the segments of step 2 with its "
+    "angle chosen on the learn split (below): other segments, so their *n* differs.")))
 display(prose.table(prose.method_table(fig7_whole, per_class=False), name="tab-fig7-real-whole", caption=(
     "The same on the segments of objects that the object split finds whole.")))
 short7 = {"proposed": "simulated", REAL: "real", BOTH: "sim. + real", CGAL_METHOD: "CGAL"}
@@ -330,30 +355,38 @@ fig = plots.confusions([(name, rates.confusion_matrix([labels.index(t) for t in 
 
 # %% tags=["hide-input"]
 object_methods = ["curvature", CGAL_METHOD, SUPERQUADRIC_METHOD, "end-to-end 3D ShapeNets", "proposed", REAL, BOTH]
-fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS], paper.FIG8_OBJECT_PRIMITIVE)
-fig8_whole = object_success_table(objects[objects.found_whole], object_methods, paper.FIG8_OBJECT_PRIMITIVE)
+fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS],
+                                paper.FIG8_OBJECT_PRIMITIVE)
+fig8_whole = object_success_table(objects[objects.found_whole], object_methods + [STEP2, STEP2_REAL],
+                                  paper.FIG8_OBJECT_PRIMITIVE)
 fig8_real = pd.concat([fig8_all[cols].assign(objects="all"), fig8_whole[cols].assign(objects="found whole")])
 fig8_real.to_csv(out / "fig8_real.csv", index=False)
 display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig8-real", caption=(
     "Object primitives of the labelled test objects, all of them: *n*, the objects with a primitive; "
     "*right*, those the method names right; the share right with its 95 % Wilson interval; *paper*, "
-    "the paper's rate on its own real recordings. The superquadric peer and the last two rows go "
-    "beyond the paper. The last two: chapter 2's convexity split (with its stack cuts) in place of Euclidean clustering, "
+    "the paper's rate on its own real recordings. The superquadric peer and the rows named *ours* go "
+    "beyond the paper. The first two of those: chapter 2's convexity split (with its stack cuts) in place of Euclidean clustering, "
     "with the network trained on simulated and real segments (what `repro approximate` does by "
     "default), and with the superquadric peer (its threshold learnt again on the learn split's "
-    "convexity-split objects).")))
+    "convexity-split objects). The last three: step 2 with its angle chosen on the learn split "
+    "(below) and Euclidean clustering (the paper's method with another threshold), with chapter 3's "
+    "network and with one trained on the learn split's real segments at that angle; and chapter 3's "
+    "network at that angle with the convexity split.")))
 display(prose.table(prose.method_table(fig8_whole, per_class=False), name="tab-fig8-real-whole", caption=(
     "The same on the objects that the object split finds whole.")))
 P8 = "proposed (surfaces + fusion)"
 short = {"proposed": "proposed (simulated)", REAL: "proposed (real)", BOTH: "proposed (simulated + real)",
          "end-to-end 3D ShapeNets": "end-to-end", CGAL_METHOD: "CGAL", OURS: "ours (convexity split)",
-         SUPERQUADRIC_METHOD: "superquadric", SQ_OURS: "ours (convexity split + superquadric)"}
+         SUPERQUADRIC_METHOD: "superquadric", SQ_OURS: "ours (convexity split + superquadric)",
+         STEP2: "proposed (step 2 from learn)", STEP2_OURS: "ours (convexity split + step 2 from learn)",
+         STEP2_REAL: "proposed (step 2 from learn, real)"}
 groups = rx.group_table(objects, ["proposed", REAL, BOTH, "end-to-end 3D ShapeNets", SUPERQUADRIC_METHOD, OURS,
-                                  SQ_OURS], short)
+                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS], short)
 groups.to_csv(out / "fig8_real_groups.csv", index=False)
 narrow = {short[m]: h for m, h in (("proposed", "simulated"), (REAL, "real"), (BOTH, "sim. + real"),
                                     ("end-to-end 3D ShapeNets", "end-to-end"), (SUPERQUADRIC_METHOD, "superq."),
-                                    (OURS, "ours"), (SQ_OURS, "ours + superq."))}
+                                    (OURS, "ours"), (SQ_OURS, "ours + superq."), (STEP2, "step 2"),
+                                    (STEP2_REAL, "step 2 + real"), (STEP2_OURS, "ours + step 2"))}
 display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for c in groups.columns[2:]})
                                .set_index("group").rename(columns=narrow)), name="tab-fig8-real-groups", caption=(
     "Object primitives per scene group of the test split: *objects*, the labelled objects with a "
@@ -361,8 +394,10 @@ display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for 
     "names right, split included: the proposed method with chapter 3's network (*simulated*), with "
     "the network trained on real segments (*real*) and on both (*sim. + real*), end-to-end 3D "
     "ShapeNets, the superquadric peer (*superq.*), *ours*, the network trained on both with our "
-    "convexity split in place of the paper's, and *ours + superq.*, the superquadric peer on our "
-    "convexity split "
+    "convexity split in place of the paper's, *ours + superq.*, the superquadric peer on our "
+    "convexity split, *step 2*, chapter 3's network with step 2's angle from the learn split, "
+    "*step 2 + real*, the same angle with the network trained on the learn split's real segments at it, "
+    "and *ours + step 2*, chapter 3's network at that angle with our convexity split "
     "(`results/fig8_real_groups.csv`).")))
 r8, w8 = dict(zip(fig8_all.method, fig8_all.rate)), dict(zip(fig8_whole.method, fig8_whole.rate))
 paired8 = [paired_comparison(objects, m, "end-to-end 3D ShapeNets") for m in ("proposed", REAL, BOTH)]
@@ -417,6 +452,81 @@ fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in
 # not on that difference. The simulated experiments of chapters 4 to 8 keep chapter 3's
 # network (`--network simulated`). Its object split is, by default, our convexity split
 # with stack cuts (*ours* in the tables above; `--split euclidean` gives the paper's).
+
+# %% [markdown]
+# ## Step 2 on these recordings
+#
+# The eye check above found step 2 joining the faces of a box and the lid of a tin with
+# its side on these recordings. Step 2 joins two neighbouring step-1 segments when their
+# normals agree within a boundary angle along most of their shared boundary (chapter 2).
+# The paper gives no value; chapter 2 chose 20° on simulated Kinect V2 scans, whose
+# normals are much less noisy than these (the sensor section below). So we chose the
+# angle again, on the learn split alone and with chapter 3's network, which has seen no
+# real scan: the largest angle (the least change from chapter 2's) that names as many
+# learn objects right as the best one, give or take two objects in a hundred (a
+# difference that another CPU's network makes on these scans). Everything else is the
+# paper's method as in the first rows of the tables above.
+
+# %% tags=["hide-input"]
+rx.step2_rates(step2_sweep).to_csv(out / "real_step2_sweep.csv", index=False)
+display(prose.table(prose.tidy(step2_sweep.assign(**{
+    "segments right": (step2_sweep.segments_right / step2_sweep.segments).map(prose.pct),
+    "objects right": (step2_sweep.objects_right / step2_sweep.objects).map(prose.pct)})
+    .rename(columns={"boundary_angle": "step 2's angle (°)", "segments_right": "segments named right",
+                     "objects_right": "objects named right"}).set_index("step 2's angle (°)")),
+    name="tab-step2-sweep", caption=(
+    "Step 2's boundary angle on the learn split, with chapter 3's network (trained on simulated scans "
+    "only) and Euclidean clustering: *segments*, the step-2 segments with a surface primitive (fewer "
+    "where step 2 joins more); *objects*, the labelled learn objects with a primitive; the counts and "
+    "shares named right (`results/real_step2_sweep.csv`). The angle chosen is the one used on the "
+    "test split below.")))
+base20 = step2_sweep.set_index("boundary_angle").loc[SegmentationConfig().boundary_angle]
+best = step2_sweep.set_index("boundary_angle").loc[step2_angle]
+w7 = dict(zip(fig7_whole.method, fig7_whole.rate))
+prose.glue(step2_angle=prose.num(step2_angle, 0), step2_default=prose.num(SegmentationConfig().boundary_angle, 0),
+           s2_learn_obj=f"{int(best.objects_right)} of {int(best.objects)}",
+           s2_learn_obj20=f"{int(base20.objects_right)}",
+           s2_learn_seg=f"{int(best.segments)}", s2_learn_seg20=f"{int(base20.segments)}",
+           r8_step2=prose.pct(r8[STEP2]), w8_step2=prose.pct(w8[STEP2]), r8_step2_ours=prose.pct(r8[STEP2_OURS]),
+           r7_step2=prose.pct(r7[STEP2]), w7_step2=prose.pct(w7[STEP2]),
+           v8_step2=prose.paired_word(paired_comparison(objects, STEP2, "proposed"), f"step 2 at {step2_angle:.0f}°",
+                                      f"at {SegmentationConfig().boundary_angle:.0f}°"),
+           v8_step2_e2e=prose.paired_word(paired_comparison(objects, STEP2, "end-to-end 3D ShapeNets"),
+                                          "the proposed method", "end-to-end 3D ShapeNets"),
+           v8_step2_both=prose.paired_word(paired_comparison(objects, STEP2, BOTH), "the angle from the learn split",
+                                           "real segments in training"),
+           v8_step2_ours=prose.paired_word(paired_comparison(objects, STEP2_OURS, STEP2), "the convexity split",
+                                           "Euclidean clustering"),
+           r8_step2_real=prose.pct(r8[STEP2_REAL]), w8_step2_real=prose.pct(w8[STEP2_REAL]),
+           r7_step2_real=prose.pct(r7[STEP2_REAL]),
+           v8_step2_real=prose.paired_word(paired_comparison(objects, STEP2_REAL, REAL), f"at {step2_angle:.0f}°",
+                                           f"at {SegmentationConfig().boundary_angle:.0f}°"),
+           n_step2_real=prose.num(net_step2_real.meta["n_train_segments"]),
+           gain8_step2=prose.points(r8[STEP2] - r8[P8]))
+
+# %% [markdown]
+# At {glue:md}`step2_angle`° step 2 leaves {glue:md}`s2_learn_seg` learn segments
+# where at {glue:md}`step2_default`° it leaves {glue:md}`s2_learn_seg20`, and chapter 3's
+# network then names {glue:md}`s2_learn_obj` learn objects right (at
+# {glue:md}`step2_default`°: {glue:md}`s2_learn_obj20`). On the test split, with the
+# angle fixed before it was scored, the same network names {glue:md}`r8_step2` of all
+# objects right ({glue:md}`w8_step2` of those found whole), against {glue:md}`r8_sim` at
+# {glue:md}`step2_default`°: {glue:md}`v8_step2`. Against end-to-end 3D ShapeNets,
+# {glue:md}`v8_step2_e2e`; against the network trained on simulated and real segments
+# (at {glue:md}`step2_default`°), {glue:md}`v8_step2_both`. With our convexity split in
+# place of Euclidean clustering it names {glue:md}`r8_step2_ours` right
+# ({glue:md}`v8_step2_ours`). On surfaces it names {glue:md}`r7_step2` of its own
+# segments right ({glue:md}`w7_step2` of those of objects found whole); those are other
+# segments than the first rows', so the two rates do not compare one to one. So much of
+# what looked like the simulated network failing on real scans was step 2 handing it
+# segments that span two faces, a kind of segment it never saw in training.
+#
+# The network trained on the learn split's real segments at that angle (its
+# {glue:md}`n_step2_real` segments; the network of the first rows learnt from
+# {glue:md}`n_real_segments` at {glue:md}`step2_default`°) names {glue:md}`r8_step2_real` of
+# all test objects right ({glue:md}`w8_step2_real` of those found whole) and
+# {glue:md}`r7_step2_real` of its segments; against the network trained on real
+# segments at {glue:md}`step2_default`°, {glue:md}`v8_step2_real`.
 
 # %% [markdown]
 # ## Failures
@@ -563,6 +673,12 @@ _ = axes[0].set_ylabel("share of gaps")
 # {glue:md}`gain8` on objects. We think most of the rest of the gap to the paper lies in
 # the segmentation, which on these recordings joins faces that it keeps apart on
 # simulated scans (step 2) and joins objects that touch (the object split), and in the
-# sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Not done yet: a
-# segmentation tuned on the learn split, and training on simulated scans of the first
-# Kinect.
+# sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Step 2's angle
+# chosen again on the learn split (above) moves the simulated network by
+# {glue:md}`gain8_step2` on objects, where real segments in training moved it by
+# {glue:md}`gain8`. Training chapter 3's network on simulated scans of the first
+# Kinect instead of the Kinect V2 did not help: scored on the learn split
+# (`scripts/first_kinect_training.py` prints the counts), it names fewer real segments
+# right than the Kinect V2 training, most box faces becoming cylindrical surfaces; our
+# first-Kinect model is noisier on flat faces than the real sensor (the table above), so
+# it was not pursued.

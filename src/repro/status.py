@@ -83,6 +83,13 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
         if len(ours):
             out.append(("the same with our convexity split (simulated + real network; what `repro approximate` "
                         "runs)", _pct(ours.rate.iloc[0]), "—", "9"))
+        step2 = [m for m in ("proposed, step 2's angle chosen on the learn split",
+                             "proposed, step 2's angle from the learn split, trained on real segments")
+                 if (f8r.method == m).any()]
+        if step2:
+            out.append(("the same, paper's split, with step 2's angle chosen on the learn split: simulated network"
+                        + (" / real network" if len(step2) > 1 else ""),
+                        " / ".join(_pct(_rate(f8r, "rate", m)) for m in step2), "—", "9"))
         sq = "superquadric (least squares)"
         if (f8.method == sq).any() and (f8r.method == sq).any():
             sq_ours = f8r[f8r.method == "ours: convexity split + superquadric"]
