@@ -463,8 +463,8 @@ fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in
 # normals are much less noisy than these (the sensor section below). So we chose the
 # angle again, on the learn split alone and with chapter 3's network, which has seen no
 # real scan: the largest angle (the least change from chapter 2's) that names as many
-# learn objects right as the best one, give or take two objects in a hundred (a
-# difference that another CPU's network makes on these scans). Everything else is the
+# learn objects right as the best one, give or take five objects in a hundred (as many
+# as another CPU's network names differently on these scans, the Reproducibility page). Everything else is the
 # paper's method as in the first rows of the tables above.
 
 # %% tags=["hide-input"]

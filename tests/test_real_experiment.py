@@ -177,17 +177,18 @@ def test_a_smaller_step2_angle_joins_fewer_segments_and_the_sweep_scores_every_o
     assert grouped.found_whole.notna().all() and len(grouped) == sweep.segments.iloc[0]
 
 
-def test_the_largest_step2_angle_within_two_objects_of_the_best_is_chosen():
+def test_the_largest_step2_angle_within_five_objects_in_a_hundred_of_the_best_is_chosen():
     t = pd.DataFrame({"boundary_angle": [5.0, 10.0, 15.0, 20.0], "segments": [10, 10, 8, 4],
                       "segments_right": [6, 6, 4, 2], "objects": [97] * 4, "objects_right": [87, 87, 57, 47]})
     assert rx.choose_step2_angle(t) == 10.0
-    t.loc[0, "objects_right"] = 89                   # 10 is still within 2 of 97 objects of the best
+    t.loc[0, "objects_right"] = 92                   # 10 is still within 5 of 97 objects of the best
     assert rx.choose_step2_angle(t) == 10.0
-    t.loc[0, "objects_right"] = 90                   # now it is not
+    t.loc[0, "objects_right"] = 93                   # now it is not
     assert rx.choose_step2_angle(t) == 5.0
-    t.loc[2, "objects_right"] = 91
+    t.loc[2, "objects_right"] = 90
     assert rx.choose_step2_angle(t) == 15.0
+    assert rx.choose_step2_angle(t, slack=0.0) == 5.0    # one object of slack at least: 15 (90) is 3 short of 93
     long = rx.step2_rates(t)
     assert list(long.columns) == ["boundary_angle", "scored", "n", "successes", "rate"] and len(long) == 8
-    assert long.iloc[1].to_dict() == {"boundary_angle": 5.0, "scored": "objects", "n": 97, "successes": 90,
-                                      "rate": 90 / 97}
+    assert long.iloc[1].to_dict() == {"boundary_angle": 5.0, "scored": "objects", "n": 97, "successes": 93,
+                                      "rate": 93 / 97}

@@ -365,7 +365,6 @@ def group_table(objects: pd.DataFrame, methods, names=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-
 STEP2_ANGLES = (5.0, 10.0, 15.0, 20.0)
 """Step 2's boundary angles (degrees) that :func:`step2_sweep` tries on the learn split; 20 is chapter 2's."""
 
@@ -420,17 +419,17 @@ def step2_sweep(scans, net, angles=STEP2_ANGLES, base: SegmentationConfig = Segm
     return pd.DataFrame(rows)
 
 
-def choose_step2_angle(sweep: pd.DataFrame, slack: float = 0.02) -> float:
+def choose_step2_angle(sweep: pd.DataFrame, slack: float = 0.05) -> float:
     """The largest angle of :func:`step2_sweep`'s table (the nearest to chapter 2's) that names within
     ``slack`` of the objects (rounded, at least one) as many right as the best angle does.
 
-    Angles that tie within a couple of objects are the same to the data; taking the largest
-    of them changes chapter 2's setting least and does not flip with the network's last digits
-    (another CPU trains a slightly different one).
+    Angles that tie within a few objects are the same to the data: another CPU's network names
+    up to 6 of 97 real objects differently (:mod:`repro.regress`). Taking the largest of them
+    changes chapter 2's setting least, and the choice does not flip with the machine.
 
     >>> choose_step2_angle(pd.DataFrame({"boundary_angle": [5.0, 10.0, 20.0], "segments": [10, 8, 4],
     ...                                  "segments_right": [7, 6, 2], "objects": [97] * 3,
-    ...                                  "objects_right": [88, 86, 47]}))
+    ...                                  "objects_right": [90, 86, 47]}))
     10.0
     """
     allowed = max(1, round(slack * float(sweep.objects.max())))
