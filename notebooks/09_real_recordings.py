@@ -72,6 +72,7 @@ PROFILES = {
 # simulated scans.
 
 # %% tags=["hide-input"]
+import dataclasses
 import warnings
 from pathlib import Path
 
@@ -92,8 +93,6 @@ from repro.eval import rates
 from repro.pipeline import PipelineConfig
 from repro.primitives import ObjectPrimitive, SurfacePrimitive
 from repro.segmentation import SegmentationConfig, reused_segmentations
-
-import dataclasses
 
 warnings.simplefilter("ignore")
 out = Path(output_dir) if output_dir else paths.build_dir() / "results"
@@ -197,6 +196,7 @@ SQ_OURS = "ours: convexity split + superquadric"
 STEP2 = "proposed, step 2's angle chosen on the learn split"
 STEP2_OURS = "ours: convexity split + step 2's angle from the learn split"
 STEP2_REAL = "proposed, step 2's angle from the learn split, trained on real segments"
+REC = "ours: convexity split + step 2's angle from the learn split, trained on real segments"   # repro approximate
 CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
 with reused_segmentations():       # every method below on the same segmentations, each computed once
     scenes = list(test_scenes) or mosd.scenes("test")
@@ -228,6 +228,11 @@ with reused_segmentations():       # every method below on the same segmentation
                                             real_only_epochs=real_only_epochs)
     pred_step2[STEP2_REAL] = rx.proposed_labels(scans, net_step2_real, step2_cfg)
     objects[STEP2_REAL] = rx.proposed_object_labels(scans, net_step2_real, PipelineConfig(segmentation=step2_cfg))
+    net_rec = real_training.train_on(real_training.FOR_REAL_SCANS, real_training.real_scan_data(data), train_cfg,
+                                     progress=False, real_only_epochs=real_only_epochs)   # what repro approximate runs
+    rec_cfg = real_training.real_scan_segmentation(CONVEX)
+    objects[REC] = rx.proposed_object_labels(scans, net_rec, PipelineConfig(segmentation=rec_cfg))
+    pred_rec = rx.segment_groups(rx.surface_rows(scans, net_rec, rec_cfg, method=REC), scans, rec_cfg)
     objects = rx.with_found_whole(objects, scans)
 print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive, {len(objects)} objects "
       f"with an object primitive ({sum(len(s.meta['other_objects']) for s in scans)} other objects apart); "
@@ -278,11 +283,13 @@ display(prose.table(prose.tidy(split_quality.set_index("group").assign(**{
 # %% tags=["hide-input"]
 surface_methods = ["proposed", REAL, BOTH, "RANSAC", CGAL_METHOD]
 fig7_all = pd.concat([success_table(pred, surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
-                      success_table(pred_step2, [STEP2, STEP2_REAL], paper.FIG7_SURFACE_PRIMITIVE)],
+                      success_table(pred_step2, [STEP2, STEP2_REAL], paper.FIG7_SURFACE_PRIMITIVE),
+                      success_table(pred_rec, [REC], paper.FIG7_SURFACE_PRIMITIVE)],
                      ignore_index=True)
 fig7_whole = pd.concat([success_table(pred[pred.found_whole], surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
                         success_table(pred_step2[pred_step2.found_whole], [STEP2, STEP2_REAL],
-                                      paper.FIG7_SURFACE_PRIMITIVE)],
+                                      paper.FIG7_SURFACE_PRIMITIVE),
+                        success_table(pred_rec[pred_rec.found_whole], [REC], paper.FIG7_SURFACE_PRIMITIVE)],
                        ignore_index=True)
 cols = ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
 fig7_real = pd.concat([fig7_all[cols].assign(objects="all"), fig7_whole[cols].assign(objects="found whole")])
@@ -291,11 +298,14 @@ display(prose.table(prose.method_table(fig7_all, per_class=False), name="tab-fig
     "Surface primitives on the real test segments, all of them: *n*, the segments; *right*, those "
     "whose surface primitive the method names right; the share right with its 95 % Wilson "
     "interval; *paper*, the rate the paper reports on its own real recordings. The first row is "
-    "the reproduction's network (trained on simulated scans, chapter 3). The last two rows are that network "
+    "the reproduction's network (trained on simulated scans, chapter 3). The next two rows are that network "
     "and one trained on the learn split's real segments alone, both on the segments of step 2 with its "
-    "angle chosen on the learn split (below): other segments, so their *n* differs.")))
+    "angle chosen on the learn split (below): other segments, so their *n* differs. The last row, "
+    "*ours*, is what `repro approximate` runs on recordings: the network trained on real segments at "
+    "that angle, on the segments of our convexity split (chapter 2) at it.")))
 display(prose.table(prose.method_table(fig7_whole, per_class=False), name="tab-fig7-real-whole", caption=(
-    "The same on the segments of objects that the object split finds whole.")))
+    "The same on the segments of objects that the object split finds whole (for the last row, our "
+    "convexity split; for the others, Euclidean clustering).")))
 short7 = {"proposed": "simulated", REAL: "real", BOTH: "sim. + real", CGAL_METHOD: "CGAL"}
 groups7 = rx.group_table(pred, surface_methods, short7).rename(columns={"objects": "segments"})
 groups7.to_csv(out / "fig7_real_groups.csv", index=False)
@@ -355,7 +365,7 @@ fig = plots.confusions([(name, rates.confusion_matrix([labels.index(t) for t in 
 
 # %% tags=["hide-input"]
 object_methods = ["curvature", CGAL_METHOD, SUPERQUADRIC_METHOD, "end-to-end 3D ShapeNets", "proposed", REAL, BOTH]
-fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS],
+fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC],
                                 paper.FIG8_OBJECT_PRIMITIVE)
 fig8_whole = object_success_table(objects[objects.found_whole], object_methods + [STEP2, STEP2_REAL],
                                   paper.FIG8_OBJECT_PRIMITIVE)
@@ -366,12 +376,13 @@ display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig
     "*right*, those the method names right; the share right with its 95 % Wilson interval; *paper*, "
     "the paper's rate on its own real recordings. The superquadric peer and the rows named *ours* go "
     "beyond the paper. The first two of those: chapter 2's convexity split (with its stack cuts) in place of Euclidean clustering, "
-    "with the network trained on simulated and real segments (what `repro approximate` does by "
-    "default), and with the superquadric peer (its threshold learnt again on the learn split's "
-    "convexity-split objects). The last three: step 2 with its angle chosen on the learn split "
-    "(below) and Euclidean clustering (the paper's method with another threshold), with chapter 3's "
-    "network and with one trained on the learn split's real segments at that angle; and chapter 3's "
-    "network at that angle with the convexity split.")))
+    "with the network trained on simulated and real segments, and with the superquadric peer (its "
+    "threshold learnt again on the learn split's convexity-split objects). The last four: step 2 "
+    "with its angle chosen on the learn split (below) and Euclidean clustering (the paper's method "
+    "with another threshold), with chapter 3's network and with one trained on the learn split's "
+    "real segments at that angle; chapter 3's network at that angle with the convexity split; and "
+    "the network trained on real segments at that angle with the convexity split, what `repro "
+    "approximate` runs on recordings.")))
 display(prose.table(prose.method_table(fig8_whole, per_class=False), name="tab-fig8-real-whole", caption=(
     "The same on the objects that the object split finds whole.")))
 P8 = "proposed (surfaces + fusion)"
@@ -379,14 +390,15 @@ short = {"proposed": "proposed (simulated)", REAL: "proposed (real)", BOTH: "pro
          "end-to-end 3D ShapeNets": "end-to-end", CGAL_METHOD: "CGAL", OURS: "ours (convexity split)",
          SUPERQUADRIC_METHOD: "superquadric", SQ_OURS: "ours (convexity split + superquadric)",
          STEP2: "proposed (step 2 from learn)", STEP2_OURS: "ours (convexity split + step 2 from learn)",
-         STEP2_REAL: "proposed (step 2 from learn, real)"}
+         STEP2_REAL: "proposed (step 2 from learn, real)", REC: "ours (convexity split + step 2 from learn, real)"}
 groups = rx.group_table(objects, ["proposed", REAL, BOTH, "end-to-end 3D ShapeNets", SUPERQUADRIC_METHOD, OURS,
-                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS], short)
+                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC], short)
 groups.to_csv(out / "fig8_real_groups.csv", index=False)
 narrow = {short[m]: h for m, h in (("proposed", "simulated"), (REAL, "real"), (BOTH, "sim. + real"),
                                     ("end-to-end 3D ShapeNets", "end-to-end"), (SUPERQUADRIC_METHOD, "superq."),
                                     (OURS, "ours"), (SQ_OURS, "ours + superq."), (STEP2, "step 2"),
-                                    (STEP2_REAL, "step 2 + real"), (STEP2_OURS, "ours + step 2"))}
+                                    (STEP2_REAL, "step 2 + real"), (STEP2_OURS, "ours + step 2"),
+                                    (REC, "ours + step 2 + real"))}
 display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for c in groups.columns[2:]})
                                .set_index("group").rename(columns=narrow)), name="tab-fig8-real-groups", caption=(
     "Object primitives per scene group of the test split: *objects*, the labelled objects with a "
@@ -397,8 +409,9 @@ display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for 
     "convexity split in place of the paper's, *ours + superq.*, the superquadric peer on our "
     "convexity split, *step 2*, chapter 3's network with step 2's angle from the learn split, "
     "*step 2 + real*, the same angle with the network trained on the learn split's real segments at it, "
-    "and *ours + step 2*, chapter 3's network at that angle with our convexity split "
-    "(`results/fig8_real_groups.csv`).")))
+    "*ours + step 2*, chapter 3's network at that angle with our convexity split, and *ours + step 2 + "
+    "real*, the network trained on real segments at that angle with our convexity split (what `repro "
+    "approximate` runs on recordings; `results/fig8_real_groups.csv`).")))
 r8, w8 = dict(zip(fig8_all.method, fig8_all.rate)), dict(zip(fig8_whole.method, fig8_whole.rate))
 paired8 = [paired_comparison(objects, m, "end-to-end 3D ShapeNets") for m in ("proposed", REAL, BOTH)]
 g = groups.set_index("group")
@@ -429,7 +442,6 @@ prose.glue(r8_sim=prose.pct(r8[P8]), r8_real=prose.pct(r8[REAL]), r8_both=prose.
            gain8=prose.points(r8[BOTH] - r8[P8]), gain7=prose.points(r7[BOTH] - r7[P7]),
            v8_real_both=prose.paired_word(paired_comparison(objects, BOTH, REAL), "simulated + real", "real alone"),
            v7_real_both=prose.paired_word(paired_comparison(pred, BOTH, REAL), "simulated + real", "real alone"),
-           cli_default=real_training.FOR_REAL_SCANS,
            found_all=prose.pct(objects.found_whole.mean()),
            found_stacked=prose.pct(g["found whole"].get("stacked boxes", float("nan"))),
            found_boxes=prose.pct(g["found whole"].get("boxes", float("nan"))),
@@ -445,13 +457,11 @@ fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in
                                         ("superquadric", SUPERQUADRIC_METHOD))], olabels)
 
 # %% [markdown]
-# **The network of `repro approximate`.** Its default (`--network real`) is the one that
-# learnt from {glue:md}`cli_default` segments. Between the two networks with real
-# segments in training, on surfaces: {glue:md}`v7_real_both`; on objects:
-# {glue:md}`v8_real_both`. We chose the one that keeps the simulated training as well,
-# not on that difference. The simulated experiments of chapters 4 to 8 keep chapter 3's
-# network (`--network simulated`). Its object split is, by default, our convexity split
-# with stack cuts (*ours* in the tables above; `--split euclidean` gives the paper's).
+# **The two networks with real segments in training.** Between them, on surfaces:
+# {glue:md}`v7_real_both`; on objects: {glue:md}`v8_real_both`. Neither is what `repro
+# approximate` runs on recordings at chapter 2's step 2: the next section chooses step
+# 2's angle again, and what the command runs follows at its end. Simulated scans keep
+# chapter 3's network, as in chapters 4 to 8.
 
 # %% [markdown]
 # ## Step 2 on these recordings
@@ -498,11 +508,23 @@ prose.glue(step2_angle=prose.num(step2_angle, 0), step2_default=prose.num(Segmen
            v8_step2_ours=prose.paired_word(paired_comparison(objects, STEP2_OURS, STEP2), "the convexity split",
                                            "Euclidean clustering"),
            r8_step2_real=prose.pct(r8[STEP2_REAL]), w8_step2_real=prose.pct(w8[STEP2_REAL]),
-           r7_step2_real=prose.pct(r7[STEP2_REAL]),
+           r7_step2_real=prose.pct(r7[STEP2_REAL]), r7_rec=prose.pct(r7[REC]), w7_rec=prose.pct(w7[REC]),
            v8_step2_real=prose.paired_word(paired_comparison(objects, STEP2_REAL, REAL), f"at {step2_angle:.0f}°",
                                            f"at {SegmentationConfig().boundary_angle:.0f}°"),
            n_step2_real=prose.num(net_step2_real.meta["n_train_segments"]),
            gain8_step2=prose.points(r8[STEP2] - r8[P8]))
+rec_angle = real_training.REAL_SCAN_ANGLE
+prose.glue(rec_angle=prose.num(rec_angle, 0),
+           rec_same=("the angle this section's sweep chooses" if step2_angle == rec_angle else
+                     f"this run's sweep chose {step2_angle:.0f}° instead, so the command no longer runs the learn "
+                     f"split's choice"),
+           r8_rec=prose.pct(r8[REC]), rec_stacked=prose.pct(g[short[REC]].get("stacked boxes", float("nan"))),
+           v8_rec_split=prose.paired_word(paired_comparison(objects, REC, STEP2_REAL), "the convexity split",
+                                          "Euclidean clustering"),
+           v8_rec_e2e=prose.paired_word(paired_comparison(objects, REC, "end-to-end 3D ShapeNets"), "ours",
+                                        "end-to-end 3D ShapeNets"),
+           v8_rec_sq=prose.paired_word(paired_comparison(objects, REC, SQ_OURS), "the network",
+                                       "the superquadric peer"))
 
 # %% [markdown]
 # At {glue:md}`step2_angle`° step 2 leaves {glue:md}`s2_learn_seg` learn segments
@@ -527,13 +549,34 @@ prose.glue(step2_angle=prose.num(step2_angle, 0), step2_default=prose.num(Segmen
 # all test objects right ({glue:md}`w8_step2_real` of those found whole) and
 # {glue:md}`r7_step2_real` of its segments; against the network trained on real
 # segments at {glue:md}`step2_default`°, {glue:md}`v8_step2_real`.
+#
+# **What `repro approximate` runs on recordings.** On a recording (a `.pcd` or `.ply`
+# file, or an mOSD scene; `--network auto`, the default) the command runs step 2 at
+# {glue:md}`rec_angle`° (`repro.real_training.REAL_SCAN_ANGLE`, {glue:md}`rec_same`), the
+# network trained on the learn split's real segments at that angle, and our convexity
+# split with stack cuts: the last row of the tables above. We chose that on the learn split
+# alone, in a three-fold hold-out (`scripts/real_default_holdout.py`: one learn scene in
+# three held out, the networks trained on the other scenes' segments): there this network
+# named more held-out objects right than chapter 3's network at the same angle, and as
+# many, give or take one object, as a network trained on simulated and real segments at
+# it, which takes five times as long to train; the two object splits named about as many
+# right, and the convexity split is the one that separates objects that touch (chapter 2). On the test split it names {glue:md}`r8_rec` of the objects right,
+# {glue:md}`rec_stacked` of the stacked boxes, and {glue:md}`r7_rec` of its own
+# segments ({glue:md}`w7_rec` of those of objects the convexity split finds whole; the
+# paper: {glue:md}`paper7_proposed`). Against the same network with Euclidean
+# clustering: {glue:md}`v8_rec_split`; against end-to-end 3D ShapeNets:
+# {glue:md}`v8_rec_e2e`; against the superquadric peer on the convexity split:
+# {glue:md}`v8_rec_sq`. Simulated scans keep chapter 3's network and chapter 2's angle;
+# `--network real` or `--network simulated` chooses either for any scan.
 
 # %% [markdown]
 # ## Failures
 #
 # Objects found whole that the reproduction's network (trained on simulated scans) names
-# wrong, and then those that the network trained on simulated and real segments still
-# names wrong: each object outlined in magenta in the colour image, our label above it.
+# wrong, then those that the network trained on simulated and real segments still
+# names wrong, and last those that `repro approximate` names wrong on recordings (any
+# object, found whole by our convexity split or not): each object outlined in magenta in
+# the colour image, our label above it.
 
 # %% mystnb={"figure": {"caption": "Objects found whole that the proposed method with chapter 3's network (trained on simulated scans) names wrong: the first eight of the test split.", "name": "fig-real-failures-sim"}, "image": {"alt": "Eight crops of real objects, mostly boxes, with the wrong primitive the method named."}}
 whole = objects[objects.found_whole]
@@ -545,6 +588,10 @@ display(plots_real.as_jpeg(fig))
 # %% mystnb={"figure": {"caption": "Objects found whole that the network trained on simulated and real segments still names wrong: the first eight of the test split.", "name": "fig-real-failures-both"}, "image": {"alt": "Crops of real objects that the network trained with real segments names wrong."}}
 wrong_both = whole[whole[BOTH] != whole.truth]
 display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH)))
+
+# %% mystnb={"figure": {"caption": "Objects that `repro approximate` names wrong on recordings (our convexity split, step 2's angle from the learn split, the network trained on real segments at it): the first eight of the test split, found whole or not.", "name": "fig-real-failures-rec"}, "image": {"alt": "Crops of real objects that the command's default setting for recordings names wrong."}}
+wrong_rec = objects[objects[REC] != objects.truth]
+display(plots_real.as_jpeg(plots_real.object_failures(wrong_rec.head(8), REC)))
 
 # %% [markdown]
 # ## The sensor: real and simulated scans side by side
@@ -563,8 +610,6 @@ display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH))
 # against the learn scenes.
 
 # %% tags=["hide-input"]
-import dataclasses
-
 import numpy as np
 
 from repro.data.statistics import depth_level_gaps, sensor_statistics
@@ -641,8 +686,8 @@ _ = axes[0].set_ylabel("share of gaps")
 # {glue:md}`v8_both`; trained on real segments alone: {glue:md}`v8_real`.
 #
 # **Beyond the paper: the convexity split.** With chapter 2's convexity split (with its
-# stack cuts) in place of Euclidean clustering (and the network trained on simulated and real segments, as
-# `repro approximate` runs by default), {glue:md}`r8_ours` of the objects are named
+# stack cuts) in place of Euclidean clustering (and the network trained on simulated and real segments),
+# {glue:md}`r8_ours` of the objects are named
 # right, {glue:md}`ours_stacked` of the stacked boxes. Against the same network with the
 # paper's split: {glue:md}`v8_ours_both`; against end-to-end 3D ShapeNets (with the
 # paper's split): {glue:md}`v8_ours`.
@@ -676,7 +721,11 @@ _ = axes[0].set_ylabel("share of gaps")
 # sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Step 2's angle
 # chosen again on the learn split (above) moves the simulated network by
 # {glue:md}`gain8_step2` on objects, where real segments in training moved it by
-# {glue:md}`gain8`. Training chapter 3's network on simulated scans of the first
+# {glue:md}`gain8`. All three changes together (the convexity split, step 2's angle from
+# the learn split, real segments in training), what `repro approximate` runs on
+# recordings, name {glue:md}`r8_rec` of the objects right: still below the paper's
+# {glue:md}`paper8_proposed`, and on surfaces {glue:md}`r7_rec` against its
+# {glue:md}`paper7_proposed`. Training chapter 3's network on simulated scans of the first
 # Kinect instead of the Kinect V2 did not help: scored on the learn split
 # (`scripts/first_kinect_training.py` prints the counts), it names fewer real segments
 # right than the Kinect V2 training, most box faces becoming cylindrical surfaces; our

@@ -7,7 +7,7 @@ import open3d as o3d
 import pytest
 
 from repro import io, network, paths
-from repro.cli import main
+from repro.cli import build_parser, main
 from repro.pipeline import PipelineConfig, approximate
 from repro.scene import SceneConfig, simulate
 from repro.data.segments import DataConfig, build_split, train_seed_list
@@ -126,11 +126,17 @@ def test_cli_never_trains_silently_and_checks_the_input_first(tmp_path, monkeypa
     assert main(["simulate", "--seed", "9", "--objects", "2", "--out", str(scan_file)]) == 0
     capsys.readouterr()
     assert main(["approximate", str(scan_file), "--out", str(tmp_path / "r.json")]) == 2
-    err = capsys.readouterr().err
-    assert "repro train --real" in err and "minutes" in err and err.count("\n") == 1   # the default: real scans
-    assert main(["approximate", str(scan_file), "--network", "simulated", "--out", str(tmp_path / "r.json")]) == 2
-    err = capsys.readouterr().err
+    err = capsys.readouterr().err       # the default on a simulated scan: chapter 3's network
     assert "repro train" in err and "--real" not in err and err.count("\n") == 1
+    assert main(["approximate", str(scan_file), "--network", "real", "--out", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert "repro train --real" in err and "minutes" in err and err.count("\n") == 1
+    recording = tmp_path / "s.ply"          # the same points as a foreign file: a recording
+    pts = io.load_scan(scan_file).points.reshape(-1, 3)
+    o3d.io.write_point_cloud(str(recording), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(
+        pts[np.all(np.isfinite(pts), axis=1)].astype(np.float64))))
+    assert main(["approximate", str(recording), "--out", str(tmp_path / "r.json")]) == 2
+    assert "repro train --real" in capsys.readouterr().err               # the default on a recording
     assert not (tmp_path / "empty-build" / "models").exists()          # nothing was trained
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"junk")
@@ -175,3 +181,37 @@ def test_warm_pipeline_gives_what_approximate_gives(small_net, tmp_path):
     assert got[0].objects and pipe.net is net
     with pytest.raises(io.ScanFormatError, match="no such file"):
         Pipeline(net, warm_up=False).file(tmp_path / "missing.npz")
+
+
+def test_cli_runs_recordings_with_the_real_network_and_its_step_2(small_net, tmp_path, monkeypatch, capsys):
+    """``--network auto`` takes the network for real recordings, and step 2 at the angle it learnt with, for
+    a recording; chapter 3's network and chapter 2's angle for a simulated scan."""
+    from repro import real_training
+    from repro.segmentation import SegmentationConfig
+
+    net, _ = small_net
+    monkeypatch.setattr(real_training, "default_real_model", lambda train=False: net)
+    monkeypatch.setattr("repro.pipeline.default_model", lambda *a, **k: net)
+    scan_file, recording = tmp_path / "s.npz", tmp_path / "s.ply"
+    assert main(["simulate", "--seed", "4", "--objects", "2", "--out", str(scan_file)]) == 0
+    pts = io.load_scan(scan_file).points.reshape(-1, 3)
+    o3d.io.write_point_cloud(str(recording), o3d.geometry.PointCloud(o3d.utility.Vector3dVector(
+        pts[np.all(np.isfinite(pts), axis=1)].astype(np.float64))))
+    capsys.readouterr()
+    assert main(["approximate", str(recording), "--out", str(tmp_path / "a.json")]) == 0
+    out = capsys.readouterr().out
+    assert "real recordings" in out and f"step 2 at {real_training.REAL_SCAN_ANGLE:g} degrees" in out
+    assert main(["approximate", str(scan_file), "--out", str(tmp_path / "b.json")]) == 0
+    out = capsys.readouterr().out
+    assert "simulated scans" in out and f"step 2 at {SegmentationConfig().boundary_angle:g} degrees" in out
+    assert real_training.REAL_SCAN_ANGLE != SegmentationConfig().boundary_angle
+    helps = [a.help for p in build_parser()._subparsers._group_actions[0].choices.values()
+             for a in p._actions if "--boundary-angle" in a.option_strings]
+    assert len(helps) == 2 and all(f"{real_training.REAL_SCAN_ANGLE:g} on recordings" in h and
+                                   f"{SegmentationConfig().boundary_angle:g} on repro simulate" in h for h in helps)
+    assert main(["approximate", str(recording), "--boundary-angle", "15", "--out", str(tmp_path / "c.json")]) == 0
+    assert "step 2 at 15 degrees" in capsys.readouterr().out
+    assert main(["segment", str(recording), "--boundary-angle", "200", "--out", str(tmp_path / "s.npz")]) == 2
+    assert "boundary_angle" in capsys.readouterr().err
+    usage = " ".join((paths.ROOT / "book" / "usage.md").read_text().split())
+    assert f"at {real_training.REAL_SCAN_ANGLE:g}°" in usage and f"chapter 2's {SegmentationConfig().boundary_angle:g}°" in usage

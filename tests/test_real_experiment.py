@@ -192,3 +192,19 @@ def test_the_largest_step2_angle_within_five_objects_in_a_hundred_of_the_best_is
     assert list(long.columns) == ["boundary_angle", "scored", "n", "successes", "rate"] and len(long) == 8
     assert long.iloc[1].to_dict() == {"boundary_angle": 5.0, "scored": "objects", "n": 97, "successes": 93,
                                       "rate": 93 / 97}
+
+
+def test_network_for_recordings_is_chapter_9s_step_2_network():
+    """``repro approximate``'s network for recordings shares its cache entry with the network chapter 9 trains
+    at the learn split's step-2 angle (when that is :data:`REAL_SCAN_ANGLE`), and differs from chapter 2's angle's."""
+    import dataclasses
+
+    from repro.data.segments import DataConfig
+    from repro.segmentation import SegmentationConfig
+
+    data = DataConfig()
+    at = lambda a: dataclasses.replace(data, segmentation=dataclasses.replace(SegmentationConfig(), boundary_angle=a))
+    key = real_training.network_key(real_training.FOR_REAL_SCANS, real_training.real_scan_data())[0]
+    assert key == real_training.network_key("real", at(real_training.REAL_SCAN_ANGLE))[0]
+    assert key != real_training.network_key("real", at(SegmentationConfig().boundary_angle))[0]
+    assert real_training.real_scan_segmentation(SegmentationConfig(object_split="convexity")).object_split == "convexity"

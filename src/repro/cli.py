@@ -45,7 +45,8 @@ def _segment(args) -> int:
     from .segmentation import SegmentationConfig, save_segmentation, segment
 
     scan = _read_scan(Path(args.scan))
-    cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split)
+    cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split,
+                             boundary_angle=_step2_angle(args, _recorded(scan)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
         seg = segment(scan, cfg)
@@ -74,12 +75,30 @@ def _train(args) -> int:
           f"(validation accuracy {float(last.get('val_accuracy', float('nan'))):.3f})")
     if args.real:
         from . import cache
-        from .real_training import FOR_REAL_SCANS, network_key, train_on
+        from .real_training import FOR_REAL_SCANS, network_key, real_scan_data, train_on
 
-        train_on(FOR_REAL_SCANS, data, train_cfg)
-        print(f"model for real scans ready: {cache.path(network_key(FOR_REAL_SCANS, data, train_cfg)[0], '.pt')} "
-              f"(trained on {FOR_REAL_SCANS} segments, chapter 9)")
+        train_on(FOR_REAL_SCANS, real_scan_data(data), train_cfg)
+        k = network_key(FOR_REAL_SCANS, real_scan_data(data), train_cfg)[0]
+        print(f"model for real recordings ready: {cache.path(k, '.pt')} "
+              f"(trained on the mOSD learn split's real segments, chapter 9)")
     return 0
+
+
+def _recorded(scan) -> bool:
+    """Whether ``scan`` is a recording (a .pcd, .ply or mOSD scene) rather than one of ``repro simulate``'s
+    scans, which carry the simulator's noise model in their meta."""
+    return "noise" not in scan.meta
+
+
+def _step2_angle(args, real: bool) -> float:
+    """Step 2's boundary angle: ``--boundary-angle``, else the one for real recordings (chapter 9) where
+    ``real``, else chapter 2's."""
+    from .real_training import REAL_SCAN_ANGLE
+    from .segmentation import SegmentationConfig
+
+    if args.boundary_angle is not None:
+        return args.boundary_angle
+    return REAL_SCAN_ANGLE if real else SegmentationConfig().boundary_angle
 
 
 def _read_scan(path: Path):
@@ -90,6 +109,7 @@ def _read_scan(path: Path):
     return mosd.load(path) if mosd.is_compact(path) else io.load_scan(path)
 
 
+
 def _approximate(args) -> int:
     from . import network
     from .pipeline import PipelineConfig, approximate, default_model, write_json
@@ -98,25 +118,30 @@ def _approximate(args) -> int:
 
     from .segmentation import SegmentationConfig
 
-    cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback,
-                                                               lying_from_above=args.lying_from_above,
-                                                               points_fallback=args.points_fallback),
-                         segmentation=SegmentationConfig(object_split=args.split))
     scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
+    which = args.network if args.network != "auto" else ("real" if _recorded(scan) else "simulated")
+    segmentation = SegmentationConfig(object_split=args.split,        # the network's step 2 unless told
+                                      boundary_angle=_step2_angle(args, which == "real"))
     if args.model:
         net = network.load(args.model)
-    elif args.network == "real":
+    elif which == "real":
         from .real_training import default_real_model
 
         net = default_real_model()
     else:
         net = default_model()
+    cfg = PipelineConfig(fusion=args.fusion, grasp=GraspConfig(box_fallback=args.box_fallback,
+                                                               lying_from_above=args.lying_from_above,
+                                                               points_fallback=args.points_fallback),
+                         segmentation=segmentation)
     result = approximate(scan, net, cfg)
     for note in result.segmentation.warnings:
         print(f"repro approximate: warning: {note}", file=sys.stderr)
     write_json(result, Path(args.out))
     kinds = ", ".join(o.primitive.label for o in result.objects) or "none"
-    print(f"wrote {args.out}: {len(result.objects)} objects ({kinds}) in {1e3 * result.timings['total']:.0f} ms")
+    used = args.model or f"network for {'real recordings' if which == 'real' else 'simulated scans'}"
+    print(f"wrote {args.out}: {len(result.objects)} objects ({kinds}) in {1e3 * result.timings['total']:.0f} ms "
+          f"({used}, step 2 at {segmentation.boundary_angle:g} degrees)")
     return 0
 
 
@@ -172,6 +197,13 @@ def _bench(args) -> int:
     return 0
 
 
+def _step2_option(parser) -> None:
+    parser.add_argument("--boundary-angle", type=float, metavar="DEG",
+                        help="step 2's boundary angle in degrees; default: 10 on recordings (.pcd, .ply, mOSD "
+                             "scenes; chosen on the mOSD learn split, chapter 9), 20 on repro simulate's scans "
+                             "(chapter 2)")
+
+
 def _split_option(parser) -> None:
     parser.add_argument("--split", choices=["convexity+stacks", "convexity", "euclidean"], default="convexity+stacks",
                         help="object split: convexity+stacks (default, ours: separates objects that touch, and "
@@ -210,6 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", required=True, help="output .npz with object_label and segment_label")
     g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
     _split_option(g)
+    _step2_option(g)
     g.set_defaults(func=_segment)
 
     t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network "
@@ -219,18 +252,21 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--epochs", type=int, help="default: chapter 3's (TrainConfig)")
     t.add_argument("--retrain", action="store_true", help="train even when a cached model exists")
     t.add_argument("--real", action="store_true",
-                   help="also train the network for real scans (simulated + real mOSD learn segments, chapter 9), "
-                        "the default of repro approximate")
+                   help="also train the network for real recordings (the mOSD learn split's segments, chapter 9), "
+                        "repro approximate's default on them")
     t.set_defaults(func=_train)
 
     a = sub.add_parser("approximate", help="object primitives, fitted shapes and grasps of a scan, as JSON")
     a.add_argument("scan", help="scan file: .npz (repro simulate), .pcd or .ply")
     a.add_argument("--out", required=True, help="output .json")
     a.add_argument("--model", help="network file (.pt, repro.network.save); default: the cached network of --network")
-    a.add_argument("--network", choices=["real", "simulated"], default="real",
-                   help="real (default): trained on simulated and real Kinect segments (chapter 9), best on real "
-                        "scans; simulated: chapter 3's, trained on simulated Kinect V2 scans only (chapters 4-8)")
+    a.add_argument("--network", choices=["auto", "real", "simulated"], default="auto",
+                   help="auto (default): real for recordings (.pcd, .ply, mOSD scenes), simulated for repro "
+                        "simulate's scans; real: trained on real Kinect segments with step 2 at the angle chosen "
+                        "for them (chapter 9); simulated: chapter 3's, trained on simulated Kinect V2 scans "
+                        "(chapters 4-8)")
     _split_option(a)
+    _step2_option(a)
     a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
     a.add_argument("--box-fallback", action="store_true",
                    help="ours, not the paper's: where no grasp of the fitted primitive fits the hand, "

@@ -408,11 +408,11 @@ def step2_sweep(scans, net, angles=STEP2_ANGLES, base: SegmentationConfig = Segm
     from .pipeline import PipelineConfig
 
     rows = []
+    truth = [d["primitive"] for s in scans for d in s.meta["objects"]]
     for a in angles:
         cfg = dataclasses.replace(base, boundary_angle=float(a))
         surf = surface_rows(scans, net, cfg)
         objs = proposed_object_labels(scans, net, PipelineConfig(segmentation=cfg))
-        truth = [d["primitive"] for s in scans for d in s.meta["objects"]]
         rows.append({"boundary_angle": float(a), "segments": len(surf),
                      "segments_right": int((surf["proposed"] == surf.truth).sum()), "objects": len(truth),
                      "objects_right": int(sum(p == t for p, t in zip(objs, truth)))})

@@ -4,7 +4,8 @@ Chapter 9 compares three networks on the real test split: chapter 3's (simulated
 scans only), one trained on the learn split's real segments alone, and one trained on
 both. The segments are the step-2 segments of the learn scenes with the surface ground
 truth of :func:`repro.real_experiment.surface_truth`; the test split is never seen. The
-network trained on both is ``repro approximate``'s default (:func:`default_real_model`).
+network trained on real segments alone, at step 2's angle for real recordings
+(:data:`REAL_SCAN_ANGLE`), is ``repro approximate``'s default on them (:func:`default_real_model`).
 """
 
 from __future__ import annotations
@@ -145,18 +146,46 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
     return net
 
 
-FOR_REAL_SCANS = "simulated + real"
-"""The training set of ``repro approximate``'s default network (``--network real``). On the real
-test split a paired test tells it and the network trained on real segments alone apart neither
-on surfaces nor on objects (chapter 9; which one is ahead changes with the CPU that trains
-them); this one is the default because it keeps the simulated training as well, not because of
-that split's difference."""
+FOR_REAL_SCANS = "real"
+"""The training set of the network for real recordings (``repro approximate``'s default on
+them): the learn split's real segments alone, at step 2's angle :data:`REAL_SCAN_ANGLE`. In a
+three-fold hold-out on the learn split (``scripts/real_default_holdout.py``) it names more
+held-out objects right than chapter 3's network at that angle, and as many, give or take one,
+as a network trained on simulated and real segments at it, which takes five times as long to
+train; chapter 9 reports it on the test split."""
 
-TRAIN_REAL_MINUTES = "about 12 minutes on 2 cores from nothing, 5 once `repro train` has run"
+REAL_SCAN_ANGLE = 10.0
+"""Step 2's boundary angle (degrees) on real Kinect recordings: the angle chapter 9's sweep
+chooses on the mOSD learn split (:func:`repro.real_experiment.choose_step2_angle`); chapter 2's
+20 degrees were chosen on simulated Kinect V2 scans, whose normals are less noisy. Chapter 9
+checks that its sweep still chooses this angle and says so where it does not."""
+
+TRAIN_REAL_MINUTES = "about 5 minutes on 2 cores"
+
+
+def real_scan_segmentation(segmentation=None):
+    """``segmentation`` (default :class:`repro.segmentation.SegmentationConfig`) with step 2 at :data:`REAL_SCAN_ANGLE`."""
+    import dataclasses
+
+    from .segmentation import SegmentationConfig
+
+    return dataclasses.replace(segmentation or SegmentationConfig(), boundary_angle=REAL_SCAN_ANGLE)
+
+
+def real_scan_data(data=None):
+    """``data`` (default :class:`repro.data.segments.DataConfig`) with its segmentation at :data:`REAL_SCAN_ANGLE`:
+    what the network for real recordings learns from."""
+    import dataclasses
+
+    from .data.segments import DataConfig
+
+    data = data or DataConfig()
+    return dataclasses.replace(data, segmentation=real_scan_segmentation(data.segmentation))
 
 
 def default_real_model(train: bool = False):
-    """The network for real scans (:data:`FOR_REAL_SCANS`), as cached by ``repro train --real`` or chapter 9.
+    """The network for real recordings (:data:`FOR_REAL_SCANS` at :data:`REAL_SCAN_ANGLE`), as cached by
+    ``repro train --real`` or chapter 9.
 
     Raises
     ------
@@ -166,9 +195,9 @@ def default_real_model(train: bool = False):
     from . import cache
     from .pipeline import NoTrainedModel
 
-    k, _ = network_key(FOR_REAL_SCANS)
+    k, _ = network_key(FOR_REAL_SCANS, real_scan_data())
     if not train and not cache.path(k, ".pt").is_file():
         raise NoTrainedModel(f"no network trained on real segments in {cache.path(k, '.pt').parent}: run "
                              f"`repro train --real` first ({TRAIN_REAL_MINUTES}), or pass --network simulated "
                              f"or --model FILE")
-    return train_on(FOR_REAL_SCANS)
+    return train_on(FOR_REAL_SCANS, real_scan_data())

@@ -79,17 +79,22 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
              " / ".join(_pct(_rate(f8r, "rate", m)) for m in (proposed8, both, e2e)),
              f"{_pct(paper.FIG8_OBJECT_PRIMITIVE['proposed'])} / — / {_pct(paper.FIG8_OBJECT_PRIMITIVE[e2e])}", "9"),
         ]
-        ours = f8r[f8r.method.str.startswith("ours")]
+        ours = f8r[f8r.method == "ours: convexity split + simulated + real network"]
         if len(ours):
-            out.append(("the same with our convexity split (simulated + real network; what `repro approximate` "
-                        "runs)", _pct(ours.rate.iloc[0]), "—", "9"))
-        step2 = [m for m in ("proposed, step 2's angle chosen on the learn split",
-                             "proposed, step 2's angle from the learn split, trained on real segments")
+            out.append(("the same with our convexity split (simulated + real network)", _pct(ours.rate.iloc[0]),
+                        "—", "9"))
+        step2 = [(m, name) for m, name in (("proposed, step 2's angle chosen on the learn split", "simulated network"),
+                                           ("proposed, step 2's angle from the learn split, trained on real segments",
+                                            "real network"))
                  if (f8r.method == m).any()]
         if step2:
-            out.append(("the same, paper's split, with step 2's angle chosen on the learn split: simulated network"
-                        + (" / real network" if len(step2) > 1 else ""),
-                        " / ".join(_pct(_rate(f8r, "rate", m)) for m in step2), "—", "9"))
+            out.append(("the same, paper's split, with step 2's angle chosen on the learn split: "
+                        + " / ".join(name for _, name in step2),
+                        " / ".join(_pct(_rate(f8r, "rate", m)) for m, _ in step2), "—", "9"))
+        rec = f8r[f8r.method == "ours: convexity split + step 2's angle from the learn split, trained on real segments"]
+        if len(rec):
+            out.append(("the same with our convexity split, step 2's angle from the learn split and the real network "
+                        "(what `repro approximate` runs on recordings)", _pct(rec.rate.iloc[0]), "—", "9"))
         sq = "superquadric (least squares)"
         if (f8.method == sq).any() and (f8r.method == sq).any():
             sq_ours = f8r[f8r.method == "ours: convexity split + superquadric"]
