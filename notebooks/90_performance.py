@@ -192,6 +192,21 @@ prose.glue(open3d_ratio=f"{ratio:.0f} times" if ratio >= 2 else f"{ratio:.1f} ti
 # point's normal; ours works on the image grid, where a point's neighbours are known
 # without a search.
 
+# %% [markdown]
+# ## The whole method on real frames
+#
+# The same real frames through the warm `Pipeline` with what `repro approximate` runs on
+# recordings (our convexity split with stack cuts, step 2's angle chosen on the mOSD
+# learn split; chapter 9), timed per stage as above. The network's weights do not change
+# its time, so chapter 3's stands in for the one trained on real segments. Our target
+# for a live grasping loop is at most 50 ms a frame (a Kinect delivers one every 33 ms).
+
+# %% tags=["hide-input"]
+approx_real = benchmarks.bench_approximate_real(repeats=n_open3d, net=net)
+display(prose.table(benchmarks.shown(approx_real), name="tab-bench-approximate-real", caption=(
+    "The whole approximation of real 640 × 480 frames with the setting for recordings: stage by stage "
+    "(mean milliseconds over every run) and per frame (median). " + benchmarks.COLUMNS)))
+
 # %%
-table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench, vs_open3d], ignore_index=True)
+table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench, vs_open3d, approx_real], ignore_index=True)
 table.to_csv(out / "benchmarks.csv", index=False)

@@ -136,3 +136,24 @@ def test_open3d_path_finds_the_objects_and_the_comparison_names_each_frame():
     assert t.measure.tolist() == ["sim: ours (ms, median)", "sim: ours, convexity split (ms, median)",
                                   "sim: Open3D's path (ms, median)", "Open3D's path ÷ ours (median over the frames)"]
     assert t.value.iloc[-1] == pytest.approx(t.value.iloc[2] / t.value.iloc[0], rel=0.05)
+
+
+def test_real_frame_benchmark_times_each_frame_with_the_setting_for_recordings(monkeypatch):
+    """``bench_approximate_real`` runs the warm pipeline with what ``repro approximate`` runs on recordings."""
+    import torch
+
+    from repro import benchmarks, pipeline, real_training
+    from repro.network import ShapeNets3D
+    from repro.scene import SceneConfig, simulate
+
+    seen = []
+    real_call = pipeline.Pipeline.__call__
+    monkeypatch.setattr(pipeline.Pipeline, "__call__", lambda self, scan: seen.append(self.cfg) or real_call(self, scan))
+    torch.manual_seed(0)
+    scan = simulate(seeds.BENCH_SEGMENTATION.start, SceneConfig(n_objects=2))
+    t = benchmarks.bench_approximate_real({"a": scan, "b": scan}, repeats=2, net=ShapeNets3D())
+    assert t.measure.tolist()[-2:] == ["a: per frame (ms, median)", "b: per frame (ms, median)"]
+    assert {m.split(" (")[0] for m in t.measure[:-2]} == {"segmentation", "network", "fitting", "grasps"}
+    assert (t.value > 0).all() and len(seen) == 1 + 2 * 3      # the warm-up, then per frame one untimed and two timed
+    assert all(c.segmentation.boundary_angle == real_training.REAL_SCAN_ANGLE
+               and c.segmentation.object_split == "convexity+stacks" for c in seen)

@@ -217,6 +217,40 @@ def real_frames() -> dict:
     return frames
 
 
+def bench_approximate_real(frames: dict | None = None, repeats: int = 3, net=None) -> pd.DataFrame:
+    """The warm ``repro.pipeline.Pipeline`` on real 640 x 480 recordings (:func:`real_frames`), with
+    what ``repro approximate`` runs on them: our convexity split with stack cuts and step 2 at
+    :data:`repro.real_training.REAL_SCAN_ANGLE`. Per frame the median milliseconds over
+    ``repeats`` runs; per stage the mean over every run.
+
+    The network's weights do not change its time, so ``net`` defaults to chapter 3's cached
+    network (the one for recordings has the same layers) and the benchmark needs nothing
+    chapter 9 trains.
+    """
+    from .pipeline import Pipeline, PipelineConfig
+    from .real_training import real_scan_segmentation
+    from .segmentation import SegmentationConfig
+
+    frames = frames if frames is not None else real_frames()
+    cfg = PipelineConfig(segmentation=real_scan_segmentation(SegmentationConfig(object_split="convexity+stacks")))
+    pipe = Pipeline(net, cfg)
+    stages, runs, rows = {}, 0, []
+    for name, scan in frames.items():
+        pipe(scan)                                          # the frame's first call, not timed
+        totals = []
+        for _ in range(repeats):
+            t = pipe(scan).timings
+            totals.append(t["total"])
+            runs += 1
+            for k in ("segmentation", "network", "fitting", "grasps"):
+                stages[k] = stages.get(k, 0.0) + t[k]
+        rows.append({"benchmark": "approximate, real frames", "measure": f"{name}: per frame (ms, median)",
+                     "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 50"})
+    return pd.DataFrame([{"benchmark": "approximate, real frames", "measure": f"{k} (ms, mean)",
+                          "value": round(1e3 * v / max(runs, 1), 1), "target": ""} for k, v in stages.items()]
+                        + rows)
+
+
 def open3d_path(points: np.ndarray, radius: float = 0.02, plane_distance: float = 0.008,
                 cluster_eps: float = 0.02, min_points: int = 10) -> np.ndarray:
     """What a user would run instead of our segmentation, with Open3D's standard calls at our
