@@ -201,6 +201,7 @@ def test_cli_runs_recordings_with_the_real_network_and_its_step_2(small_net, tmp
     assert main(["approximate", str(recording), "--out", str(tmp_path / "a.json")]) == 0
     out = capsys.readouterr().out
     assert "real recordings" in out and f"step 2 at {real_training.REAL_SCAN_ANGLE:g} degrees" in out
+    assert json.loads((tmp_path / "a.json").read_text())["boundary_angle"] == real_training.REAL_SCAN_ANGLE
     assert main(["approximate", str(scan_file), "--out", str(tmp_path / "b.json")]) == 0
     out = capsys.readouterr().out
     assert "simulated scans" in out and f"step 2 at {SegmentationConfig().boundary_angle:g} degrees" in out

@@ -109,7 +109,6 @@ def _read_scan(path: Path):
     return mosd.load(path) if mosd.is_compact(path) else io.load_scan(path)
 
 
-
 def _approximate(args) -> int:
     from . import network
     from .pipeline import PipelineConfig, approximate, default_model, write_json
