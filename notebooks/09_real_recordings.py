@@ -448,6 +448,10 @@ prose.glue(r8_sim=prose.pct(r8[P8]), r8_real=prose.pct(r8[REAL]), r8_both=prose.
            paper8_proposed=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["proposed"]),
            paper8_e2e=prose.pct(paper.FIG8_OBJECT_PRIMITIVE["end-to-end 3D ShapeNets"]))
 
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "Figure 8 on the real test split: the share of all labelled test objects each method names right, split included, with its 95 % Wilson interval; the black tick is the paper's rate on its own recordings where it reports one; blue bars, ours (beyond the paper). The rows and names as in the tables above (`results/fig8_real.png`).", "name": "fig-8-real-bars"}, "image": {"alt": "Horizontal bars of the object-primitive success rate of every method on the real test objects, with the paper's rates marked."}}
+fig = plots_real.rates_beside_paper(fig8_all, {P8: short["proposed"], **short}, "Object primitives, real test split")
+fig.savefig(out / "fig8_real.png", dpi=110)
+
 # %% tags=["hide-input"] mystnb={"figure": {"caption": "Where the object methods err on the real test objects: rows our label, columns the named primitive (none: no answer, e.g. the object's estimate went to another object's primitive or to nothing).", "name": "fig-8-real-confusion"}, "image": {"alt": "Confusion matrices of object primitives on real objects for five methods."}}
 olabels = [o.label for o in ObjectPrimitive] + ["none"]
 fig = plots.confusions([(name, rates.confusion_matrix([olabels.index(t) for t in objects.truth],

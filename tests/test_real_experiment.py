@@ -208,3 +208,15 @@ def test_network_for_recordings_is_chapter_9s_step_2_network():
     assert key == real_training.network_key("real", at(real_training.REAL_SCAN_ANGLE))[0]
     assert key != real_training.network_key("real", at(SegmentationConfig().boundary_angle))[0]
     assert real_training.real_scan_segmentation(SegmentationConfig(object_split="convexity")).object_split == "convexity"
+
+
+def test_rates_beside_paper_draws_a_bar_per_method_and_the_papers_ticks():
+    from repro import plots_real
+
+    t = pd.DataFrame({"method": ["proposed (surfaces + fusion)", "ours: x", "curvature"], "rate": [0.5, 0.8, 0.05],
+                      "ci_low": [0.4, 0.7, 0.01], "ci_high": [0.6, 0.9, 0.1], "paper_rate": [0.947, float("nan"), None]})
+    fig = plots_real.rates_beside_paper(t, {"proposed (surfaces + fusion)": "proposed"}, "t")
+    ax = fig.axes[0]
+    assert len(ax.patches) == 3 and [x.get_text() for x in ax.get_yticklabels()] == ["proposed", "ours: x", "curvature"]
+    assert list(ax.get_yticks()) == [2, 1, 0]                 # the table's first row on top
+    assert len(ax.collections[-1].get_offsets()) == 1       # one paper tick: only the proposed method has one

@@ -160,3 +160,36 @@ def as_jpeg(fig, dpi: int = 110, quality: int = 82):
     out = io.BytesIO()
     PILImage.open(io.BytesIO(buf.getvalue())).convert("RGB").save(out, format="JPEG", quality=quality)
     return Image(data=out.getvalue(), format="jpeg")
+
+
+def rates_beside_paper(table, names: dict | None = None, title: str = ""):
+    """One horizontal bar per method: its rate with the 95 % Wilson interval, the paper's rate as a
+    black tick where it has one. ``table`` has ``method``, ``rate``, ``ci_low``, ``ci_high`` and
+    ``paper_rate``; ``names`` shortens the method names for the axis."""
+    import matplotlib.pyplot as plt
+
+    from .plots import PAGE_WIDTH
+
+    names = names or {}
+    t = table.reset_index(drop=True)
+    y = np.arange(len(t))[::-1]
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH, 0.42 * len(t) + 1.2), constrained_layout=True)
+    rate = 100 * t.rate.to_numpy()
+    err = np.clip(np.nan_to_num(np.vstack([rate - 100 * t.ci_low.to_numpy(), 100 * t.ci_high.to_numpy() - rate])),
+                  0, None)
+    ours = t.method.str.startswith("ours").to_numpy()
+    ax.barh(y, rate, xerr=err, capsize=3, color=np.where(ours, "#4c72b0", "#c44e52"), height=0.6)
+    for yi, r, top in zip(y, rate, 100 * t.ci_high.to_numpy()):    # at the bar's root, or beyond a short bar
+        inside = r > 15
+        ax.text(1.5 if inside else top + 1, yi, f"{r:.1f}", va="center", fontsize=8,
+                color="white" if inside else "black")
+    paper = 100 * t.paper_rate.to_numpy(dtype=float)
+    has = np.isfinite(paper)
+    if has.any():
+        ax.scatter(paper[has], y[has], marker="|", s=260, color="black", linewidths=2.5, zorder=3)
+    ax.set_yticks(y, [names.get(m, m) for m in t.method], fontsize=8)
+    ax.set_xlim(0, 108)
+    ax.set_xlabel("named right [%], 95 % Wilson interval; black tick: the paper", fontsize=9)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="x")
+    return fig
