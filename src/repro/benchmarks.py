@@ -141,18 +141,33 @@ def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=Non
 
     pipe = Pipeline(net)                           # model loaded, numba and torch warmed up
     scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
-    stages = {}
-    totals = []
-    for s in scans:
-        t = pipe(s).timings
-        totals.append(t["total"])
-        for k in ("segmentation", "network", "fitting", "grasps"):
-            stages[k] = stages.get(k, 0.0) + t[k]
-    rows = [{"benchmark": "approximate", "measure": f"{k} (ms, mean)", "value": round(1e3 * v / n, 1), "target": ""}
-            for k, v in stages.items()]
+    totals, stages = _timed_runs(pipe, scans)
+    rows = _stage_rows("approximate", stages, n)
     rows.append({"benchmark": "approximate", "measure": "per frame (ms, median)",
                  "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 150"})
     return pd.DataFrame(rows)
+
+
+_STAGES = ("segmentation", "network", "fitting", "grasps")
+
+
+def _timed_runs(pipe, scans, stages: dict | None = None) -> tuple[list, dict]:
+    """Run the warm ``pipe`` on each scan: the total seconds of each run, and each stage's
+    seconds summed into ``stages`` (a new dict unless given)."""
+    stages = {} if stages is None else stages
+    totals = []
+    for scan in scans:
+        t = pipe(scan).timings
+        totals.append(t["total"])
+        for k in _STAGES:
+            stages[k] = stages.get(k, 0.0) + t[k]
+    return totals, stages
+
+
+def _stage_rows(benchmark: str, stages: dict, runs: int) -> list[dict]:
+    """One row per stage: its mean milliseconds over ``runs`` runs."""
+    return [{"benchmark": benchmark, "measure": f"{k} (ms, mean)", "value": round(1e3 * v / max(runs, 1), 1),
+             "target": ""} for k, v in stages.items()]
 
 
 def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataFrame:
@@ -234,21 +249,13 @@ def bench_approximate_real(frames: dict | None = None, repeats: int = 3, net=Non
     frames = frames if frames is not None else real_frames()
     cfg = PipelineConfig(segmentation=real_scan_segmentation(SegmentationConfig(object_split="convexity+stacks")))
     pipe = Pipeline(net, cfg)
-    stages, runs, rows = {}, 0, []
+    stages, rows = {}, []
     for name, scan in frames.items():
         pipe(scan)                                          # the frame's first call, not timed
-        totals = []
-        for _ in range(repeats):
-            t = pipe(scan).timings
-            totals.append(t["total"])
-            runs += 1
-            for k in ("segmentation", "network", "fitting", "grasps"):
-                stages[k] = stages.get(k, 0.0) + t[k]
+        totals, _ = _timed_runs(pipe, [scan] * repeats, stages)
         rows.append({"benchmark": "approximate, real frames", "measure": f"{name}: per frame (ms, median)",
                      "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 50"})
-    return pd.DataFrame([{"benchmark": "approximate, real frames", "measure": f"{k} (ms, mean)",
-                          "value": round(1e3 * v / max(runs, 1), 1), "target": ""} for k, v in stages.items()]
-                        + rows)
+    return pd.DataFrame(_stage_rows("approximate, real frames", stages, repeats * len(frames)) + rows)
 
 
 def open3d_path(points: np.ndarray, radius: float = 0.02, plane_distance: float = 0.008,

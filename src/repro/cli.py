@@ -77,8 +77,9 @@ def _train(args) -> int:
         from . import cache
         from .real_training import FOR_REAL_SCANS, network_key, real_scan_data, train_on
 
-        train_on(FOR_REAL_SCANS, real_scan_data(data), train_cfg)
-        k = network_key(FOR_REAL_SCANS, real_scan_data(data), train_cfg)[0]
+        real_data = real_scan_data(data)
+        train_on(FOR_REAL_SCANS, real_data, train_cfg)
+        k = network_key(FOR_REAL_SCANS, real_data, train_cfg)[0]
         print(f"model for real recordings ready: {cache.path(k, '.pt')} "
               f"(trained on the mOSD learn split's real segments, chapter 9)")
     return 0

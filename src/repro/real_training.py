@@ -195,9 +195,10 @@ def default_real_model(train: bool = False):
     from . import cache
     from .pipeline import NoTrainedModel
 
-    k, _ = network_key(FOR_REAL_SCANS, real_scan_data())
+    data = real_scan_data()
+    k, _ = network_key(FOR_REAL_SCANS, data)
     if not train and not cache.path(k, ".pt").is_file():
         raise NoTrainedModel(f"no network trained on real segments in {cache.path(k, '.pt').parent}: run "
                              f"`repro train --real` first ({TRAIN_REAL_MINUTES}), or pass --network simulated "
                              f"or --model FILE")
-    return train_on(FOR_REAL_SCANS, real_scan_data())
+    return train_on(FOR_REAL_SCANS, data)
