@@ -12,8 +12,10 @@ grasp rules get:
 - ``network``: pybullet's own cylinder, scanned and approximated by chapter 3's network;
 - ``mesh``: the same cylinder as a convex mesh of ``--sides`` flat sides (how every YCB
   object and every user's mesh reaches the simulator), scanned and approximated by the
-  network as a user's mesh (``repro grasp --mesh``); ``--margin`` sets the mesh's
-  collision margin in pybullet (default: pybullet's).
+  network as a user's mesh (``repro grasp --mesh``). ``--touching-contacts`` sets the
+  mesh's contact-processing threshold to 0 (pybullet then keeps only the contacts where it
+  touches; its default keeps every contact of the manifold), ``--margin`` its collision
+  margin (default: pybullet's, 1 mm). Neither is what the simulator does: both are probes.
 
 Printed per diameter: how far the tool may go past the top of the cylinder before the open
 fingers' V is narrower than the diameter the rules get (``Jaco2.insertion``), beside the
@@ -21,7 +23,7 @@ radius, and per length the trials lifted and the mean height the bottom was held
 
 Usage: ``.venv/bin/python scripts/lying_cylinder_grasps.py [--as true|network|mesh]
 [--diameters 0.07,0.08,0.085,0.09] [--lengths 0.12,0.24] [--trials 8] [--fit-excess 0.003]
-[--sides 36] [--margin 0]`` (2 to 4 s a trial on 2 cores; ``network`` and ``mesh`` need the
+[--sides 36] [--touching-contacts] [--margin 0]`` (2 to 4 s a trial on 2 cores; ``network`` and ``mesh`` need the
 cached network of chapter 3).
 """
 
@@ -80,6 +82,8 @@ def main() -> None:
     ap.add_argument("--fit-excess", type=float, default=0.0, help="with --as true: metres added to the diameter the rules get")
     ap.add_argument("--sides", type=int, default=36, help="with --as mesh: flat sides of the prism")
     ap.add_argument("--margin", type=float, default=None, help="with --as mesh: pybullet collision margin (m)")
+    ap.add_argument("--touching-contacts", action="store_true",
+                    help="with --as mesh: contact-processing threshold 0 for the mesh (touching contacts only)")
     a = ap.parse_args()
     if a.fit_excess and a.kind != "true":
         ap.error("--fit-excess needs --as true")
@@ -91,15 +95,17 @@ def main() -> None:
         return dataclasses.replace(fit, extents=fit.extents + a.fit_excess * np.array([1.0, 1.0, 0.0]))
 
     trial.true_fit = widened
-    if a.margin is not None:
+    contact = {**({"collisionMargin": a.margin} if a.margin is not None else {}),
+               **({"contactProcessingThreshold": 0.0} if a.touching_contacts else {})}
+    if contact:
         place = sim_world.World.place
 
-        def with_margin(self, thing):
+        def with_contact(self, thing):
             body = place(self, thing)
-            self.client.changeDynamics(body, -1, collisionMargin=a.margin)
+            self.client.changeDynamics(body, -1, **contact)
             return body
 
-        sim_world.World.place = with_margin
+        sim_world.World.place = with_contact
     cfg = TrialConfig(perception="ground_truth" if a.kind == "true" else "network", lying_from_above=True,
                       sweep_check=True, box_fallback=True, points_fallback=True)
     world = sim_world.World(cfg)
@@ -126,7 +132,8 @@ def main() -> None:
     finally:
         world.close()
     print(f"as {a.kind}" + (f", {a.sides} sides" if a.kind == "mesh" else "")
-          + (f", collision margin {a.margin:g} m" if a.margin is not None else ""))
+          + (f", collision margin {a.margin:g} m" if a.margin is not None else "")
+          + (", touching contacts only" if a.touching_contacts else ""))
     print(pd.DataFrame(rows).to_string(index=False))
 
 
