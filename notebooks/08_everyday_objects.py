@@ -294,13 +294,7 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # JACO2, SR300-like sensor, grasp rules, planner, lift and success test), now with one
 # YCB mesh on the desk per trial instead of a primitive: its convex decomposition
 # (V-HACD, shipped with the YCB files) collides, its visual mesh is what the sensor
-# sees, and pybullet gives it friction anchors (chapter 7's primitives keep pybullet's
-# default). Without them a convex mesh slid out of the closed fingers during the lift
-# where pybullet's own shape of the same size was held: a lying cylinder of 8 × 24 cm
-# made as a mesh of 36 flat sides against pybullet's cylinder, with the same scan,
-# network and grasp (`scripts/lying_cylinder_grasps.py --as mesh`, with and without
-# `--no-anchors`, and `--as network`). The meshes were then harder to hold than the
-# primitives for a reason that was the simulator's, not the method's. Each of the five scored meshes and the four that no primitive fits — the
+# sees. Each of the five scored meshes and the four that no primitive fits — the
 # **mustard bottle**, the **banana**, the **power drill** and the nearly round
 # **strawberry**, for which any primitive whose grasp lifts them counts — is grasped in
 # {glue:md}`gr_trials` seeded trials (seeds 2000 on): real size, random yaw, lying on a
@@ -560,10 +554,9 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   put the pre-grasp pose out of reach (with ours: {glue:md}`gr_soup_unreachable_ours`
 #   and {glue:md}`gr_chips_unreachable_ours`). On the small simulated cylinders of the
 #   development table, lifted with the sweep check alone → also grasped from above when
-#   lying: {glue:md}`gr_dev_lying`. The chips can slipped out during the lift in
-#   {glue:md}`gr_chips_slip` trials with ours; its length is not what made it slip (on
-#   simulated lying cylinders of its diameter, 12 and 24 cm long, the hand holds both
-#   alike; `scripts/lying_cylinder_grasps.py`), the contacts of a mesh were (above).
+#   lying: {glue:md}`gr_dev_lying`. The long chips can slipped out during the lift in
+#   {glue:md}`gr_chips_slip` trials with ours. Chapter 7's cylinders are wider and
+#   shorter, so it never exercised the hand on these.
 # * **Where no primitive fits, the paper's rules leave the hand nothing to try; the box
 #   fallback and the grasps from the points give it a grasp, but not always a hold.** The
 #   mustard bottle was lifted in {glue:md}`gr_bottle` trials, the banana in

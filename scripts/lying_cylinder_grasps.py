@@ -12,12 +12,10 @@ grasp rules get:
 - ``network``: pybullet's own cylinder, scanned and approximated by chapter 3's network;
 - ``mesh``: the same cylinder as a convex mesh of ``--sides`` flat sides (how every YCB
   object and every user's mesh reaches the simulator), scanned and approximated by the
-  network as a user's mesh (``repro grasp --mesh``). The simulator gives a mesh friction
-  anchors (``repro.sim.world.World.place``); ``--no-anchors`` takes them away again (the
-  simulator as it was before them), ``--touching-contacts`` sets the mesh's
-  contact-processing threshold to 0 (pybullet then keeps only the contacts where it
-  touches), ``--margin`` its collision margin (default: pybullet's, 1 mm): probes, not what
-  the simulator does.
+  network as a user's mesh (``repro grasp --mesh``). ``--touching-contacts`` sets the
+  mesh's contact-processing threshold to 0 (pybullet then keeps only the contacts where it
+  touches; its default keeps every contact of the manifold), ``--margin`` its collision
+  margin (default: pybullet's, 1 mm). Neither is what the simulator does: both are probes.
 
 Printed per diameter: how far the tool may go past the top of the cylinder before the open
 fingers' V is narrower than the diameter the rules get (``Jaco2.insertion``), beside the
@@ -25,7 +23,7 @@ radius, and per length the trials lifted and the mean height the bottom was held
 
 Usage: ``.venv/bin/python scripts/lying_cylinder_grasps.py [--as true|network|mesh]
 [--diameters 0.07,0.08,0.085,0.09] [--lengths 0.12,0.24] [--trials 8] [--fit-excess 0.003]
-[--sides 36] [--no-anchors] [--touching-contacts] [--margin 0]`` (2 to 4 s a trial on 2 cores; ``network`` and ``mesh`` need the
+[--sides 36] [--touching-contacts] [--margin 0]`` (2 to 4 s a trial on 2 cores; ``network`` and ``mesh`` need the
 cached network of chapter 3).
 """
 
@@ -84,7 +82,6 @@ def main() -> None:
     ap.add_argument("--fit-excess", type=float, default=0.0, help="with --as true: metres added to the diameter the rules get")
     ap.add_argument("--sides", type=int, default=36, help="with --as mesh: flat sides of the prism")
     ap.add_argument("--margin", type=float, default=None, help="with --as mesh: pybullet collision margin (m)")
-    ap.add_argument("--no-anchors", action="store_true", help="with --as mesh: no friction anchors on the mesh")
     ap.add_argument("--touching-contacts", action="store_true",
                     help="with --as mesh: contact-processing threshold 0 for the mesh (touching contacts only)")
     a = ap.parse_args()
@@ -99,8 +96,7 @@ def main() -> None:
 
     trial.true_fit = widened
     contact = {**({"collisionMargin": a.margin} if a.margin is not None else {}),
-               **({"contactProcessingThreshold": 0.0} if a.touching_contacts else {}),
-               **({"frictionAnchor": 0} if a.no_anchors else {})}
+               **({"contactProcessingThreshold": 0.0} if a.touching_contacts else {})}
     if contact:
         place = sim_world.World.place
 
@@ -137,8 +133,7 @@ def main() -> None:
         world.close()
     print(f"as {a.kind}" + (f", {a.sides} sides" if a.kind == "mesh" else "")
           + (f", collision margin {a.margin:g} m" if a.margin is not None else "")
-          + (", touching contacts only" if a.touching_contacts else "")
-          + (", no friction anchors" if a.no_anchors else ""))
+          + (", touching contacts only" if a.touching_contacts else ""))
     print(pd.DataFrame(rows).to_string(index=False))
 
 

@@ -310,23 +310,3 @@ def test_grasps_from_the_points_reach_a_grip_where_primitive_and_box_are_too_wid
     assert b.grasp["width"] < 0.06 and 0 < b.grasp["reach"] <= 0.03     # across the 4.5 cm grip, half its height
     assert settings.TrialConfig(points_fallback=True).additions() == ["grasps from the points"]
     assert set(DEVELOPMENT_MESHES) == {"handled block", "bent bar"}
-
-
-def test_mesh_objects_get_friction_anchors_and_primitives_keep_pybullets_default(world, monkeypatch):
-    """Without friction anchors a convex mesh slid out of the closed fingers where pybullet's own
-    shape of the same size held (scripts/lying_cylinder_grasps.py --as mesh / --as network)."""
-    from repro.everyday import load_mesh, resting_spec
-    from repro.primitives import ObjectPrimitive
-    from repro.scene import ObjectSpec
-
-    calls = []
-    real = world.client.changeDynamics
-    monkeypatch.setattr(world.client, "changeDynamics", lambda *a, **k: calls.append(k) or real(*a, **k))
-    mesh = load_mesh("YcbTomatoSoupCan")
-    world.place(sim_world.MeshObject(mesh, resting_spec(mesh, np.eye(3), (0.0, 0.0))))
-    assert any(k.get("frictionAnchor") == 1 for k in calls)
-    calls.clear()
-    T = np.eye(4)
-    T[2, 3] = 0.05
-    world.place(sim_world.PrimitiveObject(ObjectSpec(ObjectPrimitive.CYLINDER, np.array([0.07, 0.07, 0.1]), T)))
-    assert calls and not any("frictionAnchor" in k for k in calls)

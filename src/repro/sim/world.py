@@ -67,12 +67,6 @@ class World:
                                         baseOrientation=quat)
         c.changeDynamics(self.object, -1, lateralFriction=self.cfg.friction, spinningFriction=0.002,
                          rollingFriction=0.0005 if spec.primitive == ObjectPrimitive.SPHERE else 0.0)
-        if isinstance(thing, MeshObject):
-            # friction anchors on a mesh: without them the closed fingers let a convex mesh slide out
-            # during the lift where pybullet's own shape of the same size is held (a lying 8 x 24 cm
-            # cylinder as a 36-sided mesh: 4 of 10 lifted, 10 of 10 with anchors, as pybullet's
-            # cylinder; scripts/lying_cylinder_grasps.py --as mesh / --as network)
-            c.changeDynamics(self.object, -1, frictionAnchor=1)
         self.spec = spec
         self.arm.reset(HOME)
         return self.object
