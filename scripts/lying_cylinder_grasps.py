@@ -12,10 +12,12 @@ grasp rules get:
 - ``network``: pybullet's own cylinder, scanned and approximated by chapter 3's network;
 - ``mesh``: the same cylinder as a convex mesh of ``--sides`` flat sides (how every YCB
   object and every user's mesh reaches the simulator), scanned and approximated by the
-  network as a user's mesh (``repro grasp --mesh``). ``--touching-contacts`` sets the
-  mesh's contact-processing threshold to 0 (pybullet then keeps only the contacts where it
-  touches; its default keeps every contact of the manifold), ``--margin`` its collision
-  margin (default: pybullet's, 1 mm). Neither is what the simulator does: both are probes.
+  network as a user's mesh (``repro grasp --mesh``). Probes, not what the simulator does:
+  ``--anchors`` gives the mesh friction anchors (they hold the mesh like pybullet's own
+  cylinder, but make a trial's outcome depend on the trials run before it in the same
+  world), ``--touching-contacts`` sets its contact-processing threshold to 0 (pybullet then
+  keeps only the contacts where it touches; its default keeps every contact of the
+  manifold), ``--margin`` its collision margin (default: pybullet's, 1 mm).
 
 Printed per diameter: how far the tool may go past the top of the cylinder before the open
 fingers' V is narrower than the diameter the rules get (``Jaco2.insertion``), beside the
@@ -23,8 +25,8 @@ radius, and per length the trials lifted and the mean height the bottom was held
 
 Usage: ``.venv/bin/python scripts/lying_cylinder_grasps.py [--as true|network|mesh]
 [--diameters 0.07,0.08,0.085,0.09] [--lengths 0.12,0.24] [--trials 8] [--fit-excess 0.003]
-[--sides 36] [--touching-contacts] [--margin 0]`` (2 to 4 s a trial on 2 cores; ``network`` and ``mesh`` need the
-cached network of chapter 3).
+[--sides 36] [--anchors] [--touching-contacts] [--margin 0]`` (2 to 4 s a trial on
+2 cores; ``network`` and ``mesh`` need the cached network of chapter 3).
 """
 
 import argparse
@@ -82,11 +84,14 @@ def main() -> None:
     ap.add_argument("--fit-excess", type=float, default=0.0, help="with --as true: metres added to the diameter the rules get")
     ap.add_argument("--sides", type=int, default=36, help="with --as mesh: flat sides of the prism")
     ap.add_argument("--margin", type=float, default=None, help="with --as mesh: pybullet collision margin (m)")
+    ap.add_argument("--anchors", action="store_true", help="with --as mesh: friction anchors on the mesh")
     ap.add_argument("--touching-contacts", action="store_true",
                     help="with --as mesh: contact-processing threshold 0 for the mesh (touching contacts only)")
     a = ap.parse_args()
     if a.fit_excess and a.kind != "true":
         ap.error("--fit-excess needs --as true")
+    if (a.margin is not None or a.anchors or a.touching_contacts) and a.kind != "mesh":
+        ap.error("--margin, --anchors and --touching-contacts need --as mesh")
 
     true_fit = trial.true_fit
 
@@ -96,7 +101,8 @@ def main() -> None:
 
     trial.true_fit = widened
     contact = {**({"collisionMargin": a.margin} if a.margin is not None else {}),
-               **({"contactProcessingThreshold": 0.0} if a.touching_contacts else {})}
+               **({"contactProcessingThreshold": 0.0} if a.touching_contacts else {}),
+               **({"frictionAnchor": 1} if a.anchors else {})}
     if contact:
         place = sim_world.World.place
 
@@ -111,12 +117,12 @@ def main() -> None:
     world = sim_world.World(cfg)
     folder = paths.build_dir() / "development-meshes"
 
-    def one(seed, d, length):
+    def trials(d, length):
         if a.kind != "mesh":
-            return trial.run_trial(seed, ObjectPrimitive.CYLINDER, None, cfg, world=world,
-                                   spec=lying_cylinder(seed, d, length))
+            return [trial.run_trial(s, ObjectPrimitive.CYLINDER, None, cfg, world=world,
+                                    spec=lying_cylinder(s, d, length)) for s in range(a.trials)]
         mesh = load_mesh_file(prism_file(d, length, a.sides, folder), "cylinder")
-        return trial.run_mesh_trial(seed, mesh, None, cfg, world=world, lying_share=1.0)
+        return [trial.run_mesh_trial(s, mesh, None, cfg, world=world, lying_share=1.0) for s in range(a.trials)]
 
     rows = []
     try:
@@ -124,7 +130,7 @@ def main() -> None:
             row = {"diameter (m)": d, "insertion (m)": round(world.arm.insertion(d + a.fit_excess), 4),
                    "radius (m)": d / 2}
             for length in map(float, a.lengths.split(",")):
-                results = [one(s, d, length) for s in range(a.trials)]
+                results = trials(d, length)
                 row[f"lifted, {length:g} m long"] = f"{sum(r.success for r in results)}/{a.trials}"
                 row[f"held at (m), {length:g} m long"] = round(float(np.mean([r.lifted for r in results])), 3)
             rows.append(row)
@@ -133,7 +139,8 @@ def main() -> None:
         world.close()
     print(f"as {a.kind}" + (f", {a.sides} sides" if a.kind == "mesh" else "")
           + (f", collision margin {a.margin:g} m" if a.margin is not None else "")
-          + (", touching contacts only" if a.touching_contacts else ""))
+          + (", touching contacts only" if a.touching_contacts else "")
+          + (", friction anchors" if a.anchors else ""))
     print(pd.DataFrame(rows).to_string(index=False))
 
 
