@@ -148,3 +148,31 @@ def test_grid_too_small_for_the_layers_is_refused():
 
     with pytest.raises(ValueError, match="at least 16 voxels"):
         ShapeNets3D(n=12)
+
+
+@pytest.mark.parametrize("n", [16, 30, 40])
+def test_gemm_weight_gradients_match_pytorch_kernels(n):
+    torch.manual_seed(0)
+    net = network.ShapeNets3D(n=n, dropout=0.0).train()
+    x = (torch.rand(3, 1, n, n, n) < 0.1).float()
+    y = torch.tensor([0, 2, 3])
+
+    def grads(gemm):
+        net.gemm_weight_grad = gemm
+        net.zero_grad()
+        torch.nn.functional.cross_entropy(net(x), y).backward()
+        return [p.grad.clone() for p in net.parameters()]
+
+    def nodes(fn, seen):
+        if fn is not None and fn not in seen:
+            seen.add(fn)
+            for nxt, _ in fn.next_functions:
+                nodes(nxt, seen)
+        return {type(f).__name__ for f in seen}
+
+    net.gemm_weight_grad = True
+    assert "_GemmWeightGradBackward" in nodes(net(x).grad_fn, set())      # the fast path is the one taken
+    ours, theirs = grads(True), grads(False)
+    for a, b in zip(ours, theirs):
+        assert not torch.equal(a, torch.zeros_like(a))
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6 * float(b.abs().max()))

@@ -122,11 +122,13 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
         rows.append({"benchmark": "network", "measure": f"inference, {label} (segments/s)",
                      "value": round(n_infer / (time.perf_counter() - t)), "target": ">= 500"})
         labels = rng.integers(0, 4, n_train)
-        cfg = network.TrainConfig(epochs=1, bf16=mode)
-        t = time.perf_counter()
-        network.train(grids[:n_train], labels, cfg, progress=False)
-        rows.append({"benchmark": "network", "measure": f"training, {label} (samples/s)",
-                     "value": round(n_train / (time.perf_counter() - t)), "target": ""})
+        for gemm in ((True, False) if mode == "off" else (False,)):
+            cfg = network.TrainConfig(epochs=1, bf16=mode, gemm_weight_grad=gemm)
+            t = time.perf_counter()
+            network.train(grids[:n_train], labels, cfg, progress=False)
+            what = label if gemm or mode != "off" else f"{label}, PyTorch's weight gradients"
+            rows.append({"benchmark": "network", "measure": f"training, {what} (samples/s)",
+                         "value": round(n_train / (time.perf_counter() - t)), "target": ""})
     return pd.DataFrame(rows)
 
 

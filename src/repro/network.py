@@ -35,6 +35,7 @@ class ShapeNets3D(nn.Module):
     def __init__(self, n_classes: int = 4, n: int = 30, dropout: float = 0.5) -> None:
         super().__init__()
         self.n, self.n_classes = n, n_classes
+        self.gemm_weight_grad = True
         s2 = ((n - 6) // 2 + 1 - 5) // 2 + 1          # side after the second convolution
         if s2 < 1:
             raise ValueError(f"the 3D ShapeNets layers need a grid of at least 16 voxels a side, got {n}")
@@ -52,8 +53,57 @@ class ShapeNets3D(nn.Module):
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Logits of a batch of voxel grids."""
-        return self.classifier(self.features(x))
+        """Logits of a batch of voxel grids.
+
+        While training in float32 the first and the third convolution take their weight
+        gradients from one matrix product over the unfolded input (:class:`_GemmWeightGrad`):
+        the same numbers up to rounding, and faster on CPUs without bfloat16
+        (``gemm_weight_grad = False``: PyTorch's own kernels throughout).
+        """
+        if not (self.gemm_weight_grad and self.training and torch.is_grad_enabled()) \
+                or torch.is_autocast_enabled("cpu"):
+            return self.classifier(self.features(x))
+        f = self.features
+        x = f[1](_GemmWeightGrad.apply(x, f[0].weight, f[0].bias, f[0].stride[0]))
+        x = f[3](f[2](x))
+        x = f[5](_GemmWeightGrad.apply(x, f[4].weight, f[4].bias, f[4].stride[0]))
+        return self.classifier(x)
+
+
+def _patches(x: torch.Tensor, k: int, s: int) -> torch.Tensor:
+    """The ``k^3`` patches at stride ``s`` of ``x`` (B, C, D, H, W), one row each: ``(B * out voxels, C * k^3)``."""
+    p = x.unfold(2, k, s).unfold(3, k, s).unfold(4, k, s)        # B, C, oD, oH, oW, k, k, k
+    return p.permute(0, 2, 3, 4, 1, 5, 6, 7).reshape(-1, x.shape[1] * k ** 3)
+
+
+class _GemmWeightGrad(torch.autograd.Function):
+    """A 3D convolution whose weight gradient is one matrix product of the output gradient and
+    the input's patches; the input gradient is the transposed convolution, as PyTorch's own.
+
+    PyTorch's float32 CPU kernel computes the weight gradient of a convolution with one
+    input channel (layer 1) or a 2^3 output (layer 3) far below the speed of a matrix
+    product; :func:`repro.benchmarks.bench_network` times training both ways.
+    """
+
+    @staticmethod
+    def forward(ctx, x, weight, bias, stride):
+        ctx.save_for_backward(x, weight)
+        ctx.stride = stride
+        return nn.functional.conv3d(x, weight, bias, stride=stride)
+
+    @staticmethod
+    def backward(ctx, grad):
+        x, weight = ctx.saved_tensors
+        s, k = ctx.stride, weight.shape[-1]
+        g = grad.transpose(0, 1).reshape(grad.shape[1], -1)          # out channels x (B * out voxels)
+        grad_w = (g @ _patches(x, k, s)).reshape(weight.shape)
+        grad_x = None
+        if ctx.needs_input_grad[0]:
+            grad_x = nn.functional.conv_transpose3d(grad, weight, stride=s)
+            pad = [a - b for a, b in zip(x.shape[2:], grad_x.shape[2:])]
+            if any(pad):
+                grad_x = nn.functional.pad(grad_x, (0, pad[2], 0, pad[1], 0, pad[0]))
+        return grad_x, grad_w, grad.sum((0, 2, 3, 4)), None
 
 
 def architecture_table(net: ShapeNets3D):
@@ -89,6 +139,7 @@ class TrainConfig:
     balance_classes: bool = True
     augment_flips: bool = True
     bf16: str = "auto"          # "auto": bfloat16 autocast where the CPU has native support
+    gemm_weight_grad: bool = True   # float32: layers 1 and 3 take weight gradients from one matrix product
     seed: int = 0
     threads: int = 2
 
@@ -112,6 +163,8 @@ def resolved_config(cfg: TrainConfig) -> dict:
     """``cfg`` as a dict with ``bf16`` resolved for this CPU (``"on"`` or ``"off"``): the cache key's form."""
     d = dataclasses.asdict(cfg)
     d["bf16"] = "on" if use_bf16(cfg.bf16) else "off"
+    if d["bf16"] == "on":
+        d["gemm_weight_grad"] = False     # bfloat16 autocast always takes PyTorch's kernels
     return d
 
 
@@ -153,6 +206,7 @@ def train(grids: np.ndarray, labels: np.ndarray, cfg: TrainConfig = TrainConfig(
             raise ValueError(f"a warm start needs a network of grid {net.n} and {net.n_classes} classes, "
                              f"got grid {init.n} and {init.n_classes} classes")
         net.load_state_dict(init.state_dict())
+    net.gemm_weight_grad = cfg.gemm_weight_grad
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps = cfg.epochs * math.ceil(len(grids) / cfg.batch_size)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=steps)
