@@ -3,6 +3,7 @@
 # in the full profile, in a fresh build folder, then compare the regenerated tables with
 # the committed results/ within the tolerances stated in src/repro/regress.py. Fails on
 # any notebook error or any drift out of tolerance; results/ itself is never touched.
+# Arguments go to repro.reproduce (CI passes --no-book: its book checks build the book).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -11,12 +12,13 @@ export PYTHONHASHSEED=0
 fresh="$(mktemp -d)"
 trap 'rm -rf "$fresh"' EXIT
 export REPRO_BUILD="$fresh/build"
-keep="$root/build/regress-results"      # the regenerated tables stay here for a look afterwards
-mkdir -p "$root/build"
-rm -rf "$keep"
+keep="$root/build/regress"      # the regenerated tables and executed notebooks stay here for a look afterwards
+mkdir -p "$keep"
+rm -rf "$keep/results" "$keep/executed"
 rc=0
-.venv/bin/python -m repro.reproduce --results-dir "$fresh/results" || rc=$?
-[ -d "$fresh/results" ] && cp -r "$fresh/results" "$keep"
+.venv/bin/python -m repro.reproduce --results-dir "$fresh/results" "$@" || rc=$?   # e.g. --no-book
+[ -d "$fresh/results" ] && cp -r "$fresh/results" "$keep/results"
+[ -d "$REPRO_BUILD/executed" ] && cp -r "$REPRO_BUILD/executed" "$keep/executed"
 if [ "$rc" -ne 0 ]; then
   echo "regress: the full reproduction failed (exit $rc)" >&2
   exit "$rc"

@@ -1,7 +1,15 @@
-"""Every notebook runs through papermill in the smoke profile; the book builds offline."""
+"""Every notebook runs through papermill in the smoke profile; the book builds offline.
 
+The tests marked ``executed_notebooks`` look at executed notebooks: by default they run
+every notebook in the smoke profile first; with ``REPRO_EXECUTED`` naming a finished run
+(a folder with its ``executed/`` notebooks and ``results/``, as ``scripts/regress.sh``
+keeps the full profile's in ``build/regress``) they check that run's instead, which is
+how ``.ci/run`` checks what the book shows without running every notebook twice.
+"""
 
+import os
 import re
+from pathlib import Path
 
 import jupytext
 import nbformat
@@ -12,6 +20,14 @@ from repro import reproduce
 
 @pytest.fixture(scope="module")
 def executed(tmp_path_factory):
+    given = os.environ.get("REPRO_EXECUTED")
+    if given:
+        out, results = Path(given) / "executed", Path(given) / "results"
+        missing = [d for d in (out, results) if not d.is_dir()]
+        if missing:
+            pytest.fail(f"REPRO_EXECUTED={given} holds no {', '.join(d.name + '/' for d in missing)}: "
+                        "name the folder of a finished run (scripts/regress.sh keeps one in build/regress)")
+        return out, results
     out = tmp_path_factory.mktemp("executed")
     results = tmp_path_factory.mktemp("results")
     reproduce.run_notebooks(out, results, profile="smoke", progress=False)
@@ -70,6 +86,7 @@ def test_misspelt_override_or_profile_is_refused(tmp_path):
         reproduce.chosen_notebooks(["01_scan"])
 
 
+@pytest.mark.executed_notebooks
 def test_every_notebook_ran_without_error(executed):
     out, _ = executed
     for nb in reproduce.notebooks():
@@ -80,13 +97,15 @@ def test_every_notebook_ran_without_error(executed):
                    for o in c.outputs), f"{nb.name} shows no figure or table"
 
 
-def test_smoke_results_written(executed):
+@pytest.mark.executed_notebooks
+def test_results_written(executed):
     _, results = executed
     names = {p.name for p in results.iterdir()}
     assert {"scan_statistics_surfaces.csv", "scan_statistics_objects.csv", "scan_statistics.png",
             "benchmarks.csv"} <= names
 
 
+@pytest.mark.executed_notebooks
 def test_book_builds_offline(executed, tmp_path):
     out, _ = executed
     index = reproduce.build_book(out, tmp_path / "book")
@@ -162,6 +181,7 @@ def test_reader_checks_catch_what_they_look_for(tmp_path):
     assert reader_problems(good) == []
 
 
+@pytest.mark.executed_notebooks
 def test_outputs_hold_no_warnings_or_progress_bars(executed):
     """The executed notebooks (what the book shows) print no warnings, machine paths or tqdm bars."""
     out, _ = executed
