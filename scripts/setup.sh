@@ -44,7 +44,9 @@ quiet_pip() {
 echo "setup: upgrading pip in .venv"
 quiet_pip install --upgrade pip
 echo "setup: installing the pinned packages of environment.txt (first time: a few minutes)"
-quiet_pip install -r environment.txt
+# --no-compile: pip would byte-compile all ~17,000 Python files of the packages (over a minute
+# on a slow 2-core machine); Python compiles the few thousand the project imports on first use.
+quiet_pip install --no-compile -r environment.txt
 echo "setup: installing the project itself (editable: src/repro)"
 quiet_pip install --no-deps -e .
 echo "setup: registering the Jupyter kernel 'python3' of .venv"
