@@ -37,14 +37,11 @@ def _start_worker(net, cfg: TrialConfig) -> None:
 
 
 def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
-    """One job ``(primitive or mesh name, seed, keep)`` of :func:`run_experiment`; snapshots
-    kept only for a requested trial or a failure (the only ones the experiment may show)."""
+    """One job ``(primitive or mesh name, seed, keep)`` of :func:`run_experiment`, with
+    snapshots only when ``keep`` (rendering them is a quarter of a trial's time)."""
     what, seed, keep = job
     trial = run_trial if what in PRIMITIVES else run_mesh_trial
-    r = trial(seed, what, net, cfg, world, frames=True)
-    if not (keep or r.failure):
-        r.frames = []
-    return r
+    return trial(seed, what, net, cfg, world, frames=bool(keep))
 
 
 def _worker_trial(job):
@@ -148,13 +145,32 @@ def _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers
             results = [_trial_keeping_frames(job, net, cfg, world) for job in bar(jobs, **shown)]
     else:       # a local pool, or a Dask cluster where REPRO_CLUSTER says so (repro.workers)
         results = list(bar(imap(_worker_trial, jobs, workers, _start_worker, (net, cfg)), **shown))
-    rows, frames, seen_failures = [], {}, set()
+    rows, frames, seen_failures, again = [], {}, set(), []
     for (prim, seed, keep), r in zip(jobs, results):
-        if keep or (r.failure and r.failure not in seen_failures):
+        if keep:
             frames[(prim, seed)] = r.frames
             seen_failures.add(r.failure)
+        elif r.failure and r.failure not in seen_failures:    # the first failure of its kind is shown
+            frames[(prim, seed)] = None                       # its place in the jobs' order, filled below
+            again.append((prim, seed, r))
+            seen_failures.add(r.failure)
         rows.append(r.row())
+    if again:       # run once more with snapshots: a trial is a function of its seed and settings
+        with World(cfg) as world:
+            for prim, seed, first in again:
+                r = _trial_keeping_frames((prim, seed, True), net, cfg, world)
+                if _outcome(r) != _outcome(first):
+                    raise RuntimeError(f"trial {prim} seed {seed} gave another outcome when run again for its "
+                                       f"snapshots: {_outcome(first)} then {_outcome(r)}")
+                frames[(prim, seed)] = r.frames
     return pd.DataFrame(rows), frames
+
+
+def _outcome(r: TrialResult) -> dict:
+    """A trial's row without its wall-clock time: what must repeat when the trial is run again."""
+    row = r.row()
+    row.pop("wall_time")
+    return row
 
 
 def fig11_table(trials, reference: dict = paper.FIG11_GRASP_SUCCESS):
