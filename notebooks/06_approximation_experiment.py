@@ -32,7 +32,7 @@ n_superquadric_scenes = 30  # training scenes the superquadric peer learns its r
 n_ablation_train_scenes = 30
 n_ablation_val_scenes = 20
 ablation_epochs = 3
-ablation_grid_sizes = [20, 30, 40]
+ablation_grid_sizes = [20, 30]
 ablation_train_sizes = [15, 30]
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
@@ -412,10 +412,9 @@ prose.glue(
     abl_trained_doubled=prose.pct(ablation(trained("doubled"), "surface_rate")),
     abl_doubled_lead=prose.points(abs(ablation(trained("doubled"), "surface_rate") - ransac_doubled)),
     abl_doubled_side="ahead of" if ablation(trained("doubled"), "surface_rate") >= ransac_doubled else "behind",
-    abl_n40_weights=prose.num(network.ShapeNets3D(n=40).classifier[2].weight.numel() / 1e6),
     abl_ref_gap=prose.points(ablation(ref, "surface_rate") - ablation(ref, "ransac_surface_rate")),
     **{f"abl_n{n}": prose.pct(ablation(f"N = {n} ({n_ablation_train_scenes} scenes)", "surface_rate"))
-       for n in (20, 30, 40)},
+       for n in (20, 30)},
     abl_few=prose.num(ablation_train_sizes[0]), abl_many=prose.num(ablation_train_sizes[-1]),
     abl_train_few=prose.pct(ablation(f"{ablation_train_sizes[0]} scenes (N = 30)", "surface_rate")),
     abl_train_many=prose.pct(ablation(f"{ablation_train_sizes[-1]} scenes (N = 30)", "surface_rate")),
@@ -456,15 +455,15 @@ prose.glue(
 #   {glue:md}`paper7_gap`) these small-protocol networks cannot say: they are far from
 #   trained out (next items).
 # * **Grid size.** At the smaller protocol: {glue:md}`abl_n20` of the surfaces at N = 20,
-#   {glue:md}`abl_n30` at the paper's N = 30, {glue:md}`abl_n40` at N = 40 (a third-layer
-#   output of 4³ × 512 and a first dense layer of {glue:md}`abl_n40_weights` million
-#   weights, the slowest to train). After {glue:md}`abl_small_epochs` epochs on
+#   {glue:md}`abl_n30` at the paper's N = 30. (N = 40 was in this ablation once; with
+#   2.4 times the voxels of N = 30 its network was the slowest of the chapter to train,
+#   and it was left out to keep the full reproduction within its time.) After {glue:md}`abl_small_epochs` epochs on
 #   {glue:md}`abl_small_scenes` scenes these networks are far from trained out (the
 #   chapter-3 network gets {glue:md}`abl_full`), so the rows say how fast each grid learns
 #   more than where it ends; with {glue:md}`abl_segments` segments one standard error is
 #   at most about two points. (Each network is scored on the grid it
 #   was trained on, padding included: an earlier version of this chapter scored N = 20
-#   and 40 with the padding of N = 30 and reported them five to six points lower.)
+#   (and 40) with the padding of N = 30 and reported them five to six points lower.)
 # * **Training-set size.** {glue:md}`abl_few` scenes give {glue:md}`abl_train_few`,
 #   {glue:md}`abl_many` scenes {glue:md}`abl_train_many`, and the chapter-3 network ({glue:md}`abl_full_scenes` scenes,
 #   {glue:md}`abl_full_epochs` epochs) {glue:md}`abl_full`.
