@@ -198,7 +198,7 @@ STEP2_OURS = "ours: convexity split + step 2's angle from the learn split"
 STEP2_REAL = "proposed, step 2's angle from the learn split, trained on real segments"
 REC = "ours: convexity split + step 2's angle from the learn split, trained on real segments"   # repro approximate
 CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
-with reused_segmentations():       # every method below on the same segmentations, each computed once
+with reused_segmentations(), network.reused_likelihoods():   # every segmentation and every network's answers on it computed once
     scenes = list(test_scenes) or mosd.scenes("test")
     scans = [rx.labelled_scan(s, table) for s in scenes]
     pred = surface_predictions(scans, nets["simulated"], progress=False)

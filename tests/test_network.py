@@ -176,3 +176,27 @@ def test_gemm_weight_gradients_match_pytorch_kernels(n):
     for a, b in zip(ours, theirs):
         assert not torch.equal(a, torch.zeros_like(a))
         torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6 * float(b.abs().max()))
+
+
+def test_reused_likelihoods_compute_each_segmentation_once_and_give_a_fresh_calls_answer(monkeypatch):
+    from repro import voxel
+
+    net = network.ShapeNets3D(n=16).eval()
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(600, 3))
+    lab = np.repeat(np.arange(3, dtype=np.int32), 200)
+    fresh = network.segment_likelihoods(net, pts, lab, min_points=10)
+    calls = []
+    real = voxel.voxelize_segments
+    monkeypatch.setattr(voxel, "voxelize_segments", lambda *a, **k: calls.append(1) or real(*a, **k))
+    with network.reused_likelihoods():
+        a = network.segment_likelihoods(net, pts, lab, min_points=10)
+        b = network.segment_likelihoods(net, pts.copy(), lab.copy(), min_points=10)
+        moved = pts.copy()
+        moved[0, 0] += 1e-9                        # other points: computed again
+        network.segment_likelihoods(net, moved, lab, min_points=10)
+    assert len(calls) == 2
+    for x in (a, b):
+        assert np.array_equal(x[0], fresh[0]) and np.array_equal(x[1], fresh[1])
+    network.segment_likelihoods(net, pts, lab, min_points=10)      # outside the context: nothing kept
+    assert len(calls) == 3

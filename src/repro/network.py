@@ -10,6 +10,7 @@ layers discriminatively from scratch with cross-entropy, ReLU activations and dr
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -305,8 +306,54 @@ def segment_likelihoods(net: ShapeNets3D, points: np.ndarray, segment_label: np.
     """
     from .voxel import VoxelConfig, voxelize_segments
 
-    ids, grids = voxelize_segments(points, segment_label, vox_cfg or VoxelConfig(n=net.n), min_points)
-    return ids, predict_proba(net, grids, bf16=bf16)
+    vox_cfg = vox_cfg or VoxelConfig(n=net.n)
+    if _REUSED is None:
+        ids, grids = voxelize_segments(points, segment_label, vox_cfg, min_points)
+        return ids, predict_proba(net, grids, bf16=bf16)
+    k = (id(net), repr(vox_cfg), int(min_points), bf16, _digest(points), _digest(segment_label))
+    hit = _REUSED.get(k)
+    if hit is None or hit[0] is not net:
+        ids, grids = voxelize_segments(points, segment_label, vox_cfg, min_points)
+        hit = _REUSED[k] = (net, ids, predict_proba(net, grids, bf16=bf16))
+    return hit[1].copy(), hit[2].copy()
+
+
+def _digest(a) -> tuple:
+    """An array's dtype, shape and a 128-bit BLAKE2 digest of its bytes: what :func:`reused_likelihoods` knows it by."""
+    import hashlib
+
+    a = np.ascontiguousarray(a)
+    return a.dtype.str, a.shape, hashlib.blake2b(a.data, digest_size=16).digest()
+
+
+_REUSED: dict | None = None
+
+
+@contextlib.contextmanager
+def reused_likelihoods():
+    """Within this context :func:`segment_likelihoods` computes each (network, scan, segmentation,
+    settings) once and hands back copies of the same answer on every later call.
+
+    For experiments that score one network on the same segments several times (chapter 9
+    asks for the surface primitives and, through :func:`repro.pipeline.approximate`, the
+    object primitives of each segmentation). A call is known by its network object (held
+    on to until the context ends), its settings and digests of the points and segment
+    labels, so the answers are the ones a fresh call gives.
+
+    >>> net = ShapeNets3D(n=16).eval()
+    >>> pts = np.random.default_rng(0).normal(size=(200, 3))
+    >>> lab = np.zeros(200, np.int32)
+    >>> with reused_likelihoods():
+    ...     a, b = segment_likelihoods(net, pts, lab), segment_likelihoods(net, pts, lab)
+    >>> bool((a[0] == b[0]).all() and (a[1] == b[1]).all())
+    True
+    """
+    global _REUSED
+    outer, _REUSED = _REUSED, ({} if _REUSED is None else _REUSED)
+    try:
+        yield
+    finally:
+        _REUSED = outer
 
 
 CLASS_NAMES = [s.label for s in SurfacePrimitive]
