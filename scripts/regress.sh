@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The figure regression (CI runs it after the tests): regenerate every result of the book
+# The figure regression (CI runs it beside the tests): regenerate every result of the book
 # in the full profile, in a fresh build folder, then compare the regenerated tables with
 # the committed results/ within the tolerances stated in src/repro/regress.py. Fails on
 # any notebook error or any drift out of tolerance; results/ itself is never touched.
