@@ -31,6 +31,7 @@ False
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import importlib.metadata
@@ -46,6 +47,37 @@ from . import paths
 
 class CacheWarning(UserWarning):
     """A cache entry could not be read back and is being rebuilt."""
+
+
+class ReuseScope:
+    """An in-memory table of answers that exists only inside ``with scope.active():``.
+
+    The build-folder cache above keeps artifacts between runs; this keeps the answers of a
+    deterministic function within one experiment (:func:`repro.segmentation.reused_segmentations`,
+    :func:`repro.network.reused_likelihoods`). ``table`` is ``None`` outside the context; a
+    nested context shares the outer one's table, and the table goes when the outermost ends.
+
+    >>> scope = ReuseScope()
+    >>> with scope.active():
+    ...     scope.table["k"] = 1
+    ...     with scope.active():
+    ...         inner = scope.table.get("k")
+    >>> inner, scope.table
+    (1, None)
+    """
+
+    def __init__(self) -> None:
+        self.table: dict | None = None
+
+    @contextlib.contextmanager
+    def active(self):
+        outer = self.table
+        if outer is None:
+            self.table = {}
+        try:
+            yield
+        finally:
+            self.table = outer
 
 
 @dataclasses.dataclass(frozen=True)

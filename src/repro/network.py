@@ -20,6 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from .cache import ReuseScope
 from .primitives import SurfacePrimitive
 
 
@@ -307,14 +308,15 @@ def segment_likelihoods(net: ShapeNets3D, points: np.ndarray, segment_label: np.
     from .voxel import VoxelConfig, voxelize_segments
 
     vox_cfg = vox_cfg or VoxelConfig(n=net.n)
-    if _REUSED is None:
+    table = _REUSED.table
+    if table is None:
         ids, grids = voxelize_segments(points, segment_label, vox_cfg, min_points)
         return ids, predict_proba(net, grids, bf16=bf16)
     k = (id(net), repr(vox_cfg), int(min_points), bf16, _digest(points), _digest(segment_label))
-    hit = _REUSED.get(k)
-    if hit is None or hit[0] is not net:
+    hit = table.get(k)
+    if hit is None:     # the entry holds the network, so no other object can take its id meanwhile
         ids, grids = voxelize_segments(points, segment_label, vox_cfg, min_points)
-        hit = _REUSED[k] = (net, ids, predict_proba(net, grids, bf16=bf16))
+        hit = table[k] = (net, ids, predict_proba(net, grids, bf16=bf16))
     return hit[1].copy(), hit[2].copy()
 
 
@@ -326,7 +328,7 @@ def _digest(a) -> tuple:
     return a.dtype.str, a.shape, hashlib.blake2b(a.data, digest_size=16).digest()
 
 
-_REUSED: dict | None = None
+_REUSED = ReuseScope()
 
 
 @contextlib.contextmanager
@@ -348,12 +350,8 @@ def reused_likelihoods():
     >>> bool((a[0] == b[0]).all() and (a[1] == b[1]).all())
     True
     """
-    global _REUSED
-    outer, _REUSED = _REUSED, ({} if _REUSED is None else _REUSED)
-    try:
+    with _REUSED.active():
         yield
-    finally:
-        _REUSED = outer
 
 
 CLASS_NAMES = [s.label for s in SurfacePrimitive]

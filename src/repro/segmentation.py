@@ -56,6 +56,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .cache import ReuseScope
 from .io import Scan, open3d, units_problem
 
 
@@ -803,19 +804,20 @@ def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings:
     >>> seg.n_objects
     3
     """
-    if _REUSED is None or timings is not None:
+    table = _REUSED.table
+    if table is None or timings is not None:
         return _segment(scan, cfg, timings)
     k = (id(scan.points), cfg)
-    hit = _REUSED.get(k)
+    hit = table.get(k)
     if hit is None or hit[0] is not scan.points:
-        hit = _REUSED[k] = (scan.points, _read_only(_segment(scan, cfg, None)))
+        hit = table[k] = (scan.points, _read_only(_segment(scan, cfg, None)))
     else:
         for m in hit[1].warnings:
             warnings.warn(m, SegmentationWarning, stacklevel=2)
     return hit[1]
 
 
-_REUSED: dict | None = None
+_REUSED = ReuseScope()
 
 
 @contextlib.contextmanager
@@ -834,12 +836,8 @@ def reused_segmentations():
     ...     segment(scan) is segment(scan)
     True
     """
-    global _REUSED
-    outer, _REUSED = _REUSED, ({} if _REUSED is None else _REUSED)
-    try:
+    with _REUSED.active():
         yield
-    finally:
-        _REUSED = outer
 
 
 def _read_only(seg: Segmentation) -> Segmentation:
