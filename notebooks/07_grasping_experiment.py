@@ -64,7 +64,11 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 #   validity check; then, under physics, a straight approach, the fingers closed, a 15 cm
 #   lift and 2 s of holding.
 # * **Success**: after the hold the object's lowest point is at least 10 cm above the
-#   desk and the fingers still touch it.
+#   desk and the fingers still touch it. The lowest point comes from the object's own
+#   shape in its pose then (a primitive's geometry, a mesh's lowest vertex), not from
+#   pybullet's bounding box: that box is conservative for a tilted cylinder or a mesh and
+#   reached up to 3 cm below the desk under a resting object, which counted some objects
+#   held 11–13 cm up as slipped (it did in earlier runs of this book).
 #
 # **Which grasp is executed.** The pipeline ranks each object's grasps (chapter 5). We take
 # the best-ranked *feasible* one, where feasible means: the opening width the rules ask
@@ -298,7 +302,11 @@ executed = trials.width.dropna()
 prose.glue(
     fig11_successes=prose.num(fig11.successes.sum()), fig11_trials=prose.num(fig11.trials.sum()),
     **{f"fig11_{p}": prose.pct(r) for p, r in fig11_rates.items()},
-    fig11_failed=listing(trials), gt_failed=listing(trials_gt),
+    fig11_failed=listing(trials),
+    gt_said=(f"the failures are {listing(trials_gt)}, so failures near the hand's limit are the hand's "
+             "more than perception's" if len(failures_of(trials_gt)) else
+             "every trial succeeded, so what failed above failed on what perception made of the "
+             "object (its fitted size and pose), not on the hand alone"),
     perfect_low=prose.pct(wilson_interval(n_per_primitive, n_per_primitive)[0]),
     n_per_primitive=prose.num(n_per_primitive),
     wrong_primitive=prose.num(len(failures_of(trials, "wrong primitive"))),
@@ -320,8 +328,7 @@ prose.glue(
 # {glue:md}`paper11_hexahedron`, {glue:md}`paper11_cylinder` and {glue:md}`paper11_sphere`
 # (our target was at least 95 / 90 / 90 %: above the paper's, since our perception is
 # better on simulated data). The failed trials: {glue:md}`fig11_failed`. With the rules
-# applied to the true shapes the failures are {glue:md}`gt_failed`, so failures near the
-# hand's limit are the hand's more than perception's. With
+# applied to the true shapes {glue:md}`gt_said`. With
 # {glue:md}`n_per_primitive` trials a primitive the 95 % interval of a perfect score still
 # reaches down to {glue:md}`perfect_low`; the other runs of this chapter show where grasps
 # are lost. Why we think we are above the paper:

@@ -301,7 +301,11 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 # side half of the time, settled under physics for a second before the scan. Mass
 # (200 g) and friction are chapter 7's, so the comparison isolates the shapes. No draw
 # is rejected, although the drill's grip and the bottle's body are close to the hand's
-# 12 cm opening or beyond it.
+# 12 cm opening or beyond it. The success test takes the object's lowest point from the
+# mesh's own vertices in its pose after the hold. Earlier runs of this book took it from
+# pybullet's bounding box of the convex decomposition. That box lay up to 3 cm below a
+# resting mesh, so many lifted chips cans, bricks and drills, held 11 to 13 cm up, were
+# counted as slipped.
 #
 # **Four additions of ours.** The paper's rules take the grasps from the fitted primitive
 # alone, so a wrong primitive, or one wider than the hand, leaves the robot nothing to

@@ -229,6 +229,31 @@ def test_mesh_collision_shape_sits_where_the_visual_mesh_is(world, name):
     assert np.median(dz) < 0.005 and np.percentile(dz, 90) < 0.015
 
 
+@pytest.mark.parametrize("name", ["YcbFoamBrick", "YcbChipsCan"])
+def test_a_resting_mesh_has_its_lowest_point_on_the_desk(world, name):
+    # pybullet's bounding box of a mesh (a compound of convex hulls) reached 1-3 cm below
+    # the desk under a resting object, which scored held objects as slipped
+    from repro.everyday import load_mesh, resting_spec
+
+    mesh = load_mesh(name)
+    lie = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])     # on a side
+    c, s = np.cos(0.7), np.sin(0.7)
+    spec = resting_spec(mesh, np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]) @ lie, (0.02, -0.01))
+    world.place(sim_world.MeshObject(mesh, spec))
+    world.step(240)
+    assert abs(world.object_bottom()) < 0.004
+
+
+def test_a_tilted_cylinder_has_its_lowest_point_from_its_geometry(world):
+    a = np.deg2rad(30)                                  # axis 30 degrees from the vertical
+    R = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, [0.0, 0.0, 0.5]
+    spec = ObjectSpec(ObjectPrimitive.CYLINDER, np.array([0.08, 0.08, 0.2]), T)
+    world.place(sim_world.PrimitiveObject(spec))        # in the air, not yet stepped
+    assert world.object_bottom() == pytest.approx(0.5 - 0.04 * np.sin(a) - 0.1 * np.cos(a), abs=1e-6)
+
+
 def test_mesh_trial_is_reproducible_and_never_wrong_for_the_bottle():
     import torch
 

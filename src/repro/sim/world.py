@@ -13,7 +13,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..primitives import ObjectPrimitive
-from ..scene import ObjectSpec, SceneConfig, SceneSpec, render_scan
+from ..scene import ObjectSpec, SceneConfig, SceneSpec, render_scan, resting_height
 from .robot import HOME, Jaco2, new_client
 from .settings import TrialConfig
 
@@ -38,6 +38,7 @@ class World:
         self.arm = Jaco2(c, cfg.arm)
         self.object = None
         self.spec = None
+        self.thing = None                   # what was placed last (PrimitiveObject or MeshObject)
         self._mesh_shapes: dict = {}        # mesh name and scale -> (collision, visual) shape ids, made once
 
     def close(self) -> None:
@@ -67,7 +68,7 @@ class World:
                                         baseOrientation=quat)
         c.changeDynamics(self.object, -1, lateralFriction=self.cfg.friction, spinningFriction=0.002,
                          rollingFriction=0.0005 if spec.primitive == ObjectPrimitive.SPHERE else 0.0)
-        self.spec = spec
+        self.spec, self.thing = spec, thing
         self.arm.reset(HOME)
         return self.object
 
@@ -105,8 +106,13 @@ class World:
         return T
 
     def object_bottom(self) -> float:
-        """Height of the object's lowest point above the desk (from its bounding box)."""
-        return float(self.client.getAABB(self.object)[0][2])
+        """Height of the object's lowest point above the desk, from its shape in its pose now.
+
+        Not pybullet's bounding box: for a mesh (a compound of convex hulls) that box
+        is each hull's box turned with the object and reached 1-3 cm below the desk
+        while the object rested on it, so an object lifted 13 cm scored as lifted 10.
+        """
+        return self.thing.lowest_point(self.object_pose())
 
     def snapshot(self, width: int = 320, height: int = 240, eye=(0.25, -0.45, 0.35), target=(-0.05, 0.0, 0.1)):
         """An RGB picture of the scene (TinyRenderer)."""
@@ -149,6 +155,18 @@ class PrimitiveObject:
         return (c.createCollisionShape(p.GEOM_SPHERE, radius=e[0] / 2),
                 c.createVisualShape(p.GEOM_SPHERE, radius=e[0] / 2, rgbaColor=rgba))
 
+    def lowest_point(self, T: np.ndarray) -> float:
+        """Height of the lowest point of the primitive in pose ``T`` (world, 4 x 4).
+
+        Examples
+        --------
+        >>> spec = ObjectSpec(ObjectPrimitive.HEXAHEDRON, np.array([0.1, 0.2, 0.3]), np.eye(4))
+        >>> PrimitiveObject(spec).lowest_point(np.eye(4))
+        -0.15
+        """
+        s = self.spec
+        return float(T[2, 3] - resting_height(s.primitive, s.extents, T[:3, :3]))
+
     def settled(self, world: "World") -> "PrimitiveObject":
         """The object after settling: a primitive stays as drawn (it rests exactly)."""
         return self
@@ -181,6 +199,10 @@ class MeshObject:
     def shapes(self, world: "World"):
         """pybullet collision (V-HACD) and visual shapes of the mesh."""
         return world.mesh_shapes(self.mesh)
+
+    def lowest_point(self, T: np.ndarray) -> float:
+        """Height of the lowest vertex of the mesh in pose ``T`` (world, 4 x 4)."""
+        return float((self.mesh.vertices @ T[2, :3]).min() + T[2, 3])
 
     def settled(self, world: "World") -> "MeshObject":
         """The mesh in the pose it came to rest in (it may tip or roll a little)."""
