@@ -122,6 +122,9 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
         rows.append({"benchmark": "network", "measure": f"inference, {label} (segments/s)",
                      "value": round(n_infer / (time.perf_counter() - t)), "target": ">= 500"})
         labels = rng.integers(0, 4, n_train)
+        # one small warm-up run first: the first training call of a process pays for
+        # allocations and thread start-up, and timed alone it looked half as fast
+        network.train(grids[:64], labels[:64], network.TrainConfig(epochs=1, bf16=mode), progress=False)
         for gemm in ((True, False) if mode == "off" else (False,)):
             cfg = network.TrainConfig(epochs=1, bf16=mode, gemm_weight_grad=gemm)
             t = time.perf_counter()
