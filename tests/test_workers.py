@@ -49,3 +49,32 @@ def test_pool_workers_start_with_one_thread_each_and_the_parent_keeps_its_settin
     monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
     assert list(workers.imap(os.getenv, ["OMP_NUM_THREADS", "NUMBA_NUM_THREADS"], workers=2)) == ["1", "1"]
     assert os.environ["OMP_NUM_THREADS"] == "7" and "NUMBA_NUM_THREADS" not in os.environ
+
+
+def _pid(_job):
+    import os
+
+    return os.getpid()
+
+
+def _fail_on(job):
+    if job == 2:
+        raise RuntimeError("job 2 fails")
+    return job
+
+
+def test_a_local_pool_is_kept_for_the_next_call_with_the_same_initializer(monkeypatch):
+    """Starting a pool costs seconds (chapter 8 paid it once per grasp setting); the next
+    call with the same initializer and initargs finds its processes; a failing job ends them."""
+    monkeypatch.delenv(workers.CLUSTER_ENV, raising=False)
+    workers.close_pools()
+    first = set(workers.imap(_pid, range(6), workers=2))
+    assert set(workers.imap(_pid, range(6), workers=2)) <= first and len(workers._POOLS) == 1
+    other = set(workers.imap(_pid, range(6), workers=2, initializer=abs, initargs=(-1,)))
+    assert not other & first and len(workers._POOLS) == 2
+    with pytest.raises(RuntimeError, match="job 2 fails"):
+        list(workers.imap(_fail_on, range(4), workers=2))
+    assert len(workers._POOLS) == 1                            # the failed call's pool is gone
+    assert not set(workers.imap(_pid, range(6), workers=2)) & first
+    workers.close_pools()
+    assert not workers._POOLS

@@ -20,6 +20,7 @@ imports it.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import uuid
@@ -68,7 +69,8 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=(), 
 
     ``initializer(*initargs)`` runs once in every worker before its first job (e.g. to
     build a pybullet world). With the local pool: ``workers`` spawned processes (default
-    :func:`default_workers`), and with one worker (or fewer than two jobs, or, when
+    :func:`default_workers`; kept for the next call with the same initializer and
+    ``initargs``, see :func:`_kept_pool`), and with one worker (or fewer than two jobs, or, when
     ``workers`` is not given, fewer than ``pool_from`` jobs: too few to pay for starting
     the pool) everything runs here, without a pool. On a Dask cluster (:func:`cluster_address`) the cluster's
     workers run them and ``workers`` is ignored. ``func`` and ``initializer`` must be
@@ -76,8 +78,6 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=(), 
     parent are not fork-safe. Called inside a worker (a job that maps jobs of its own),
     it runs them there, one after the other.
     """
-    import multiprocessing as mp
-
     jobs = list(jobs)
     if _IN_WORKER:                    # a job that maps jobs itself: a worker starts no pool of its own
         workers = 1
@@ -95,10 +95,64 @@ def imap(func, jobs, workers: int | None = None, initializer=None, initargs=(), 
             initializer(*initargs)
         yield from map(func, jobs)
         return
-    with _one_thread_each():
-        pool = mp.get_context("spawn").Pool(min(workers, len(jobs)), _start, (initializer, initargs))
-    with pool:
+    pool, finished = _kept_pool(workers, initializer, initargs), False
+    try:
         yield from pool.imap(func, jobs)
+        finished = True
+    finally:
+        if not finished:              # a job failed or the caller stopped early: jobs may still run there
+            _drop_pool(pool)
+
+
+KEPT_POOLS = 2
+"""Local pools kept alive between :func:`imap` calls (the most recently used ones)."""
+
+_POOLS: dict = {}
+"""The kept local pools, by ``(workers, initializer, digest of initargs)``, least recently used first."""
+
+
+def _kept_pool(workers: int, initializer, initargs):
+    """A local pool of ``workers`` spawned processes started with ``initializer(*initargs)``.
+
+    Starting one costs seconds (every process imports torch, Open3D and pybullet, and
+    unpickles what ``initargs`` holds: a network for the grasp trials), which chapter 8
+    paid once per grasp setting. So a pool is kept for the next call with the same
+    initializer and the same ``initargs`` (compared by a BLAKE2 digest of their pickle:
+    a network trained further is another network); the :data:`KEPT_POOLS` most
+    recently used are kept, and every kept pool is ended when the interpreter exits.
+    Jobs must therefore not rely on a worker's state from before their call beyond what
+    the initializer set up (the grasp trials keep a pybullet world per trial setting,
+    and a trial does not depend on the trials before it).
+    """
+    import hashlib
+    import multiprocessing as mp
+    import pickle
+
+    name = None if initializer is None else f"{initializer.__module__}.{initializer.__qualname__}"
+    key = (workers, name, hashlib.blake2b(pickle.dumps(tuple(initargs), protocol=5), digest_size=16).hexdigest())
+    pool = _POOLS.pop(key, None)
+    if pool is None:
+        if len(_POOLS) >= KEPT_POOLS:
+            _POOLS.pop(next(iter(_POOLS))).terminate()
+        with _one_thread_each():
+            pool = mp.get_context("spawn").Pool(workers, _start_local, (initializer, initargs))
+    _POOLS[key] = pool                  # now the most recently used
+    return pool
+
+
+def _drop_pool(pool) -> None:
+    for k in [k for k, p in _POOLS.items() if p is pool]:
+        del _POOLS[k]
+    pool.terminate()
+
+
+def close_pools() -> None:
+    """End every kept pool's processes (they end with the interpreter anyway)."""
+    while _POOLS:
+        _POOLS.popitem()[1].terminate()
+
+
+atexit.register(close_pools)
 
 
 ONE_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
@@ -131,6 +185,17 @@ def _start(initializer, initargs) -> None:
     _single_thread_torch()
     if initializer is not None:
         initializer(*initargs)
+
+
+def _start_local(initializer, initargs) -> None:
+    """Start a local pool's worker: as :func:`_start`, and deaf to Ctrl-C. An interrupt
+    (or a Jupyter kernel's shutdown, which interrupts its process group) reaches the
+    parent, which ends the pool's processes; a kept worker waiting for jobs would
+    otherwise die with a traceback of its own."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _start(initializer, initargs)
 
 
 _STARTED: set = set()

@@ -27,13 +27,21 @@ MESH_TRIAL_SEED_BASE = MESH_TRIALS.start
 
 
 _WORKER: dict = {}
-"""State of a trial worker process: its own pybullet world, the network and the settings."""
+"""State of a trial worker process: the network, and its own pybullet world for the settings last used."""
 
 
-def _start_worker(net, cfg: TrialConfig) -> None:
-    if "world" in _WORKER:                 # a long-lived (Dask) worker: the last experiment's world goes
-        _WORKER["world"].close()
-    _WORKER.update(world=World(cfg), net=net, cfg=cfg)     # torch is single-threaded here (repro.workers)
+def _start_worker(net) -> None:
+    _WORKER["net"] = net                   # torch is single-threaded here (repro.workers)
+
+
+def _worker_world(cfg: TrialConfig) -> World:
+    """The worker's world for trials of ``cfg``: kept while the settings stay (a worker
+    lives on across experiments, repro.workers), made anew when they change."""
+    if _WORKER.get("cfg") != cfg:
+        if "world" in _WORKER:
+            _WORKER["world"].close()
+        _WORKER.update(world=World(cfg), cfg=cfg)
+    return _WORKER["world"]
 
 
 def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResult:
@@ -44,8 +52,9 @@ def _trial_keeping_frames(job, net, cfg: TrialConfig, world: World) -> TrialResu
     return trial(seed, what, net, cfg, world, frames=bool(keep))
 
 
-def _worker_trial(job):
-    return _trial_keeping_frames(job, _WORKER["net"], _WORKER["cfg"], _WORKER["world"])
+def _worker_trial(job_and_settings):
+    job, cfg = job_and_settings
+    return _trial_keeping_frames(job, _WORKER["net"], cfg, _worker_world(cfg))
 
 
 def trials_key(n_per_primitive: int, net, cfg: TrialConfig, seed0: int, keep_frames, objects):
@@ -144,7 +153,7 @@ def _run_trials(n_per_primitive, net, cfg, seed0, progress, keep_frames, workers
         with World(cfg) as world:
             results = [_trial_keeping_frames(job, net, cfg, world) for job in bar(jobs, **shown)]
     else:       # a local pool, or a Dask cluster where REPRO_CLUSTER says so (repro.workers)
-        results = list(bar(imap(_worker_trial, jobs, workers, _start_worker, (net, cfg)), **shown))
+        results = list(bar(imap(_worker_trial, [(j, cfg) for j in jobs], workers, _start_worker, (net,)), **shown))
     rows, frames, seen_failures, again = [], {}, set(), []
     for (prim, seed, keep), r in zip(jobs, results):
         if keep:
