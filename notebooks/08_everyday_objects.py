@@ -459,6 +459,7 @@ prose.glue(
     gr_trials=prose.num(n_grasp_trials), gr_cracker=lifted("YcbCrackerBox"), gr_meat=lifted("YcbPottedMeatCan"),
     gr_ch7_boxes=f"{int(prim_trials.successes['hexahedron'])} of {int(prim_trials.trials['hexahedron'])}",
     gr_cracker_wide=prose.num(fails.loc["wider than the opening", "YcbCrackerBox"]),
+    gr_cracker_wide_ours=prose.num(fails_fb.loc["wider than the opening", "YcbCrackerBox"]),
     gr_meat_cyl=prose.num((meat.predicted == "cylinder").sum()),
     gr_meat_cyl_lifted=prose.num(((meat.predicted == "cylinder") & meat.success.astype(bool)).sum()),
     gr_brick=both_lifted("YcbFoamBrick"), gr_strawberry=both_lifted("YcbStrawberry"),
@@ -535,7 +536,11 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   paper's rules (chapter 7's primitive boxes: {glue:md}`gr_ch7_boxes`). In
 #   {glue:md}`gr_cracker_wide` of the cracker box's trials every grasp the rules gave was
 #   wider than the hand: lying on its broad face, its top is 16 × 21 cm, and the side
-#   grasps close across a side that touches the desk. The potted-meat can was called a
+#   grasps close across a side that touches the desk. Our additions leave
+#   {glue:md}`gr_cracker_wide_ours` of them so: in that pose the box is wider than the
+#   12 cm opening across both its horizontal sides, and its 7 cm height could only be
+#   gripped with a finger under the box, so no grasp of this hand exists until the box
+#   is pushed or tipped. The potted-meat can was called a
 #   cylinder in {glue:md}`gr_meat_cyl` trials and still lifted in
 #   {glue:md}`gr_meat_cyl_lifted` of them: the top grasp across its "disk" closes across
 #   the can's short side, which fits the hand.
