@@ -516,7 +516,9 @@ for m in GRASP_OBJECTS:
     for kind in ("lifted", "failed"):
         r = examples[m][kind]
         if r is None:
-            shots.append((f"{m.removeprefix('Ycb')}: never {kind}", blank))
+            n = int((fb_trials[fb_trials["mesh"] == m].success.astype(bool) == (kind == "lifted")).sum())
+            shots.append((f"{m.removeprefix('Ycb')}: " + (f"never {kind}" if n == 0 else f"{kind} {n}×,\nnone repeated"),
+                          blank))
             continue
         stage, image = r.frames[-1]                      # the last stage the trial reached
         outcome = "lifted" if r.success else r.failure

@@ -335,3 +335,22 @@ def test_grasps_from_the_points_reach_a_grip_where_primitive_and_box_are_too_wid
     assert b.grasp["width"] < 0.06 and 0 < b.grasp["reach"] <= 0.03     # across the 4.5 cm grip, half its height
     assert settings.TrialConfig(points_fallback=True).additions() == ["grasps from the points"]
     assert set(DEVELOPMENT_MESHES) == {"handled block", "bent bar"}
+
+
+def test_a_mesh_trial_does_not_depend_on_the_trials_its_world_ran_before():
+    # with pybullet's default (contact pairs in the order bodies were made) this drill
+    # trial lifted 17 cm in a fresh world and 11 cm after the two trials before it
+    import torch
+
+    from repro.network import ShapeNets3D
+
+    torch.manual_seed(0)
+    net = ShapeNets3D().eval()                                 # untrained: any answer, but always the same
+    cfg = settings.TrialConfig(box_fallback=True, sweep_check=True, lying_from_above=True, points_fallback=True)
+    fresh = trial.run_mesh_trial(2018, "YcbPowerDrill", net, cfg).row()
+    with sim_world.World(cfg) as w:
+        for seed in (2016, 2017):
+            trial.run_mesh_trial(seed, "YcbPowerDrill", net, cfg, world=w)
+        after = trial.run_mesh_trial(2018, "YcbPowerDrill", net, cfg, world=w).row()
+    assert after["lifted"] == pytest.approx(fresh["lifted"], abs=1e-9)
+    assert {k: after[k] for k in ("success", "failure", "surface")} == {k: fresh[k] for k in ("success", "failure", "surface")}

@@ -226,19 +226,33 @@ def failure_table(trials, by: str = "primitive"):
     return pd.DataFrame(counts, index=pd.Index(FAILURES, name="failure"))
 
 
-def first_outcomes(trials, net=None, cfg: TrialConfig = TrialConfig(), by: str = "mesh") -> dict:
+def first_outcomes(trials, net=None, cfg: TrialConfig = TrialConfig(), by: str = "mesh", tries: int = 3) -> dict:
     """Per mesh (``by``) of a mesh-trial table: its first lifted and its first failed trial,
-    run again with snapshots (a trial depends on its seed alone, so the run repeats it).
+    run again with snapshots in a fresh world.
 
-    Returns ``{mesh: {"lifted": TrialResult | None, "failed": TrialResult | None}}``.
+    A trial depends on its seed alone, so the run repeats it. Should a rerun still end
+    otherwise than the table says (it did while pybullet ordered contact pairs by the
+    bodies a world had made before), the next trial of that kind is taken, up to
+    ``tries``, so that a picture never shows another outcome than its place claims.
+
+    Returns ``{mesh: {"lifted": TrialResult | None, "failed": TrialResult | None}}``
+    (None: no trial of that kind, or none of the first ``tries`` repeated).
     """
     from .trial import run_mesh_trial
+
+    def repeated(mesh, rows):
+        for seed, failure in zip(rows.seed.iloc[:tries], rows.failure.iloc[:tries]):
+            r = run_mesh_trial(int(seed), mesh, net, cfg, frames=True)
+            if r.failure == ("" if pd.isna(failure) else str(failure)):
+                return r
+        return None
+
+    import pandas as pd
 
     out = {}
     for mesh, g in trials.groupby(by, sort=False):
         ok = g.success.astype(bool)
-        out[mesh] = {kind: (run_mesh_trial(int(rows.seed.iloc[0]), mesh, net, cfg, frames=True) if len(rows) else None)
-                     for kind, rows in (("lifted", g[ok]), ("failed", g[~ok]))}
+        out[mesh] = {kind: repeated(mesh, rows) for kind, rows in (("lifted", g[ok]), ("failed", g[~ok]))}
     return out
 
 

@@ -30,6 +30,10 @@ class World:
         self._p = p
         c.setGravity(0, 0, -9.81)
         c.setTimeStep(cfg.dt)
+        # contact pairs in a fixed order: without it the order follows the bodies this
+        # world made and removed before, and a mesh trial came out of a world that had run
+        # two other trials differently (a power drill lifted 11 against 17 cm)
+        c.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
         desk_half = [0.75, 0.6, 0.02]
         col = c.createCollisionShape(p.GEOM_BOX, halfExtents=desk_half)
         vis = c.createVisualShape(p.GEOM_BOX, halfExtents=desk_half, rgbaColor=[0.72, 0.58, 0.42, 1])
