@@ -200,3 +200,28 @@ def test_reused_likelihoods_compute_each_segmentation_once_and_give_a_fresh_call
         assert np.array_equal(x[0], fresh[0]) and np.array_equal(x[1], fresh[1])
     network.segment_likelihoods(net, pts, lab, min_points=10)      # outside the context: nothing kept
     assert len(calls) == 3
+
+
+def test_bf16_inference_copy_gives_autocasts_answer_and_follows_weight_changes(rng):
+    """The bfloat16 copy of :func:`predict_proba` answers as autocast does, bit for bit, and is
+    remade when the network's weights change in place (a training step, ``load_state_dict``)."""
+    torch.manual_seed(0)
+    net = network.ShapeNets3D(n=16).eval()
+    grids = (rng.random((5, 16, 16, 16)) < 0.1).astype(np.uint8)
+
+    def autocast_answer():
+        with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16):
+            logits = net(torch.from_numpy(grids).float().unsqueeze(1))
+        return torch.softmax(logits.float(), dim=1).numpy().astype(np.float64)
+
+    assert np.array_equal(network.predict_proba(net, grids, bf16="on"), autocast_answer())
+    first = network._bf16_copy(net)
+    assert network._bf16_copy(net) is first                       # same weights: the same copy
+    other = network.ShapeNets3D(n=16)
+    net.load_state_dict(other.state_dict())                       # in place: version counters move
+    fresh = network.predict_proba(net, grids, bf16="on")
+    assert network._bf16_copy(net) is not first
+    assert np.array_equal(fresh, autocast_answer())
+    with torch.no_grad():
+        net.classifier[-1].bias.add_(1.0)
+    assert np.array_equal(network.predict_proba(net, grids, bf16="on"), autocast_answer())

@@ -11,9 +11,11 @@ layers discriminatively from scratch with cross-entropy, ReLU activations and dr
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import math
 import time
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -264,12 +266,34 @@ def predict_proba(net: ShapeNets3D, grids: np.ndarray, batch_size: int = 256, bf
         return np.zeros((0, net.n_classes))
     out = []
     use = use_bf16(bf16)
+    model = _bf16_copy(net) if use else net
     for i in range(0, len(grids), batch_size):
         x = torch.from_numpy(grids[i:i + batch_size]).float().unsqueeze(1)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=use):
-            logits = net(x)
+        logits = model(x.to(torch.bfloat16)) if use else net(x)
         out.append(torch.softmax(logits.float(), dim=1).numpy())
     return np.concatenate(out).astype(np.float64)
+
+
+_BF16_COPIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Network -> (state of its weights, its bfloat16 copy): :func:`_bf16_copy`'s."""
+
+
+def _bf16_copy(net: ShapeNets3D) -> ShapeNets3D:
+    """``net`` with its weights in bfloat16 (eval mode), made once per state of its weights.
+
+    Autocast gives the same logits bit for bit but casts every weight on every call
+    (about 3 ms of a 20-segment batch here). The copy is remade when any parameter or
+    buffer of ``net`` was changed in place since (a training step, ``load_state_dict``),
+    which PyTorch's version counters tell.
+    """
+    state = tuple((t.data_ptr(), t._version) for t in [*net.parameters(), *net.buffers()])
+    hit = _BF16_COPIES.get(net)
+    if hit is None or hit[0] != state:
+        twin = copy.deepcopy(net).to(torch.bfloat16).eval()
+        for p in twin.parameters():
+            p.requires_grad_(False)
+        hit = _BF16_COPIES[net] = (state, twin)
+    return hit[1]
 
 
 def save(net: ShapeNets3D, path, meta: dict | None = None) -> Path:
