@@ -50,7 +50,7 @@ from pathlib import Path
 import pandas as pd
 from IPython.display import display
 
-from repro import benchmarks, network, paths, prose
+from repro import benchmarks, network, paths, plots, prose
 from repro.data.segments import DataConfig
 from repro.training import train_or_load
 
@@ -130,7 +130,9 @@ display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", capti
 # The warm `repro.pipeline.Pipeline` (network loaded and compiled stages warmed up once, as
 # for a live sensor; its results are `repro.pipeline.approximate`'s) on a 512 × 424 frame
 # with 10 objects: segmentation, voxelization and network, fitting, grasps. Target: at
-# most 150 ms median on 2 cores.
+# most 50 ms median on 2 cores, the budget shared among the stages as the table's target
+# column gives (an earlier target of ours was 150 ms; a grasping loop at the sensor's
+# pace needs the lower one).
 #
 # Two things brought it there. The graph steps of the segmentation (pixel-neighbour
 # edges, Euclidean clusters, the adjacency of step 1) are compiled with numba rather than
@@ -206,6 +208,23 @@ approx_real = benchmarks.bench_approximate_real(repeats=n_open3d, net=net)
 display(prose.table(benchmarks.shown(approx_real), name="tab-bench-approximate-real", caption=(
     "The whole approximation of real 640 × 480 frames with the setting for recordings: stage by stage "
     "(mean milliseconds over every run) and per frame (median). " + benchmarks.COLUMNS)))
+
+# %% [markdown]
+# ## Where a frame's time goes
+#
+# The stage means of both kinds of frame beside the budgets that would make a frame take
+# 50 ms; the stages over their budget on this machine: {glue:md}`stages_over`. The slowest
+# stage of each kind: {glue:md}`stages_slowest`.
+
+# %% mystnb={"figure": {"caption": "Where the time of one frame of the whole method goes: per frame kind, the mean milliseconds of each stage on this machine (stacked), and below them the budgets that add up to the 50 ms target (dashed line).", "name": "fig-bench-stages"}, "image": {"alt": "Stacked horizontal bars of stage times per frame kind, measured against budget."}}
+stages = benchmarks.stage_times(pd.concat([approx, approx_real], ignore_index=True))
+over = {k: ", ".join(g.stage[g.ms > g.budget_ms]) or "none" for k, g in stages.groupby("frames", sort=False)}
+slowest = {k: g.loc[g.ms.idxmax()] for k, g in stages.groupby("frames", sort=False)}
+prose.glue(stages_over="; ".join(f"{k} frames: {v}" for k, v in over.items()),
+           stages_slowest="; ".join(f"{k} frames: {r.stage} ({prose.num(r.ms)} ms against {r.budget_ms})"
+                                    for k, r in slowest.items()))
+fig = plots.stage_budgets(stages, benchmarks.FRAME_BUDGET_MS)
+fig.savefig(out / "approximate_stages.png", dpi=110)
 
 # %%
 table = pd.concat([scans, segmentation, net_bench, approx, grasp_bench, vs_open3d, approx_real], ignore_index=True)

@@ -157,3 +157,10 @@ def test_real_frame_benchmark_times_each_frame_with_the_setting_for_recordings(m
     assert (t.value > 0).all() and len(seen) == 1 + 2 * 3      # the warm-up, then per frame one untimed and two timed
     assert all(c.segmentation.boundary_angle == real_training.REAL_SCAN_ANGLE
                and c.segmentation.object_split == "convexity+stacks" for c in seen)
+    st = benchmarks.stage_times(t)                         # the stage means beside their budgets
+    budgets = benchmarks.STAGE_BUDGETS_MS["real"]
+    assert st.frames.unique().tolist() == ["real"] and st.stage.tolist() == list(budgets)
+    assert st.budget_ms.tolist() == list(budgets.values())
+    assert st.ms.tolist() == [float(t.value[t.measure == f"{k} (ms, mean)"].iloc[0]) for k in budgets]
+    assert sum(budgets.values()) == benchmarks.FRAME_BUDGET_MS == sum(benchmarks.STAGE_BUDGETS_MS["simulated"].values())
+    assert t.target[t.measure == "segmentation (ms, mean)"].iloc[0] == f"<= {budgets['segmentation']}"

@@ -135,10 +135,25 @@ def bench_network(n_infer: int = 1024, n_train: int = 256, seed: int = 0) -> pd.
     return pd.DataFrame(rows)
 
 
+FRAME_BUDGET_MS = 50
+"""Our target for one frame of ``approximate`` on 2 cores, either frame kind (a Kinect V2
+delivers a frame every 33 ms; 50 ms keeps a grasping loop at 20 frames a second)."""
+
+STAGE_BUDGETS_MS = {
+    "simulated": {"segmentation": 20, "network": 20, "fitting": 7, "grasps": 3},
+    "real": {"segmentation": 30, "network": 12, "fitting": 5, "grasps": 3},
+}
+"""How each frame kind's :data:`FRAME_BUDGET_MS` is shared among the stages (our split, in
+mean milliseconds). A 512 x 424 Kinect V2 frame of 10 objects holds some 20 segments for
+the network; a real 640 x 480 frame has more points to segment (30 ms, the segmentation
+target we set for recordings) and so leaves the network, fitting and grasps less."""
+
+
 def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=None) -> pd.DataFrame:
     """The warm ``repro.pipeline.Pipeline`` on 512x424 frames with 10 objects, per stage.
 
-    Our target: <= 150 ms median on 2 cores.
+    Our target: :data:`FRAME_BUDGET_MS` median on 2 cores, each stage within its share
+    (:data:`STAGE_BUDGETS_MS`, ``"simulated"``).
     Uses the cached default network of chapter 3 unless ``net`` is given.
     """
     from .pipeline import Pipeline
@@ -147,9 +162,9 @@ def bench_approximate(n: int = 30, seed0: int = BENCH_APPROXIMATE.start, net=Non
     pipe = Pipeline(net)                           # model loaded, numba and torch warmed up
     scans = [simulate(seed0 + i, SceneConfig()) for i in range(n)]
     totals, stages = _timed_runs(pipe, scans)
-    rows = _stage_rows("approximate", stages, n)
+    rows = _stage_rows("approximate", stages, n, STAGE_BUDGETS_MS["simulated"])
     rows.append({"benchmark": "approximate", "measure": "per frame (ms, median)",
-                 "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 150"})
+                 "value": round(1e3 * float(np.median(totals)), 1), "target": f"<= {FRAME_BUDGET_MS}"})
     return pd.DataFrame(rows)
 
 
@@ -169,10 +184,24 @@ def _timed_runs(pipe, scans, stages: dict | None = None) -> tuple[list, dict]:
     return totals, stages
 
 
-def _stage_rows(benchmark: str, stages: dict, runs: int) -> list[dict]:
-    """One row per stage: its mean milliseconds over ``runs`` runs."""
+def _stage_rows(benchmark: str, stages: dict, runs: int, budgets: dict | None = None) -> list[dict]:
+    """One row per stage: its mean milliseconds over ``runs`` runs, its budget (``budgets``) as the target."""
+    budgets = budgets or {}
     return [{"benchmark": benchmark, "measure": f"{k} (ms, mean)", "value": round(1e3 * v / max(runs, 1), 1),
-             "target": ""} for k, v in stages.items()]
+             "target": f"<= {budgets[k]}" if k in budgets else ""} for k, v in stages.items()]
+
+
+def stage_times(table: pd.DataFrame) -> pd.DataFrame:
+    """The stage means of :func:`bench_approximate` and :func:`bench_approximate_real` rows of ``table``
+    beside their budgets: one row per frame kind and stage (``frames, stage, ms, budget_ms``)."""
+    rows = []
+    for bench, kind in (("approximate", "simulated"), ("approximate, real frames", "real")):
+        t = table[table.benchmark == bench]
+        for stage, budget in STAGE_BUDGETS_MS[kind].items():
+            hit = t[t.measure == f"{stage} (ms, mean)"]
+            if len(hit):
+                rows.append({"frames": kind, "stage": stage, "ms": float(hit.value.iloc[0]), "budget_ms": budget})
+    return pd.DataFrame(rows, columns=["frames", "stage", "ms", "budget_ms"])
 
 
 def bench_grasping(n_per_primitive: int = 30, net=None, trials=None) -> pd.DataFrame:
@@ -259,8 +288,9 @@ def bench_approximate_real(frames: dict | None = None, repeats: int = 3, net=Non
         pipe(scan)                                          # the frame's first call, not timed
         totals, _ = _timed_runs(pipe, [scan] * repeats, stages)
         rows.append({"benchmark": "approximate, real frames", "measure": f"{name}: per frame (ms, median)",
-                     "value": round(1e3 * float(np.median(totals)), 1), "target": "<= 50"})
-    return pd.DataFrame(_stage_rows("approximate, real frames", stages, repeats * len(frames)) + rows)
+                     "value": round(1e3 * float(np.median(totals)), 1), "target": f"<= {FRAME_BUDGET_MS}"})
+    return pd.DataFrame(_stage_rows("approximate, real frames", stages, repeats * len(frames),
+                                    STAGE_BUDGETS_MS["real"]) + rows)
 
 
 def open3d_path(points: np.ndarray, radius: float = 0.02, plane_distance: float = 0.008,

@@ -466,3 +466,36 @@ def ablation_bars(table, figsize=(PAGE_WIDTH, 7)):
     ax.grid(alpha=0.3, axis="x")
     ax.legend(loc="upper center", bbox_to_anchor=(0.3, -0.09), ncol=1, frameon=False)
     return fig
+
+
+def stage_budgets(stages, frame_budget: float, figsize=(PAGE_WIDTH, 2.9)):
+    """Where a frame's time goes: per frame kind, the measured stage means stacked beside
+    the budgets they should fit (``stages``: :func:`repro.benchmarks.stage_times`), with
+    the frame's target as a line."""
+    kinds = list(dict.fromkeys(stages.frames))
+    names = list(dict.fromkeys(stages.stage))
+    colours = dict(zip(names, ("#4c72b0", "#c44e52", "#55a868", "#8172b2", "#ccb974")))
+    fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+    labels, y = [], 0
+    for kind in kinds:
+        t = stages[stages.frames == kind].set_index("stage")
+        for col, what, alpha in (("ms", "measured", 1.0), ("budget_ms", "budget", 0.45)):
+            left = 0.0
+            for name in names:
+                if name in t.index:
+                    w = float(t.loc[name, col])
+                    ax.barh(y, w, left=left, color=colours[name], alpha=alpha, edgecolor="white",
+                            label=name if y == 0 else None)
+                    if w >= 6:
+                        ax.text(left + w / 2, y, f"{w:.0f}", ha="center", va="center", fontsize=8, color="white")
+                    left += w
+            ax.text(left + 1, y, f"{left:.0f} ms", va="center", fontsize=9)
+            labels.append(f"{kind}: {what}")
+            y += 1
+    ax.axvline(frame_budget, color="black", lw=1, ls="--")
+    ax.set_yticks(range(len(labels)), labels)
+    ax.invert_yaxis()
+    ax.set_xlabel("milliseconds per frame (means of the stages)")
+    ax.set_xlim(0, 1.15 * max(frame_budget, stages.groupby("frames").ms.sum().max()))
+    ax.legend(ncol=len(names), loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False, fontsize=9)
+    return fig
