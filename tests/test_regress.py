@@ -134,6 +134,13 @@ def test_everyday_tables_allow_a_cpu_change_and_still_catch_drift(tmp_path):
     assert regress.compare_tables(other_cpu, ref, varying=True) == []
     drift = ref.assign(**{"proposed rate": [0.90, 0.15]})               # 7 of 72 and 8 of 20: beyond sampling noise
     assert len(regress.compare_tables(drift, ref, varying=True)) == 2
+    # end-to-end on the 40 chips cans: 32 on an AVX2 machine, 23 on one with native bfloat16
+    chips = pd.DataFrame({"scale": [1.0], "mesh": ["YcbChipsCan"], "n": [40], "end-to-end 3D ShapeNets rate": [0.8]})
+    moved = chips.assign(**{"end-to-end 3D ShapeNets rate": [23 / 40]})
+    assert len(regress.compare_tables(moved, chips, varying=True)) == 1          # 3 standard errors: just over
+    assert regress.compare_tables(moved, chips, varying=True, sigmas=4.0) == []  # the per-mesh table's 4
+    assert len(regress.compare_tables(chips.assign(**{"end-to-end 3D ShapeNets rate": [0.45]}), chips,
+                                      varying=True, sigmas=4.0)) == 1             # 14 of 40: beyond it
     for d in ("ref", "new"):
         _write(tmp_path / d, "everyday_by_object.csv", ref if d == "ref" else cpu)
         _write(tmp_path / d, "fig7.csv", fig())

@@ -25,7 +25,7 @@ Tolerance, cell by cell (rows in the order the notebooks write them):
   chapter 9's real recordings, chapter 2's contact scenes) and of grasp trials under
   pybullet physics (:data:`VARYING_FILES`) within 5 points, or 3 binomial standard
   errors of the share pooled over both runs at the row's sample size where that is more
-  (4 for chapter 9's per-group tables, :data:`GROUP_FILES`).
+  (4 for chapter 9's per-group tables and chapter 8's per-mesh table, :data:`GROUP_FILES`).
 
 Why: on the machine type that made ``results/`` the regeneration is deterministic up to
 CGAL's unseedable generator, while a CPU with other vector units (native bfloat16 or
@@ -86,11 +86,15 @@ where another CPU's arithmetic may tip a stack the other way. The grasp tables o
 within 5 points, or 3 binomial standard errors of the reference share at the row's sample
 size where that is more (:func:`_statistical_tolerance`)."""
 
-GROUP_FILES = ("fig7_real_groups.csv", "fig8_real_groups.csv")
-"""Chapter 9's rates per scene group (14 to 62 objects each, of networks trained on a
-few hundred real segments): 4 standard errors instead of 3. On 2026-12-21 the network
-trained on real segments alone named 16 and 10 of the 16 stacked boxes right on an
-AVX2 machine and one with native bfloat16 (3 pooled standard errors: 4.8 items)."""
+GROUP_FILES = ("fig7_real_groups.csv", "fig8_real_groups.csv", "everyday_by_object.csv")
+"""Tables of small subsets: chapter 9's rates per scene group (14 to 62 objects each, of
+networks trained on a few hundred real segments) and chapter 8's per YCB mesh (23 to 40
+objects each, of networks that never saw such shapes): 4 standard errors instead of 3. On
+2026-12-21 the network trained on real segments alone named 16 and 10 of the 16 stacked
+boxes right on an AVX2 machine and one with native bfloat16 (3 pooled standard errors:
+4.8 items); on 2026-12-24 end-to-end 3D ShapeNets named 32 and 23 of the 40 chips cans at
+real size right on the same two machine types (3 pooled standard errors: 8.8 items), the
+same code giving both machines the same scans."""
 
 RATE_WORDS = ("rate", "accuracy", "ci_", "share", "found", "segmented", "separated", "purity", "assigned")
 """Column names with these words hold shares in [0, 1], compared within 2 points."""
