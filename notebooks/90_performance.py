@@ -213,16 +213,16 @@ display(prose.table(benchmarks.shown(approx_real), name="tab-bench-approximate-r
 # ## Where a frame's time goes
 #
 # The stage means of both kinds of frame beside the budgets that would make a frame take
-# 50 ms; the stages over their budget on this machine: {glue:md}`stages_over`. The slowest
-# stage of each kind: {glue:md}`stages_slowest`.
+# 50 ms. Over their budget on this machine: {glue:md}`stages_over`. Furthest over it:
+# {glue:md}`stages_furthest`.
 
-# %% mystnb={"figure": {"caption": "Where the time of one frame of the whole method goes: per frame kind, the mean milliseconds of each stage on this machine (stacked), and below them the budgets that add up to the 50 ms target (dashed line).", "name": "fig-bench-stages"}, "image": {"alt": "Stacked horizontal bars of stage times per frame kind, measured against budget."}}
+# %% tags=["hide-input"] mystnb={"figure": {"caption": "Where the time of one frame of the whole method goes: per frame kind, the mean milliseconds of each stage on this machine (stacked), and below them the budgets that add up to the 50 ms target (dashed line).", "name": "fig-bench-stages"}, "image": {"alt": "Stacked horizontal bars of stage times per frame kind, measured against budget."}}
 stages = benchmarks.stage_times(pd.concat([approx, approx_real], ignore_index=True))
 over = {k: ", ".join(g.stage[g.ms > g.budget_ms]) or "none" for k, g in stages.groupby("frames", sort=False)}
-slowest = {k: g.loc[g.ms.idxmax()] for k, g in stages.groupby("frames", sort=False)}
-prose.glue(stages_over="; ".join(f"{k} frames: {v}" for k, v in over.items()),
-           stages_slowest="; ".join(f"{k} frames: {r.stage} ({prose.num(r.ms)} ms against {r.budget_ms})"
-                                    for k, r in slowest.items()))
+furthest = {k: g.loc[(g.ms - g.budget_ms).idxmax()] for k, g in stages.groupby("frames", sort=False)}
+prose.glue(stages_over="; ".join(f"on {k} frames {v}" for k, v in over.items()),
+           stages_furthest="; ".join(f"on {k} frames {r.stage}, {prose.num(r.ms)} ms against {r.budget_ms}"
+                                     for k, r in furthest.items()))
 fig = plots.stage_budgets(stages, benchmarks.FRAME_BUDGET_MS)
 fig.savefig(out / "approximate_stages.png", dpi=110)
 
