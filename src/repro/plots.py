@@ -490,8 +490,7 @@ def stage_budgets(stages, frame_budget: float, figsize=(PAGE_WIDTH, 2.9)):
                         ax.text(left + w / 2, y, f"{w:.0f}", ha="center", va="center", fontsize=8, color="white")
                     left += w
             ax.text(left + 1, y, f"{left:.0f} ms", va="center", fontsize=9)
-            labels.append(f"{kind}: {what}")
-            y += 1
+            labels, y = labels + [f"{kind}: {what}"], y + 1
     ax.axvline(frame_budget, color="black", lw=1, ls="--")
     ax.set_yticks(range(len(labels)), labels)
     ax.invert_yaxis()
