@@ -60,7 +60,7 @@ PROFILES = {
 #
 # **Splits.** mOSD has a *learn* split ({glue:md}`n_learn_scenes` scenes here) and a
 # *test* split ({glue:md}`n_test_scenes` of its 65 scenes, `test0` to `test64`, are in
-# this project; `../shared/data/README.md`). The learn split may train and tune; the test split only
+# this project; `data/README.md`). The learn split may train and tune; the test split only
 # reports. Every number of this chapter is on the test split unless it says otherwise.
 #
 # **What is compared.** Every method of chapter 6, run as it is (the network of

@@ -135,7 +135,8 @@ def test_everyday_tables_allow_a_cpu_change_and_still_catch_drift(tmp_path):
     drift = ref.assign(**{"proposed rate": [0.90, 0.15]})               # 7 of 72 and 8 of 20: beyond sampling noise
     assert len(regress.compare_tables(drift, ref, varying=True)) == 2
     # end-to-end on the 40 chips cans: 32 on an AVX2 machine, 23 on one with native bfloat16
-    chips = pd.DataFrame({"scale": [1.0], "mesh": ["YcbChipsCan"], "n": [40], "end-to-end 3D ShapeNets rate": [0.8]})
+    chips = pd.DataFrame({"scale": [1.0], "mesh": ["YcbChipsCan"], "n": [40],
+                          "end-to-end 3D ShapeNets rate": [0.8]})
     moved = chips.assign(**{"end-to-end 3D ShapeNets rate": [23 / 40]})
     assert len(regress.compare_tables(moved, chips, varying=True)) == 1          # 3 standard errors: just over
     assert regress.compare_tables(moved, chips, varying=True, sigmas=4.0) == []  # the per-mesh table's 4

@@ -267,7 +267,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m repro.data.mosd", description=main.__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
     b = sub.add_parser("build", help="compact lossless copy of the mOSD PCD files in SRC")
-    b.add_argument("src", help="folder with learnN.pcd / testN.pcd (e.g. ../shared/data/mosd)")
+    b.add_argument("src", help="folder with the original learnN.pcd / testN.pcd "
+                              "(segmentation/mOSD/ of PCL's data repository)")
     b.add_argument("--out", default=None, help="target folder (default: data/real/mosd)")
     args = ap.parse_args(argv)
     try:
