@@ -184,10 +184,15 @@ def _timed_runs(pipe, scans, stages: dict | None = None) -> tuple[list, dict]:
     return totals, stages
 
 
+def _stage_measure(stage: str) -> str:
+    """The ``measure`` of a stage's row (:func:`_stage_rows`), which :func:`stage_times` reads back."""
+    return f"{stage} (ms, mean)"
+
+
 def _stage_rows(benchmark: str, stages: dict, runs: int, budgets: dict | None = None) -> list[dict]:
     """One row per stage: its mean milliseconds over ``runs`` runs, its budget (``budgets``) as the target."""
     budgets = budgets or {}
-    return [{"benchmark": benchmark, "measure": f"{k} (ms, mean)", "value": round(1e3 * v / max(runs, 1), 1),
+    return [{"benchmark": benchmark, "measure": _stage_measure(k), "value": round(1e3 * v / max(runs, 1), 1),
              "target": f"<= {budgets[k]}" if k in budgets else ""} for k, v in stages.items()]
 
 
@@ -198,7 +203,7 @@ def stage_times(table: pd.DataFrame) -> pd.DataFrame:
     for bench, kind in (("approximate", "simulated"), ("approximate, real frames", "real")):
         t = table[table.benchmark == bench]
         for stage, budget in STAGE_BUDGETS_MS[kind].items():
-            hit = t[t.measure == f"{stage} (ms, mean)"]
+            hit = t[t.measure == _stage_measure(stage)]
             if len(hit):
                 rows.append({"frames": kind, "stage": stage, "ms": float(hit.value.iloc[0]), "budget_ms": budget})
     return pd.DataFrame(rows, columns=["frames", "stage", "ms", "budget_ms"])

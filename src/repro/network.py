@@ -266,10 +266,9 @@ def predict_proba(net: ShapeNets3D, grids: np.ndarray, batch_size: int = 256, bf
         return np.zeros((0, net.n_classes))
     out = []
     use = use_bf16(bf16)
-    model = _bf16_copy(net) if use else net
+    model, dtype = (_bf16_copy(net), torch.bfloat16) if use else (net, torch.float32)
     for i in range(0, len(grids), batch_size):
-        x = torch.from_numpy(grids[i:i + batch_size]).float().unsqueeze(1)
-        logits = model(x.to(torch.bfloat16)) if use else net(x)
+        logits = model(torch.from_numpy(grids[i:i + batch_size]).to(dtype).unsqueeze(1))
         out.append(torch.softmax(logits.float(), dim=1).numpy())
     return np.concatenate(out).astype(np.float64)
 
