@@ -265,6 +265,80 @@ def test_unique_pairs_and_lone_knn_bounds():
     SegmentationConfig(lone_knn=3)
 
 
+
+def test_unique_pairs_sorts_as_numpy_unique_of_rows():
+    rng = np.random.default_rng(3)
+    i, j = rng.integers(0, 50, 400), rng.integers(0, 50, 400)
+    e = np.sort(np.stack([i, j], axis=1), axis=1)
+    want = np.unique(e[e[:, 0] != e[:, 1]], axis=0)
+    got = unique_pairs(i, j)
+    assert got.dtype == want.dtype and np.array_equal(got, want)
+    assert unique_pairs(np.array([2, 2]), np.array([2, 2])).shape == (0, 2)
+
+
+def _tree_neighbours(points, cand, lone, k):
+    from scipy.spatial import cKDTree
+
+    ci = np.flatnonzero(cand)
+    _, nb = cKDTree(points[ci]).query(points[lone], k=k + 1)
+    return ci[nb[:, 1:]]
+
+
+def test_grid_neighbours_are_the_k_d_trees_or_refused():
+    """The grid search behind lone_neighbours gives scipy's cKDTree answer, order included,
+    or none: on a noisy cloud (no equal distances) always the tree's; on a quantized one
+    (many equal distances, as in real depth) the tree's set with a normal equal to the
+    last bit, and on duplicated points none (which copy is "the point itself" is the tree's
+    choice)."""
+    from repro.segmentation import _lone_normals, _tree_order_knn
+
+    rng = np.random.default_rng(5)
+    k = 8
+    noisy = np.c_[rng.uniform(-0.3, 0.3, (4000, 2)), 1 + 0.01 * rng.standard_normal(4000)]
+    noisy = np.r_[noisy, [[2.0, 2.0, 3.0]]]                       # an outlier far from the rest
+    cand = np.ones(len(noisy), bool)
+    lone = np.r_[rng.choice(4000, 200, replace=False), 4000]
+    got = _tree_order_knn(noisy, np.flatnonzero(cand), lone, k)
+    assert got is not None and np.array_equal(got, _tree_neighbours(noisy, cand, lone, k))
+    # Real, quantized depth (mOSD learn frames): equal distances inside the k nearest
+    # (learn1), and at the k-th (learn7, refused).
+    from repro.data import mosd
+    import repro.segmentation as seg_module
+
+    for name, accepted in (("learn1", True), ("learn7", False)):
+        seen = {}
+        real = seg_module.lone_neighbours
+
+        def spy(points, cand, ok, k=8):
+            seen.update(points=np.ascontiguousarray(points), cand=cand, ok=ok)
+            return real(points, cand, ok, k)
+
+        seg_module.lone_neighbours = spy
+        try:
+            segment(mosd.load(name))
+        finally:
+            seg_module.lone_neighbours = real
+        pts, ci = seen["points"], np.flatnonzero(seen["cand"])
+        lone_r = np.flatnonzero(seen["cand"] & ~seen["ok"])
+        status = seg_module._grid_knn(pts, ci, lone_r, k + 2)[2]
+        got = _tree_order_knn(pts, ci, lone_r, k)
+        assert (got is not None) == accepted and (status > 0).any()
+        if accepted:
+            tree = _tree_neighbours(pts, seen["cand"], lone_r, k)
+            assert np.array_equal(np.sort(got, 1), np.sort(tree, 1))
+            assert np.array_equal(_lone_normals(pts, lone_r, got), _lone_normals(pts, lone_r, tree))
+    # Duplicated points: refused.
+    dup = np.r_[noisy, noisy[:10]]
+    assert _tree_order_knn(dup, np.arange(len(dup)), np.arange(5), k) is None
+    # lone_neighbours gives the same normals and edges either way.
+    cand = np.ones(len(noisy), bool)
+    ok = np.ones(len(noisy), bool)
+    ok[lone[:50] % len(noisy)] = False
+    lone_i, normals, edges = lone_neighbours(noisy, cand, ok, k)
+    nb = _tree_neighbours(noisy, cand, lone_i, k)
+    assert np.array_equal(normals, _lone_normals(noisy, lone_i, nb))
+    assert np.array_equal(edges, unique_pairs(np.repeat(lone_i, k), nb.ravel()))
+
 def test_compiled_graph_steps_match_their_definitions():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components

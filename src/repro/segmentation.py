@@ -200,14 +200,16 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
 
 
 @numba.njit(cache=True)
-def _count_inliers(points, planes, distance):  # pragma: no cover - compiled
-    """Number of ``points`` within ``distance`` of each plane (rows ``a, b, c, d``)."""
+def _count_inliers(xyz, planes, distance):  # pragma: no cover - compiled
+    """Number of points within ``distance`` of each plane (rows ``a, b, c, d``); ``xyz`` is
+    3 x N (coordinates in rows, so the loop over points reads memory in order and vectorizes)."""
     counts = np.zeros(planes.shape[0], np.int64)
+    x, y, z = xyz[0], xyz[1], xyz[2]
     for h in range(planes.shape[0]):
         a, b, c, d = planes[h, 0], planes[h, 1], planes[h, 2], planes[h, 3]
         n = 0
-        for i in range(points.shape[0]):
-            if abs(a * points[i, 0] + b * points[i, 1] + c * points[i, 2] + d) < distance:
+        for i in range(x.shape[0]):
+            if abs(a * x[i] + b * y[i] + c * z[i] + d) < distance:
                 n += 1
         counts[h] = n
     return counts
@@ -245,7 +247,7 @@ def ransac_plane(points: np.ndarray, distance: float, iterations: int,
     normal[good] /= norm[good, None]
     normal[~good] = 0.0
     planes = np.c_[normal, -np.einsum("ij,ij->i", normal, tri[:, 0])]
-    counts = _count_inliers(pts, np.ascontiguousarray(planes), float(distance))
+    counts = _count_inliers(np.ascontiguousarray(pts.T), np.ascontiguousarray(planes), float(distance))
     counts[~good] = 0
     best = int(np.argmax(counts))
     return planes[best], int(counts[best])
@@ -430,7 +432,10 @@ def lone_neighbours(points: np.ndarray, cand: np.ndarray, ok: np.ndarray, k: int
     neighbour on a row or a column, so the grid gives them no normal and no edge. Those
     ``lone`` pixels (``cand`` and not ``ok``) get a normal from the principal axes of their
     ``k`` nearest candidate points in 3-D (turned towards the camera) and an edge to each
-    of those neighbours.
+    of those neighbours. The neighbours are searched on a cell grid
+    (:func:`_tree_order_knn`); scipy's ``cKDTree`` over all candidates, which costs more
+    to build than all the queries, is built only where equal distances leave the grid's
+    answer unproven.
 
     Parameters
     ----------
@@ -454,13 +459,162 @@ def lone_neighbours(points: np.ndarray, cand: np.ndarray, ok: np.ndarray, k: int
     lone = np.flatnonzero(cand & ~ok)
     if len(lone) == 0 or len(ci) <= k:
         return lone[:0], np.zeros((0, 3)), np.zeros((0, 2), np.int64)
-    _, nb = cKDTree(points[ci]).query(points[lone], k=k + 1)
-    nb = ci[nb[:, 1:]]
+    points = np.ascontiguousarray(points, np.float64)
+    nb = _tree_order_knn(points, ci, lone, k)
+    if nb is None:
+        _, nb = cKDTree(points[ci]).query(points[lone], k=k + 1)
+        nb = ci[nb[:, 1:]]
+    n = _lone_normals(points, lone, nb)
+    return lone, n, unique_pairs(np.repeat(lone, k), nb.ravel())
+
+
+def _lone_normals(points, lone, nb):
+    """Normals of ``points[lone]`` from their neighbours ``points[nb]`` (rows), towards the camera."""
     q = points[nb] - points[nb].mean(axis=1, keepdims=True)
     _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", q, q))
     n = vec[:, :, 0]
     n[np.einsum("ij,ij->i", n, points[lone]) > 0] *= -1
-    return lone, n, unique_pairs(np.repeat(lone, k), nb.ravel())
+    return n
+
+
+def _tree_order_knn(points, ci, lone, k, max_orders: int = 720):
+    """The ``k`` nearest candidates ``ci`` of each lone point (itself left out) as
+    :func:`lone_neighbours` takes them from scipy's ``cKDTree``, found on a grid
+    (:func:`_grid_knn`) instead of building the tree; ``None`` where that cannot be vouched for.
+
+    With no two of a point's ``k + 2`` nearest equally far, the grid's answer is the tree's,
+    order included. Real sensors' quantized depth makes equal distances common, and which of
+    two equal neighbours a k-d tree lists first depends on how it was built. The *set* is
+    still the tree's when the tie lies inside the ``k`` nearest (not at the point itself or
+    at the ``k``-th), and the edges do not depend on the order; the normal could, through
+    rounding, so every order of the tied neighbours is tried and the answer is accepted only
+    when all give the same normal to the last bit.
+    """
+    nb, dist, status = _grid_knn(points, ci, lone, k + 2)
+    if (status == 2).any():
+        return None
+    nb = nb[:, 1:k + 1]
+    tied = np.flatnonzero(status == 1)
+    if len(tied):
+        import itertools
+
+        rows, owner = [], []
+        for t in tied:
+            d, runs, u = dist[t, 1:k + 1], [], 0
+            while u < k:                        # runs of (nearly) equal distances
+                v = u
+                while v + 1 < k and d[v + 1] <= d[v] * (1 + 1e-9) + 1e-300:
+                    v += 1
+                if v > u:
+                    runs.append(range(u, v + 1))
+                u = v + 1
+            perms = [list(itertools.permutations(r)) for r in runs]
+            if math.prod(len(p) for p in perms) > max_orders:
+                return None
+            for choice in itertools.product(*perms):
+                order = np.arange(k)
+                for r, p in zip(runs, choice):
+                    order[list(r)] = p
+                rows.append(nb[t, order])
+                owner.append(t)
+        owner = np.asarray(owner)
+        normals = _lone_normals(points, lone[owner], np.asarray(rows))
+        for t in tied:
+            mine = normals[owner == t]
+            if not (mine == mine[0]).all():
+                return None
+    return nb
+
+
+@numba.njit(cache=True)
+def _grid_knn(pts, cand, query, m, max_cells=4_000_000):  # pragma: no cover - compiled
+    """The ``m`` nearest of the points ``pts[cand]`` to each point ``pts[query]``, nearest
+    first, searched in growing shells of cells of a grid over the candidates.
+
+    Returns ``(nearest, dist, status)``: (Q, m) indices into ``pts`` and squared distances,
+    and per query 0 when no two of the ``m`` are (nearly) equally far (then the ``m - 1``
+    nearest are what any exact k-d tree returns, in its order), 1 when equal distances
+    occur only among positions ``1 .. m - 2`` (the set of the ``m - 1`` nearest is still
+    fixed, their order not), 2 otherwise (also for every query when the grid would be too
+    fine or there are fewer than ``m`` candidates).
+    """
+    nq, n = len(query), len(cand)
+    out = np.full((nq, m), -1, np.int64)
+    dist = np.zeros((nq, m))
+    status = np.full(nq, 2, np.int8)
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for t in range(n):
+        for c in range(3):
+            lo[c] = min(lo[c], pts[cand[t], c])
+            hi[c] = max(hi[c], pts[cand[t], c])
+    ext = hi - lo
+    cell = max((max(ext[0], 1e-9) * max(ext[1], 1e-9) * max(ext[2], 1e-9) / max(n / 4.0, 1.0)) ** (1 / 3), 1e-6)
+    dims = np.empty(3, np.int64)
+    for c in range(3):
+        dims[c] = int(ext[c] / cell) + 1
+    ncell = dims[0] * dims[1] * dims[2]
+    if n < m or ncell > max_cells:
+        return out, dist, status
+    start = np.zeros(ncell + 1, np.int64)          # the candidates sorted by cell (counting sort)
+    key = np.empty(n, np.int64)
+    for t in range(n):
+        cx = min(int((pts[cand[t], 0] - lo[0]) / cell), dims[0] - 1)
+        cy = min(int((pts[cand[t], 1] - lo[1]) / cell), dims[1] - 1)
+        cz = min(int((pts[cand[t], 2] - lo[2]) / cell), dims[2] - 1)
+        key[t] = (cx * dims[1] + cy) * dims[2] + cz
+        start[key[t] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    member = np.empty(n, np.int64)
+    for t in range(n):
+        member[fill[key[t]]] = cand[t]
+        fill[key[t]] += 1
+    bd = np.empty(m)
+    bi = np.empty(m, np.int64)
+    qc = np.empty(3, np.int64)
+    for q in range(nq):
+        x, y, z = pts[query[q], 0], pts[query[q], 1], pts[query[q], 2]
+        for c in range(3):
+            qc[c] = min(max(int((pts[query[q], c] - lo[c]) / cell), 0), dims[c] - 1)
+        cnt, r = 0, 0
+        while True:                                 # the shell of cells r steps away
+            for cx in range(max(qc[0] - r, 0), min(qc[0] + r, dims[0] - 1) + 1):
+                for cy in range(max(qc[1] - r, 0), min(qc[1] + r, dims[1] - 1) + 1):
+                    side = abs(cx - qc[0]) == r or abs(cy - qc[1]) == r
+                    for cz in range(max(qc[2] - r, 0), min(qc[2] + r, dims[2] - 1) + 1):
+                        if not side and abs(cz - qc[2]) != r:
+                            continue
+                        k0 = (cx * dims[1] + cy) * dims[2] + cz
+                        for s in range(start[k0], start[k0 + 1]):
+                            j = member[s]
+                            dx, dy, dz = pts[j, 0] - x, pts[j, 1] - y, pts[j, 2] - z
+                            d = dx * dx + dy * dy + dz * dz
+                            if cnt < m:
+                                u = cnt
+                                cnt += 1
+                            elif d < bd[m - 1]:
+                                u = m - 1
+                            else:
+                                continue
+                            while u > 0 and bd[u - 1] > d:       # insertion into the sorted best
+                                bd[u], bi[u] = bd[u - 1], bi[u - 1]
+                                u -= 1
+                            bd[u], bi[u] = d, j
+            # every point not yet seen is more than (r - 0.01) cells away
+            reach = (r - 0.01) * cell
+            if (cnt == m and r > 0 and bd[m - 1] < reach * reach) or r > dims[0] + dims[1] + dims[2]:
+                break
+            r += 1
+        if cnt < m:
+            continue
+        status[q] = 0
+        for u in range(m - 1):
+            if bd[u + 1] <= bd[u] * (1 + 1e-9) + 1e-300:
+                status[q] = 2 if u == 0 or u == m - 2 else max(status[q], 1)
+        out[q], dist[q] = bi, bd
+    return out, dist, status
 
 
 def unique_pairs(i: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -473,7 +627,12 @@ def unique_pairs(i: np.ndarray, j: np.ndarray) -> np.ndarray:
     [[0, 1], [0, 2]]
     """
     e = np.sort(np.stack([i, j], axis=1), axis=1)
-    return np.unique(e[e[:, 0] != e[:, 1]], axis=0)
+    e = e[e[:, 0] != e[:, 1]]
+    if not len(e):
+        return e
+    base = int(e[:, 1].max()) + 1                 # one int64 key per pair: sorts as the rows do
+    key = np.unique(e[:, 0].astype(np.int64) * base + e[:, 1])
+    return np.stack([key // base, key % base], axis=1).astype(e.dtype, copy=False)
 
 
 def knn_edges(points: np.ndarray, k: int = 8) -> np.ndarray:
