@@ -339,6 +339,22 @@ def test_grid_neighbours_are_the_k_d_trees_or_refused():
     assert np.array_equal(normals, _lone_normals(noisy, lone_i, nb))
     assert np.array_equal(edges, unique_pairs(np.repeat(lone_i, k), nb.ravel()))
 
+
+def test_radix_argsort_and_edge_mask_match_numpy():
+    from repro.segmentation import _within_one, stable_argsort
+
+    rng = np.random.default_rng(11)
+    x = np.round(rng.normal(0, 1, 5000), 2)                # many equal values
+    x[::17], x[::19], x[::23] = 0.0, -0.0, np.nan
+    x[::29] = np.inf
+    x[::31] = -np.inf
+    assert np.array_equal(stable_argsort(x), np.argsort(x, kind="stable"))
+    assert stable_argsort(np.zeros(0)).shape == (0,)
+    labels = rng.integers(-1, 4, 300)
+    edges = rng.integers(0, 300, (2000, 2))
+    want = (labels[edges[:, 0]] >= 0) & (labels[edges[:, 0]] == labels[edges[:, 1]])
+    assert np.array_equal(_within_one(edges, labels), want)
+
 def test_compiled_graph_steps_match_their_definitions():
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -379,6 +395,39 @@ def test_compiled_graph_steps_match_their_definitions():
     deg = np.bincount(edges.ravel(), minlength=n)
     assert np.allclose(smooth[deg > 0], 0) and np.all(smooth[deg == 0] == 2)
 
+
+
+def _absorb_by_definition(labels, edges, min_points, rounds):
+    """absorb_fragments as first written, in whole-array numpy steps (the compiled one must agree)."""
+    from repro.segmentation import dense_ranks
+
+    labels = labels.copy()
+    size = np.bincount(labels[labels >= 0])
+    free = (labels >= 0) & (size[np.maximum(labels, 0)] < min_points)
+    for _ in range(rounds):
+        moved = False
+        for x, y in ((edges[:, 0], edges[:, 1]), (edges[:, 1], edges[:, 0])):
+            take = free[x] & ~free[y] & (labels[y] >= 0)
+            labels[x[take]] = labels[y[take]]          # several takers: the last edge's label
+            free[x[take]] = False
+            moved |= bool(take.any())
+        if not moved:
+            break
+    labels[labels >= 0] = dense_ranks(labels[labels >= 0])
+    return labels
+
+
+def test_absorb_fragments_matches_its_definition():
+    from repro.segmentation import absorb_fragments
+
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        n = int(rng.integers(5, 300))
+        labels = rng.integers(-1, int(rng.integers(1, 30)), n)
+        edges = rng.integers(0, n, (int(rng.integers(0, 3 * n)), 2))
+        min_points, rounds = int(rng.integers(1, 30)), int(rng.integers(1, 12))
+        assert np.array_equal(absorb_fragments(labels, edges, min_points, rounds),
+                              _absorb_by_definition(labels, edges, min_points, rounds))
 
 def test_grid_edges_reject_wrong_shapes():
     with pytest.raises(ValueError, match="H x W"):

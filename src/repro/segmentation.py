@@ -776,6 +776,48 @@ def _grow(indptr, indices, pts, nrm, order, td2, cos_tn):  # pragma: no cover - 
     return labels
 
 
+@numba.njit(cache=True)
+def stable_argsort(x):  # pragma: no cover - compiled
+    """``numpy.argsort(x, kind="stable")`` of a float64 array, as int64, by a radix sort.
+
+    The floats become unsigned keys in the same order (``-0.0`` equal to ``0.0``, NaN
+    last, as numpy sorts them), sorted 11 bits at a time, each pass stable; numpy's stable
+    sort of floats is a merge sort, several times slower on step 1's 40-100k seeds.
+
+    >>> x = np.array([0.5, -0.0, np.nan, 0.0, -2.0, 0.5])
+    >>> stable_argsort(x).tolist() == np.argsort(x, kind="stable").tolist()
+    True
+    """
+    n = len(x)
+    bits = x.view(np.uint64)
+    key = np.empty(n, np.uint64)
+    top = np.uint64(1) << np.uint64(63)
+    ones = np.uint64(0xFFFFFFFFFFFFFFFF)
+    for i in range(n):
+        if x[i] != x[i]:
+            key[i] = ones
+        elif x[i] == 0.0:
+            key[i] = top
+        else:
+            key[i] = (bits[i] ^ ones) if bits[i] & top else (bits[i] | top)
+    order = np.arange(n)
+    spare = np.empty(n, np.int64)
+    count = np.empty(2049, np.int64)
+    for shift in range(0, 64, 11):
+        count[:] = 0
+        sh = np.uint64(shift)
+        for i in range(n):
+            count[((key[order[i]] >> sh) & np.uint64(2047)) + 1] += 1
+        for d in range(2048):
+            count[d + 1] += count[d]
+        for i in range(n):
+            d = (key[order[i]] >> sh) & np.uint64(2047)
+            spare[count[d]] = order[i]
+            count[d] += 1
+        order, spare = spare, order
+    return order
+
+
 def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothness: np.ndarray | None = None,
                    t_d: float = 0.015, t_n_deg: float = 25.0) -> np.ndarray:
     """Step 1 (Eq. 1): region growing over the neighbour graph ``edges`` of ``pts``.
@@ -798,7 +840,7 @@ def region_growing(pts: np.ndarray, nrm: np.ndarray, edges: np.ndarray, smoothne
         return np.zeros(0, np.int64)
     indptr, indices, smooth = _csr_smoothness(n, np.ascontiguousarray(edges, np.int64),
                                               np.ascontiguousarray(nrm, np.float64))
-    order = np.argsort(smooth if smoothness is None else smoothness, kind="stable").astype(np.int64)
+    order = stable_argsort(np.ascontiguousarray(smooth if smoothness is None else smoothness, np.float64))
     return _grow(indptr, indices, np.ascontiguousarray(pts, np.float64), np.ascontiguousarray(nrm, np.float64),
                  order, t_d * t_d, math.cos(math.radians(t_n_deg)))
 
@@ -840,6 +882,37 @@ def merge_segments(labels: np.ndarray, nrm: np.ndarray, edges: np.ndarray, bound
     return absorb_fragments(out, edges, min_segment_points)
 
 
+@numba.njit(cache=True)
+def _absorb(labels, edges, free, rounds):  # pragma: no cover - compiled
+    """:func:`absorb_fragments`' rounds, in place: in each round, first along every edge
+    ``(a, b)`` then along every ``(b, a)``, a point ``x`` still ``free`` at the start of that
+    sweep takes the label of a neighbour ``y`` that was settled (not free, labelled) then;
+    where several neighbours qualify, the last edge's wins."""
+    keep = np.zeros(edges.shape[0], np.bool_)            # only edges at a free point can move a label
+    for e in range(edges.shape[0]):
+        keep[e] = free[edges[e, 0]] or free[edges[e, 1]]
+    near = edges[keep]
+    took = np.zeros(len(free), np.bool_)
+    for _ in range(rounds):
+        if not free.any():
+            break
+        moved = False
+        for side in range(2):
+            for e in range(near.shape[0]):
+                x, y = (near[e, 0], near[e, 1]) if side == 0 else (near[e, 1], near[e, 0])
+                if free[x] and not free[y] and labels[y] >= 0:
+                    labels[x] = labels[y]
+                    took[x] = True
+            for e in range(near.shape[0]):                   # settled only after the sweep
+                x = near[e, 0] if side == 0 else near[e, 1]
+                if took[x]:
+                    free[x] = False
+                    took[x] = False
+                    moved = True
+        if not moved:
+            break
+
+
 def dense_ranks(values: np.ndarray) -> np.ndarray:
     """Rank of each non-negative integer among the distinct ``values``: ``np.unique(values, return_inverse=True)[1]``
     in time linear in ``len(values) + values.max()`` (no sort).
@@ -867,21 +940,8 @@ def absorb_fragments(labels: np.ndarray, edges: np.ndarray, min_points: int = 30
         return labels
     size = np.bincount(labels[labels >= 0])
     small = (labels >= 0) & (size[np.maximum(labels, 0)] < min_points)
-    free = small.copy()
-    edges = edges[free[edges[:, 0]] | free[edges[:, 1]]]      # only these can move a label (same result, fewer)
-    for _ in range(rounds):
-        if not free.any():
-            break
-        a, b = edges[:, 0], edges[:, 1]
-        moved = False
-        for x, y in ((a, b), (b, a)):                # a free point takes a settled neighbour's label
-            take = free[x] & ~free[y] & (labels[y] >= 0)
-            if take.any():
-                labels[x[take]] = labels[y[take]]
-                free[x[take]] = False
-                moved = True
-        if not moved:
-            break
+    if small.any():
+        _absorb(labels, np.ascontiguousarray(edges, np.int64), small, rounds)
     labels[labels >= 0] = dense_ranks(labels[labels >= 0])
     return labels
 
@@ -902,6 +962,16 @@ class _Clock:
             now = self._time()
             self.timings[stage] = self.timings.get(stage, 0.0) + now - self.t
             self.t = now
+
+
+@numba.njit(cache=True)
+def _within_one(edges, labels):  # pragma: no cover - compiled
+    """Which edges join two points of one label (``labels >= 0``): one pass, no gathered copies."""
+    out = np.empty(edges.shape[0], np.bool_)
+    for e in range(edges.shape[0]):
+        a = labels[edges[e, 0]]
+        out[e] = a >= 0 and a == labels[edges[e, 1]]
+    return out
 
 
 def _empty(shape, normals, plane, support, notes) -> Segmentation:
@@ -942,7 +1012,7 @@ def _split_by_convexity(pts, nrm, le, lab1, obj, members, cfg, plane=None):
     lab = np.full(len(lab1), -1, np.int64)
     if keep.any():
         lab[keep] = dense_ranks(lab1[keep].astype(np.int64) * (len(ids) + 1) + new[keep])
-    return out, lab, le[(new[le[:, 0]] >= 0) & (new[le[:, 0]] == new[le[:, 1]])]
+    return out, lab, le[_within_one(le, new)]
 
 
 def segment(scan: Scan, cfg: SegmentationConfig = SegmentationConfig(), timings: dict | None = None) -> Segmentation:
@@ -1062,7 +1132,7 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
             warnings.warn(m, SegmentationWarning, stacklevel=2)
         return _empty(shape, normals.reshape(shape + (3,)), plane, support.reshape(shape), notes)
     # Steps 1 and 2 run on the object points, over edges inside one object.
-    e = edges[(length < cfg.t_d) & (obj[edges[:, 0]] >= 0) & (obj[edges[:, 0]] == obj[edges[:, 1]])]
+    e = edges[(length < cfg.t_d) & _within_one(edges, obj)]
     members = np.flatnonzero(obj >= 0)
     position = np.full(len(flat), -1, np.int64)
     position[members] = np.arange(len(members))
