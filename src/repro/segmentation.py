@@ -159,7 +159,8 @@ class Segmentation:
 
 # ----------------------------------------------------------------------------- plane
 
-def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = SegmentationConfig()) -> np.ndarray:
+def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = SegmentationConfig(),
+                      rows: np.ndarray | None = None) -> np.ndarray:
     """Seeded RANSAC plane of the largest plane among ``points`` (N x 3, finite), refitted.
 
     The RANSAC (:func:`ransac_plane`) runs on every ``plane_sample_stride``-th point with
@@ -169,6 +170,9 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
     Open3D 0.20, returned slightly different planes for the same scan and seed (see the
     function's notes), which made the training sets, and so the networks, differ
     between runs.
+
+    ``rows`` (indices into ``points``), when given, are the points to use: a caller with
+    the valid points of a scan as indices need not copy them all for a sample.
 
     Returns ``(a, b, c, d)`` with ``a x + b y + c z + d = 0``, unit normal, turned towards
     the camera at the origin (``d > 0``).
@@ -186,9 +190,11 @@ def fit_support_plane(points: np.ndarray, cfg: SegmentationConfig = Segmentation
     isl-org/Open3D#7270).
     """
     pts = np.asarray(points, np.float64)
-    if len(pts) < 3:
-        raise SegmentationError(f"cannot fit a support plane to {len(pts)} points")
-    sample = pts[:: cfg.plane_sample_stride] if len(pts) > 3 * cfg.plane_sample_stride else pts
+    n = len(pts) if rows is None else len(rows)
+    if n < 3:
+        raise SegmentationError(f"cannot fit a support plane to {n} points")
+    step = cfg.plane_sample_stride if n > 3 * cfg.plane_sample_stride else 1
+    sample = pts[::step] if rows is None else pts[rows[::step]]
     model, n_inliers = ransac_plane(sample, cfg.plane_distance, cfg.plane_iterations,
                                     np.random.default_rng(cfg.seed))
     if n_inliers < max(3, cfg.min_support_fraction * len(sample)):
@@ -1085,19 +1091,18 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
         valid = np.isfinite(flat[:, 0] + flat[:, 1] + flat[:, 2])   # column: numpy's rows of 3 are slow)
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
-    finite = flat[valid]
-    problem = units_problem(finite)
+    finite = np.flatnonzero(valid)          # indices: copying every valid point costs more than the samples
+    problem = units_problem(flat[finite[::17]], step=1)
     if problem:
         raise SegmentationError(problem)
     notes: list[str] = []
     clock = _Clock(timings)
-    plane = fit_support_plane(finite, cfg)
+    plane = fit_support_plane(flat, cfg, rows=finite)
     clock("support plane")
     with np.errstate(invalid="ignore"):
         height = flat @ plane[:3] + plane[3]
     support = valid & (height < cfg.plane_distance)
     cand = valid & (height >= cfg.plane_distance) & (height < cfg.max_object_height)
-    normals = np.full(flat.shape, np.nan)
     if scan.organized:
         normals = grid_normals(pts, cand.reshape(shape), cfg.normal_radius_px).reshape(-1, 3)
         ok = ~np.isnan(normals[:, 0])
@@ -1108,6 +1113,7 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
             edges = np.concatenate([edges, e_lone])
             length = np.concatenate([length, np.linalg.norm(flat[e_lone[:, 0]] - flat[e_lone[:, 1]], axis=1)])
     else:
+        normals = np.full(flat.shape, np.nan)
         ci = np.flatnonzero(cand)
         if len(ci) > cfg.knn:
             normals[ci] = knn_normals(flat[ci], cfg.knn)
