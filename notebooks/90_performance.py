@@ -109,6 +109,19 @@ prose.glue(seg_paper_ms=prose.num(seg_ms["per frame (ms, median)"]),
 # The convexity split, which separates objects that touch, makes a frame take
 # {glue:md}`seg_convex_ms` ms instead of {glue:md}`seg_paper_ms` ms (median): it measures
 # every connection between two step-1 segments where they meet, in one compiled pass.
+#
+# The largest single cost of a frame used to be one k-d tree. Pixels that the image grid
+# leaves without a neighbour on a row or a column (faces seen nearly edge-on) take their
+# normals from their nearest points in 3-D, and scipy's `cKDTree` was built, every frame,
+# over all object candidates (tens of thousands) for a few hundred such pixels, and on
+# real frames a few dozen. A search in growing shells of a cell grid now finds the same
+# neighbours without building a tree (the stage "normals and neighbours" above). The
+# answers stay the tree's to the last bit: with no two neighbours equally far their
+# order is fixed, and where the quantized depth of a real sensor makes two equally far,
+# every order of them is tried and the grid's answer is kept only when all give the same
+# normal; otherwise the tree is built as before. Step 1's seed order (a radix sort in
+# place of numpy's merge sort), the fragment absorption and
+# the RANSAC inlier count were compiled or reshaped the same way, with the same answers.
 
 # %% [markdown]
 # ## Network (chapter 3)
@@ -134,8 +147,8 @@ display(prose.table(benchmarks.shown(net_bench), name="tab-bench-network", capti
 # column gives (an earlier target of ours was 150 ms; a grasping loop at the sensor's
 # pace needs the lower one).
 #
-# Two things brought it there. The graph steps of the segmentation (pixel-neighbour
-# edges, Euclidean clusters, the adjacency of step 1) are compiled with numba rather than
+# Two earlier changes did much of the work so far. The graph steps of the segmentation
+# (pixel-neighbour edges, Euclidean clusters, the adjacency of step 1) are compiled with numba rather than
 # assembled from numpy sorts and scatters, and `approximate` runs numpy's BLAS on one
 # thread: OpenBLAS's worker threads keep spinning for a while after each matrix product,
 # and on two cores they took the CPU from torch's threads in the network stage that
