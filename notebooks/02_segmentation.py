@@ -30,6 +30,7 @@ sweep_boundary_angle = [5, 10, 15, 20, 25, 30]
 sweep_lone_knn = [0, 4, 8, 12, 16]
 mosd_scenes = 0          # mOSD scenes per split for the object-split section (0: all 45 learn, 49 test)
 n_contact_scenes = 20    # simulated contact test scenes (seeds 3000000..)
+real_bands = [0.002, 0.003, 0.0035, 0.004, 0.005, 0.006, 0.008, 0.01]   # support bands tried on the mOSD learn split
 PROFILES = {   # the other profiles: the values each one changes (python -m repro.reproduce --profile NAME)
     "smoke": {
         "n_test_scenes": 2,
@@ -41,6 +42,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
         "sweep_lone_knn": [8],
         "mosd_scenes": 3,
         "n_contact_scenes": 2,
+        "real_bands": [0.0035, 0.008],
     },
 }
 
@@ -88,7 +90,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
 # %% tags=["hide-input"]
 import inspect
 import warnings
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -331,18 +333,24 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 from repro.contact import simulate_contact
 from repro.data import mosd
 from repro.data.seeds import CONTACT_TEST
-from repro.eval.objects import evaluate_split, side_by_side, split_table
+from repro.eval.objects import chosen_setting, evaluate_split, side_by_side, split_table, sweep_split
 from repro.object_split import stacked_groups
 from repro.plots_split import crop_to, split_examples, split_rates
 
 splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity"),
           "convexity split with stack cuts (ours)": SegmentationConfig(object_split="convexity+stacks")}
 part_owner = lambda label: label // 10                    # noqa: E731  (mOSD: parts of one object)
+STACKS = "convexity split with stack cuts (ours)"
+BAND = "convexity split with stack cuts, support band from the learn split (ours)"
 real_rows = []
 for split in ("learn", "test"):
     names = mosd.scenes(split)[:mosd_scenes or None]
     scans = [mosd.load(n) for n in names]
-    for method, c in splits.items():
+    if split == "learn":                 # the support band for recordings, chosen here only
+        band_sweep = sweep_split(scans, splits[STACKS], "plane_distance", real_bands, owner=part_owner)
+        real_band = chosen_setting(band_sweep, "plane_distance")
+        real_splits = {**splits, BAND: replace(splits[STACKS], plane_distance=real_band)}
+    for method, c in real_splits.items():
         t = split_table(evaluate_split(scans, c, owner=part_owner))
         real_rows.append(t.assign(split=split, method=method))
 object_split_real = pd.concat(real_rows, ignore_index=True)[
@@ -351,8 +359,9 @@ object_split_real.to_csv(out / "object_split_real.csv", index=False)
 test_table = object_split_real[object_split_real.split == "test"]
 groups = [g for g in ("boxes", "stacked boxes", "occluded", "cylindric", "mixed", "complex", "all")
           if g in set(test_table.group)]
-short = dict(zip(splits, ("Euclidean (paper)", "convexity (ours)", "+ stack cuts (ours)")))   # headings
-display(prose.table(side_by_side(test_table, order=groups, labels=short), name="tab-split-real", caption=(
+short = dict(zip(real_splits, ("Euclidean (paper)", "convexity (ours)", "+ stack cuts (ours)", "+ band (ours)")))
+display(prose.table(side_by_side(test_table[test_table.method.isin(list(splits))], order=groups, labels=short),
+                    name="tab-split-real", caption=(
     "The three object splits on the real mOSD test recordings, by scene group: Euclidean "
     "clustering (the paper's), our convexity split, and the convexity split with stack cuts "
     "(*+ stack cuts*). *objects*: the "
@@ -361,9 +370,39 @@ display(prose.table(side_by_side(test_table, order=groups, labels=short), name="
     "segmented*: the share merged with another object. Every column, over-segmentation and the "
     "weighted overlap included, for every split and both halves of mOSD: `results/object_split_real.csv`.")))
 
-# %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split, without and with stack cuts.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the three object splits."}}
-fig = split_rates(test_table, groups, list(splits), "mOSD test split: objects found whole, by scene group")
+# %% mystnb={"figure": {"caption": "The object split on the real mOSD test recordings: the share of labelled objects found whole, by scene group, for Euclidean clustering (the paper's split) and our convexity split, without and with stack cuts, and with the stack cuts and the support band chosen on the learn split.", "name": "fig-split-real"}, "image": {"alt": "Grouped bar chart of objects found whole per mOSD scene group for the four object splits."}}
+fig = split_rates(test_table, groups, list(real_splits), "mOSD test split: objects found whole, by scene group")
 fig.savefig(out / "object_split_real.png", dpi=110)
+
+# %% [markdown]
+# **The support band on recordings.** The desk's band (points within
+# {glue:md}`band_default_mm` mm of the support plane are the desk) was chosen on simulated
+# Kinect V2 scans. On the first-generation Kinect of mOSD it swallows much of objects that
+# stand barely higher: on the learn split, about half of the objects the convexity split
+# misses are flat ones, under about 1.5 cm tall, whose points lie partly or wholly in the
+# band. We therefore tried
+# narrower and wider bands on the learn split only ({numref}`tab-split-bands`) and took
+# the one that finds most of its objects whole, the widest of equally good ones: a
+# narrower band lets the desk's noise in, where it is dropped as specks or, worse, bridges
+# neighbouring objects (the under-segmentation column).
+
+# %% tags=["hide-input"]
+band_sweep.to_csv(out / "object_split_bands.csv", index=False)
+band_all = band_sweep[band_sweep.group == "all"].set_index("plane_distance")
+display(prose.table(prose.tidy(pd.DataFrame({
+    "objects": band_all.objects.astype(int).to_numpy(),
+    "found whole": band_all.found_whole.map(prose.pct).to_numpy(),
+    "over-segmented": band_all.over_segmented.map(prose.pct).to_numpy(),
+    "under-segmented": band_all.under_segmented.map(prose.pct).to_numpy()},
+    index=pd.Index([f"{1000 * b:g} mm" for b in band_all.index], name="support band"))),
+    name="tab-split-bands", caption=(
+    "The convexity split with stack cuts on the mOSD learn split (the only data the band was "
+    "chosen on) for support bands from narrow to wide; every group's rows: "
+    "`results/object_split_bands.csv`.")))
+display(prose.table(side_by_side(test_table[test_table.method.isin([STACKS, BAND])], order=groups, labels=short),
+                    name="tab-split-real-band", caption=(
+    "The mOSD test split, scored only: the convexity split with stack cuts at the support band of "
+    "the simulated scans (*+ stack cuts*) and at the band chosen on the learn split (*+ band*).")))
 
 # %% tags=["hide-input"]
 
@@ -439,7 +478,15 @@ prose.glue(
        for m, method in (("e", E), ("c", C), ("s", S))
        for what, col in (("sep", "objects_separated"), ("surf", "surfaces_found_whole"))},
     split_unseparated_more=prose.num(unseparated[C] - unseparated[E]),
-    split_unseparated_more_s=prose.num(unseparated[S] - unseparated[E]))
+    split_unseparated_more_s=prose.num(unseparated[S] - unseparated[E]),
+    band_default_mm=f"{1000 * SegmentationConfig().plane_distance:g}",
+    band_chosen_mm=f"{1000 * real_band:g}",
+    split_test_b=prose.pct(rate(test_table, BAND, "all")),
+    split_test_under_b=prose.pct(rate(test_table, BAND, "all", "under_segmented")),
+    split_learn_b=prose.pct(rate(real_learn, BAND, "all")),
+    **{f"split_{short}_b": prose.pct(rate(test_table, BAND, group)) for short, group in (
+        ("stacked", "stacked boxes"), ("mixed", "mixed"), ("complex", "complex"), ("cyl", "cylindric"),
+        ("boxes", "boxes"), ("occluded", "occluded"))})
 
 # %% [markdown]
 # On the real test split Euclidean clustering finds {glue:md}`split_test_e` of the
@@ -458,6 +505,18 @@ prose.glue(
 # {glue:md}`split_stacked_s`, mixed scenes {glue:md}`split_mixed_s`, complex ones
 # {glue:md}`split_complex_s`. Our targets (90 % in every group but the complex scenes, at
 # most 5 % under-segmented) are not met yet.
+#
+# With the support band chosen on the learn split ({glue:md}`band_chosen_mm` mm in place
+# of {glue:md}`band_default_mm` mm, {numref}`tab-split-bands`) the split with stack cuts
+# finds {glue:md}`split_learn_b` of the learn split's objects whole and
+# {glue:md}`split_test_b` of the test split's ({numref}`tab-split-real-band`), with
+# {glue:md}`split_test_under_b` under-segmented: boxes {glue:md}`split_boxes_b`, stacked
+# boxes {glue:md}`split_stacked_b`, occluded {glue:md}`split_occluded_b`, cylindric
+# {glue:md}`split_cyl_b`, mixed {glue:md}`split_mixed_b`, complex
+# {glue:md}`split_complex_b`. It is not yet what `repro segment` and `repro approximate`
+# run on recordings: chapter 9's network for recordings learnt from segments cut at the
+# simulated scans' band, and its comparison of the methods would have to be run again
+# with the new band, which we have not done yet.
 #
 # On the {glue:md}`split_contact_scenes` simulated contact test scenes the convexity
 # split finds {glue:md}`split_contact_c` of the objects whole against Euclidean

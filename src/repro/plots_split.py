@@ -5,9 +5,10 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-SPLIT_COLOURS = ("#8c8c8c", "#9ecae1", "#1f77b4")
-"""Euclidean clustering (grey, the paper's), the convexity split (light blue, ours) and
-the convexity split with stack cuts (blue, ours)."""
+SPLIT_COLOURS = ("#8c8c8c", "#9ecae1", "#1f77b4", "#08306b")
+"""Euclidean clustering (grey, the paper's), the convexity split (light blue, ours),
+the convexity split with stack cuts (blue, ours) and that with the support band chosen
+for recordings (dark blue, ours)."""
 
 
 def split_rates(table, groups, methods, title: str, measure: str = "found_whole"):
@@ -26,7 +27,8 @@ def split_rates(table, groups, methods, title: str, measure: str = "found_whole"
     ax.set_ylabel("objects found whole (%)" if measure == "found_whole" else measure)
     ax.set_ylim(0, 118 if crowded else 110)
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods), frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=len(methods) if len(methods) <= 3 else 2,
+              frameon=False)
     fig.tight_layout()
     return fig
 

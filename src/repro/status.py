@@ -55,11 +55,14 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
         pick = lambda t, key, m: _pct(t[(t[key] == "all") & t.method.str.startswith(m)].found_whole.iloc[0])  # noqa: E731
         test = real[real.split == "test"]
         stacks = real.method.str.startswith("convexity split with stack cuts").any()
-        methods = ["Euclidean", "convexity split (", "convexity split with stack cuts"][:3 if stacks else 2]
+        methods = ["Euclidean", "convexity split (", "convexity split with stack cuts ("][:3 if stacks else 2]
+        band = "convexity split with stack cuts, support band"          # chapter 2's band for recordings
+        real_methods = methods + ([band] if test.method.str.startswith(band).any() else [])
         out += [
             ("real Kinect recordings (mOSD test split): objects found whole, Euclidean clustering / our convexity "
-             "split" + (" / with stack cuts" if stacks else ""),
-             " / ".join(pick(test, "group", m) for m in methods), "—", "2"),
+             "split" + (" / with stack cuts" if stacks else "")
+             + (" / with the support band chosen on the learn split" if len(real_methods) > len(methods) else ""),
+             " / ".join(pick(test, "group", m) for m in real_methods), "—", "2"),
             ("simulated objects that touch (contact scenes): found whole, Euclidean clustering / our convexity split"
              + (" / with stack cuts" if stacks else ""),
              " / ".join(pick(contact, "kind", m) for m in methods), "—", "2"),

@@ -158,3 +158,24 @@ def side_by_side(table: pd.DataFrame, by: str = "group", order=None,
         for method in methods:
             out[f"{heading}, {(labels or {}).get(method, method)}"] = [pct(t.loc[(k, method), m]) for k in keys]
     return out
+
+
+def sweep_split(scans, cfg, field: str, values, owner=None) -> pd.DataFrame:
+    """:func:`split_table` over ``scans`` for every value of one :class:`~repro.segmentation.SegmentationConfig`
+    field (``cfg`` with ``field`` replaced), the value in a column of its own name."""
+    import dataclasses
+
+    return pd.concat([split_table(evaluate_split(scans, dataclasses.replace(cfg, **{field: v}), owner=owner))
+                      .assign(**{field: v}) for v in values], ignore_index=True)
+
+
+def chosen_setting(sweep: pd.DataFrame, field: str, group: str = "all", prefer=max):
+    """The value of ``field`` that finds most objects of ``group`` whole in a :func:`sweep_split`
+    table; among equally good values, ``prefer`` picks (by default the largest).
+
+    >>> t = pd.DataFrame({"group": ["all"] * 3, "band": [2, 3, 4], "found_whole": [0.8, 0.9, 0.9]})
+    >>> float(chosen_setting(t, "band")), float(chosen_setting(t, "band", prefer=min))
+    (4.0, 3.0)
+    """
+    rows = sweep[sweep.group == group]
+    return prefer(rows.loc[rows.found_whole == rows.found_whole.max(), field].tolist())
