@@ -514,9 +514,11 @@ prose.glue(
 # boxes {glue:md}`split_stacked_b`, occluded {glue:md}`split_occluded_b`, cylindric
 # {glue:md}`split_cyl_b`, mixed {glue:md}`split_mixed_b`, complex
 # {glue:md}`split_complex_b`. It is not yet what `repro segment` and `repro approximate`
-# run on recordings: chapter 9's network for recordings learnt from segments cut at the
-# simulated scans' band, and its comparison of the methods would have to be run again
-# with the new band, which we have not done yet.
+# run on recordings by default (their option `--support-band` sets it): chapter 9's
+# network for recordings learnt from segments cut at the simulated scans' band, and its
+# comparison of the methods would have to be run again with the new band, which we have
+# not done yet; and a noisier sensor than the first Kinect would let its desk into the
+# objects at so narrow a band.
 #
 # On the {glue:md}`split_contact_scenes` simulated contact test scenes the convexity
 # split finds {glue:md}`split_contact_c` of the objects whole against Euclidean

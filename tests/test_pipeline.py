@@ -214,5 +214,14 @@ def test_cli_runs_recordings_with_the_real_network_and_its_step_2(small_net, tmp
     assert "step 2 at 15 degrees" in capsys.readouterr().out
     assert main(["segment", str(recording), "--boundary-angle", "200", "--out", str(tmp_path / "s.npz")]) == 2
     assert "boundary_angle" in capsys.readouterr().err
+    # the desk's band: chapter 2's by default, --support-band in millimetres, checked
+    assert json.loads((tmp_path / "a.json").read_text())["support_band"] == SegmentationConfig().plane_distance
+    assert main(["approximate", str(recording), "--support-band", "3.5", "--out", str(tmp_path / "d.json")]) == 0
+    assert json.loads((tmp_path / "d.json").read_text())["support_band"] == 0.0035
+    for bad in ("0", "-2", "500"):
+        capsys.readouterr()
+        assert main(["segment", str(recording), "--support-band", bad, "--out", str(tmp_path / "s.npz")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--support-band is in millimetres" in err[0]
     usage = " ".join((paths.ROOT / "book" / "usage.md").read_text().split())
     assert f"at {real_training.REAL_SCAN_ANGLE:g}°" in usage and f"chapter 2's {SegmentationConfig().boundary_angle:g}°" in usage

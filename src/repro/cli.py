@@ -46,7 +46,7 @@ def _segment(args) -> int:
 
     scan = _read_scan(Path(args.scan))
     cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split,
-                             boundary_angle=_step2_angle(args, _recorded(scan)))
+                             boundary_angle=_step2_angle(args, _recorded(scan)), plane_distance=_support_band(args))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
         seg = segment(scan, cfg)
@@ -102,6 +102,17 @@ def _step2_angle(args, real: bool) -> float:
     return REAL_SCAN_ANGLE if real else SegmentationConfig().boundary_angle
 
 
+def _support_band(args) -> float:
+    """The desk's band in metres: ``--support-band`` (millimetres), else chapter 2's."""
+    from .segmentation import SegmentationConfig
+
+    if args.support_band is None:
+        return SegmentationConfig().plane_distance
+    if not 0 < args.support_band <= 100:
+        raise ValueError(f"--support-band is in millimetres and must lie in (0, 100], got {args.support_band:g}")
+    return args.support_band / 1000
+
+
 def _read_scan(path: Path):
     """A scan file (:func:`repro.io.load_scan`), or a scene of the project's compact mOSD copy."""
     from . import io
@@ -121,7 +132,8 @@ def _approximate(args) -> int:
     scan = _read_scan(Path(args.scan))          # the input is checked before any model is loaded
     which = args.network if args.network != "auto" else ("real" if _recorded(scan) else "simulated")
     segmentation = SegmentationConfig(object_split=args.split,        # the network's step 2 unless told
-                                      boundary_angle=_step2_angle(args, which == "real"))
+                                      boundary_angle=_step2_angle(args, which == "real"),
+                                      plane_distance=_support_band(args))
     if args.model:
         net = network.load(args.model)
     elif which == "real":
@@ -204,6 +216,14 @@ def _step2_option(parser) -> None:
                              "(chapter 2)")
 
 
+def _band_option(parser) -> None:
+    parser.add_argument("--support-band", type=float, metavar="MM",
+                        help="the desk's band in millimetres: points this close to the support plane are the "
+                             "desk; default 8 (chosen on simulated Kinect V2 scans, chapter 2). On the first "
+                             "Kinect's mOSD recordings a narrower band, chosen on their learn split in chapter 2, "
+                             "finds more flat objects whole; noisier sensors need a wider one")
+
+
 def _split_option(parser) -> None:
     parser.add_argument("--split", choices=["convexity+stacks", "convexity", "euclidean"], default="convexity+stacks",
                         help="object split: convexity+stacks (default, ours: separates objects that touch, and "
@@ -243,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--step1-only", action="store_true", help="skip step 2 (the boundary merge)")
     _split_option(g)
     _step2_option(g)
+    _band_option(g)
     g.set_defaults(func=_segment)
 
     t = sub.add_parser("train", help="train (or load from the cache) the surface-primitive network "
@@ -267,6 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(chapters 4-8)")
     _split_option(a)
     _step2_option(a)
+    _band_option(a)
     a.add_argument("--fusion", default="weighted_sum", help="likelihood integration (repro.fusion.METHODS)")
     a.add_argument("--box-fallback", action="store_true",
                    help="ours, not the paper's: where no grasp of the fitted primitive fits the hand, "

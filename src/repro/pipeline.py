@@ -80,15 +80,18 @@ class Approximation:
     """Our additions to the paper's grasp rules that made the grasps (:meth:`GraspConfig.additions`)."""
     boundary_angle: float | None = None
     """Step 2's boundary angle (degrees) of the segmentation that made the segments; None: step 2 skipped."""
+    support_band: float | None = None
+    """The desk's band (metres) of that segmentation: points this close to the support plane are the desk."""
 
     def to_dict(self) -> dict:
-        """``{"objects": [...]}`` plus the support plane, the object split, step 2's boundary angle and the
-        grasp additions used, timings and warnings."""
+        """``{"objects": [...]}`` plus the support plane, the object split, step 2's boundary angle, the
+        desk's band and the grasp additions used, timings and warnings."""
         plane = self.segmentation.plane
         return {"objects": [o.to_dict() for o in self.objects],
                 "support_plane": None if plane is None else [float(x) for x in plane],
                 "object_split": self.object_split,
                 "boundary_angle": self.boundary_angle,
+                "support_band": self.support_band,
                 "grasp_additions": list(self.grasp_additions),
                 "warnings": list(self.segmentation.warnings),
                 "timings_ms": {k: round(1e3 * v, 2) for k, v in self.timings.items()}}
@@ -221,7 +224,8 @@ def _approximate(scan: Scan, net, cfg: PipelineConfig) -> Approximation:
     timings["fitting"], timings["grasps"] = t_fit, t_grasp
     timings["total"] = time.perf_counter() - t0
     return Approximation(objects, seg, timings, cfg.segmentation.object_split, cfg.grasp.additions(),
-                         cfg.segmentation.boundary_angle if cfg.segmentation.step2 else None)
+                         cfg.segmentation.boundary_angle if cfg.segmentation.step2 else None,
+                         cfg.segmentation.plane_distance)
 
 
 def _box_fallback(points, normals, plane, cfg: grasp.GraspConfig, grasps: list) -> tuple:
