@@ -322,7 +322,7 @@ MAX_RANGE_M = 50.0
 """Points further than this from the camera (metres) mean a scan in other units."""
 
 
-def units_problem(points: np.ndarray, step: int = 17) -> str | None:
+def units_problem(points: np.ndarray, rows: np.ndarray | None = None) -> str | None:
     """A one-line diagnosis when ``points`` cannot be in metres (``None`` when they can).
 
     Depth sensors for table tops see a few metres at most; a scan whose typical point
@@ -334,7 +334,8 @@ def units_problem(points: np.ndarray, step: int = 17) -> str | None:
     >>> print(units_problem(np.array([[100.0, 0.0, 900.0], [0.0, 100.0, 1100.0]])))
     points lie 906 units from the camera (median): is the scan in millimetres? repro expects metres (divide the coordinates by 1000)
     """
-    p = np.asarray(points).reshape(-1, 3)[::step]          # a sample (every step-th point) is plenty
+    p = np.asarray(points).reshape(-1, 3)
+    p = p[::17] if rows is None else p[rows[::17]]        # a sample is plenty (rows: the points to use)
     p = np.asarray(p[np.isfinite(p).all(axis=1)], np.float64)
     if not len(p):
         return None

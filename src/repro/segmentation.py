@@ -509,7 +509,7 @@ def _tree_order_knn(points, ci, lone, k, max_orders: int = 720):
             d, runs, u = dist[t, 1:k + 1], [], 0
             while u < k:                        # runs of (nearly) equal distances
                 v = u
-                while v + 1 < k and d[v + 1] <= d[v] * (1 + 1e-9) + 1e-300:
+                while v + 1 < k and _tied(d[v], d[v + 1]):
                     v += 1
                 if v > u:
                     runs.append(range(u, v + 1))
@@ -530,6 +530,13 @@ def _tree_order_knn(points, ci, lone, k, max_orders: int = 720):
             if not (mine == mine[0]).all():
                 return None
     return nb
+
+
+@numba.njit(cache=True)
+def _tied(a, b):  # pragma: no cover - compiled
+    """Whether squared distances ``a <= b`` are (nearly) equal: the one rule by which
+    :func:`_grid_knn` flags ties and :func:`_tree_order_knn` finds the runs it permutes."""
+    return b <= a * (1 + 1e-9) + 1e-300
 
 
 @numba.njit(cache=True)
@@ -617,7 +624,7 @@ def _grid_knn(pts, cand, query, m, max_cells=4_000_000):  # pragma: no cover - c
             continue
         status[q] = 0
         for u in range(m - 1):
-            if bd[u + 1] <= bd[u] * (1 + 1e-9) + 1e-300:
+            if _tied(bd[u], bd[u + 1]):
                 status[q] = 2 if u == 0 or u == m - 2 else max(status[q], 1)
         out[q], dist[q] = bi, bd
     return out, dist, status
@@ -1092,7 +1099,7 @@ def _segment(scan: Scan, cfg: SegmentationConfig, timings: dict | None) -> Segme
     if not valid.any():
         raise SegmentationError("the scan holds no valid (finite) point")
     finite = np.flatnonzero(valid)          # indices: copying every valid point costs more than the samples
-    problem = units_problem(flat[finite[::17]], step=1)
+    problem = units_problem(flat, rows=finite)
     if problem:
         raise SegmentationError(problem)
     notes: list[str] = []
