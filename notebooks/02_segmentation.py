@@ -336,6 +336,7 @@ from repro.data.seeds import CONTACT_TEST
 from repro.eval.objects import chosen_setting, evaluate_split, side_by_side, split_table, sweep_split
 from repro.object_split import stacked_groups
 from repro.plots_split import crop_to, split_examples, split_rates
+from repro.real_training import REAL_SCAN_BAND
 
 splits = {"Euclidean clustering (paper)": cfg, "convexity split (ours)": SegmentationConfig(object_split="convexity"),
           "convexity split with stack cuts (ours)": SegmentationConfig(object_split="convexity+stacks")}
@@ -481,6 +482,8 @@ prose.glue(
     split_unseparated_more_s=prose.num(unseparated[S] - unseparated[E]),
     band_default_mm=f"{1000 * SegmentationConfig().plane_distance:g}",
     band_chosen_mm=f"{1000 * real_band:g}",
+    band_same=("the band this sweep chooses" if real_band == REAL_SCAN_BAND else
+               f"{1000 * REAL_SCAN_BAND:g} mm, not this run's choice: the sweep moved"),
     split_test_b=prose.pct(rate(test_table, BAND, "all")),
     split_test_under_b=prose.pct(rate(test_table, BAND, "all", "under_segmented")),
     split_learn_b=prose.pct(rate(real_learn, BAND, "all")),
@@ -513,12 +516,12 @@ prose.glue(
 # {glue:md}`split_test_under_b` under-segmented: boxes {glue:md}`split_boxes_b`, stacked
 # boxes {glue:md}`split_stacked_b`, occluded {glue:md}`split_occluded_b`, cylindric
 # {glue:md}`split_cyl_b`, mixed {glue:md}`split_mixed_b`, complex
-# {glue:md}`split_complex_b`. It is not yet what `repro segment` and `repro approximate`
-# run on recordings by default (their option `--support-band` sets it): chapter 9's
-# network for recordings learnt from segments cut at the simulated scans' band, and its
-# comparison of the methods would have to be run again with the new band, which we have
-# not done yet; and a noisier sensor than the first Kinect would let its desk into the
-# objects at so narrow a band.
+# {glue:md}`split_complex_b`. It is what `repro segment` and `repro approximate` run on
+# recordings by default (`repro.real_training.REAL_SCAN_BAND`, {glue:md}`band_same`; their
+# option `--support-band` sets another): chapter 9 trains its network for recordings on
+# segments cut at it and scores the methods at both bands. A noisier sensor than the first
+# Kinect would let its desk into the objects at so narrow a band; simulated scans keep
+# {glue:md}`band_default_mm` mm.
 #
 # On the {glue:md}`split_contact_scenes` simulated contact test scenes the convexity
 # split finds {glue:md}`split_contact_c` of the objects whole against Euclidean

@@ -196,7 +196,9 @@ SQ_OURS = "ours: convexity split + superquadric"
 STEP2 = "proposed, step 2's angle chosen on the learn split"
 STEP2_OURS = "ours: convexity split + step 2's angle from the learn split"
 STEP2_REAL = "proposed, step 2's angle from the learn split, trained on real segments"
-REC = "ours: convexity split + step 2's angle from the learn split, trained on real segments"   # repro approximate
+REC = "ours: convexity split + step 2's angle from the learn split, trained on real segments"
+REC_BAND = ("ours: convexity split + step 2's angle and support band from the learn split, "
+            "trained on real segments")   # what repro approximate runs on recordings
 CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
 with reused_segmentations(), network.reused_likelihoods():   # every segmentation and every network's answers on it computed once
     scenes = list(test_scenes) or mosd.scenes("test")
@@ -228,11 +230,16 @@ with reused_segmentations(), network.reused_likelihoods():   # every segmentatio
                                             real_only_epochs=real_only_epochs)
     pred_step2[STEP2_REAL] = rx.proposed_labels(scans, net_step2_real, step2_cfg)
     objects[STEP2_REAL] = rx.proposed_object_labels(scans, net_step2_real, PipelineConfig(segmentation=step2_cfg))
-    net_rec = real_training.train_on(real_training.FOR_REAL_SCANS, real_training.real_scan_data(data), train_cfg,
-                                     progress=False, real_only_epochs=real_only_epochs)   # what repro approximate runs
-    rec_cfg = real_training.real_scan_segmentation(CONVEX)
+    net_rec = real_training.train_on(real_training.FOR_REAL_SCANS, real_training.real_scan_data(data, None),
+                                     train_cfg, progress=False, real_only_epochs=real_only_epochs)   # chapter 2's band
+    rec_cfg = real_training.real_scan_segmentation(CONVEX, None)
     objects[REC] = rx.proposed_object_labels(scans, net_rec, PipelineConfig(segmentation=rec_cfg))
     pred_rec = rx.segment_groups(rx.surface_rows(scans, net_rec, rec_cfg, method=REC), scans, rec_cfg)
+    net_band = real_training.train_on(real_training.FOR_REAL_SCANS, real_training.real_scan_data(data), train_cfg,
+                                      progress=False, real_only_epochs=real_only_epochs)   # what repro approximate runs
+    band_cfg = real_training.real_scan_segmentation(CONVEX)
+    objects[REC_BAND] = rx.proposed_object_labels(scans, net_band, PipelineConfig(segmentation=band_cfg))
+    pred_band = rx.segment_groups(rx.surface_rows(scans, net_band, band_cfg, method=REC_BAND), scans, band_cfg)
     objects = rx.with_found_whole(objects, scans)
 print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive, {len(objects)} objects "
       f"with an object primitive ({sum(len(s.meta['other_objects']) for s in scans)} other objects apart); "
@@ -284,12 +291,14 @@ display(prose.table(prose.tidy(split_quality.set_index("group").assign(**{
 surface_methods = ["proposed", REAL, BOTH, "RANSAC", CGAL_METHOD]
 fig7_all = pd.concat([success_table(pred, surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
                       success_table(pred_step2, [STEP2, STEP2_REAL], paper.FIG7_SURFACE_PRIMITIVE),
-                      success_table(pred_rec, [REC], paper.FIG7_SURFACE_PRIMITIVE)],
+                      success_table(pred_rec, [REC], paper.FIG7_SURFACE_PRIMITIVE),
+                      success_table(pred_band, [REC_BAND], paper.FIG7_SURFACE_PRIMITIVE)],
                      ignore_index=True)
 fig7_whole = pd.concat([success_table(pred[pred.found_whole], surface_methods, paper.FIG7_SURFACE_PRIMITIVE),
                         success_table(pred_step2[pred_step2.found_whole], [STEP2, STEP2_REAL],
                                       paper.FIG7_SURFACE_PRIMITIVE),
-                        success_table(pred_rec[pred_rec.found_whole], [REC], paper.FIG7_SURFACE_PRIMITIVE)],
+                        success_table(pred_rec[pred_rec.found_whole], [REC], paper.FIG7_SURFACE_PRIMITIVE),
+                        success_table(pred_band[pred_band.found_whole], [REC_BAND], paper.FIG7_SURFACE_PRIMITIVE)],
                        ignore_index=True)
 cols = ["method", "n", "successes", "rate", "ci_low", "ci_high", "paper_rate"]
 fig7_real = pd.concat([fig7_all[cols].assign(objects="all"), fig7_whole[cols].assign(objects="found whole")])
@@ -300,11 +309,12 @@ display(prose.table(prose.method_table(fig7_all, per_class=False), name="tab-fig
     "interval; *paper*, the rate the paper reports on its own real recordings. The first row is "
     "the reproduction's network (trained on simulated scans, chapter 3). The next two rows are that network "
     "and one trained on the learn split's real segments alone, both on the segments of step 2 with its "
-    "angle chosen on the learn split (below): other segments, so their *n* differs. The last row, "
-    "*ours*, is what `repro approximate` runs on recordings: the network trained on real segments at "
-    "that angle, on the segments of our convexity split (chapter 2) at it.")))
+    "angle chosen on the learn split (below): other segments, so their *n* differs. The last two rows, "
+    "*ours*: the network trained on real segments at that angle, on the segments of our convexity split "
+    "(chapter 2) at it, with the desk's band of the simulated scans and with the band chosen on the "
+    "learn split (chapter 2); the last is what `repro approximate` runs on recordings.")))
 display(prose.table(prose.method_table(fig7_whole, per_class=False), name="tab-fig7-real-whole", caption=(
-    "The same on the segments of objects that the object split finds whole (for the last row, our "
+    "The same on the segments of objects that the object split finds whole (for the last two rows, our "
     "convexity split; for the others, Euclidean clustering).")))
 short7 = {"proposed": "simulated", REAL: "real", BOTH: "sim. + real", CGAL_METHOD: "CGAL"}
 groups7 = rx.group_table(pred, surface_methods, short7).rename(columns={"objects": "segments"})
@@ -365,7 +375,8 @@ fig = plots.confusions([(name, rates.confusion_matrix([labels.index(t) for t in 
 
 # %% tags=["hide-input"]
 object_methods = ["curvature", CGAL_METHOD, SUPERQUADRIC_METHOD, "end-to-end 3D ShapeNets", "proposed", REAL, BOTH]
-fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC],
+fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC,
+                                                          REC_BAND],
                                 paper.FIG8_OBJECT_PRIMITIVE)
 fig8_whole = object_success_table(objects[objects.found_whole], object_methods + [STEP2, STEP2_REAL],
                                   paper.FIG8_OBJECT_PRIMITIVE)
@@ -377,11 +388,12 @@ display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig
     "the paper's rate on its own real recordings. The superquadric peer and the rows named *ours* go "
     "beyond the paper. The first two of those: chapter 2's convexity split (with its stack cuts) in place of Euclidean clustering, "
     "with the network trained on simulated and real segments, and with the superquadric peer (its "
-    "threshold learnt again on the learn split's convexity-split objects). The last four: step 2 "
+    "threshold learnt again on the learn split's convexity-split objects). The last five: step 2 "
     "with its angle chosen on the learn split (below) and Euclidean clustering (the paper's method "
     "with another threshold), with chapter 3's network and with one trained on the learn split's "
     "real segments at that angle; chapter 3's network at that angle with the convexity split; and "
-    "the network trained on real segments at that angle with the convexity split, what `repro "
+    "the network trained on real segments at that angle with the convexity split, at the simulated "
+    "scans' support band and at the band chosen on the learn split (chapter 2), the last what `repro "
     "approximate` runs on recordings.")))
 display(prose.table(prose.method_table(fig8_whole, per_class=False), name="tab-fig8-real-whole", caption=(
     "The same on the objects that the object split finds whole.")))
@@ -390,15 +402,16 @@ short = {"proposed": "proposed (simulated)", REAL: "proposed (real)", BOTH: "pro
          "end-to-end 3D ShapeNets": "end-to-end", CGAL_METHOD: "CGAL", OURS: "ours (convexity split)",
          SUPERQUADRIC_METHOD: "superquadric", SQ_OURS: "ours (convexity split + superquadric)",
          STEP2: "proposed (step 2 from learn)", STEP2_OURS: "ours (convexity split + step 2 from learn)",
-         STEP2_REAL: "proposed (step 2 from learn, real)", REC: "ours (convexity split + step 2 from learn, real)"}
+         STEP2_REAL: "proposed (step 2 from learn, real)", REC: "ours (convexity split + step 2 from learn, real)",
+         REC_BAND: "ours (convexity split + step 2 and band from learn, real)"}
 groups = rx.group_table(objects, ["proposed", REAL, BOTH, "end-to-end 3D ShapeNets", SUPERQUADRIC_METHOD, OURS,
-                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC], short)
+                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC, REC_BAND], short)
 groups.to_csv(out / "fig8_real_groups.csv", index=False)
 narrow = {short[m]: h for m, h in (("proposed", "simulated"), (REAL, "real"), (BOTH, "sim. + real"),
                                     ("end-to-end 3D ShapeNets", "end-to-end"), (SUPERQUADRIC_METHOD, "superq."),
                                     (OURS, "ours"), (SQ_OURS, "ours + superq."), (STEP2, "step 2"),
                                     (STEP2_REAL, "step 2 + real"), (STEP2_OURS, "ours + step 2"),
-                                    (REC, "ours + step 2 + real"))}
+                                    (REC, "ours + step 2 + real"), (REC_BAND, "ours + step 2 + band + real"))}
 display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for c in groups.columns[2:]})
                                .set_index("group").rename(columns=narrow)), name="tab-fig8-real-groups", caption=(
     "Object primitives per scene group of the test split: *objects*, the labelled objects with a "
@@ -409,8 +422,9 @@ display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for 
     "convexity split in place of the paper's, *ours + superq.*, the superquadric peer on our "
     "convexity split, *step 2*, chapter 3's network with step 2's angle from the learn split, "
     "*step 2 + real*, the same angle with the network trained on the learn split's real segments at it, "
-    "*ours + step 2*, chapter 3's network at that angle with our convexity split, and *ours + step 2 + "
-    "real*, the network trained on real segments at that angle with our convexity split (what `repro "
+    "*ours + step 2*, chapter 3's network at that angle with our convexity split, *ours + step 2 + "
+    "real*, the network trained on real segments at that angle with our convexity split, and *ours + "
+    "step 2 + band + real*, the same at the support band chosen on the learn split (what `repro "
     "approximate` runs on recordings; `results/fig8_real_groups.csv`).")))
 r8, w8 = dict(zip(fig8_all.method, fig8_all.rate)), dict(zip(fig8_whole.method, fig8_whole.rate))
 paired8 = [paired_comparison(objects, m, "end-to-end 3D ShapeNets") for m in ("proposed", REAL, BOTH)]
@@ -512,7 +526,7 @@ prose.glue(step2_angle=prose.num(step2_angle, 0), step2_default=prose.num(Segmen
            v8_step2_ours=prose.paired_word(paired_comparison(objects, STEP2_OURS, STEP2), "the convexity split",
                                            "Euclidean clustering"),
            r8_step2_real=prose.pct(r8[STEP2_REAL]), w8_step2_real=prose.pct(w8[STEP2_REAL]),
-           r7_step2_real=prose.pct(r7[STEP2_REAL]), r7_rec=prose.pct(r7[REC]), w7_rec=prose.pct(w7[REC]),
+           r7_step2_real=prose.pct(r7[STEP2_REAL]), r7_rec=prose.pct(r7[REC_BAND]), w7_rec=prose.pct(w7[REC_BAND]),
            v8_step2_real=prose.paired_word(paired_comparison(objects, STEP2_REAL, REAL), f"at {step2_angle:.0f}°",
                                            f"at {SegmentationConfig().boundary_angle:.0f}°"),
            n_step2_real=prose.num(net_step2_real.meta["n_train_segments"]),
@@ -522,12 +536,18 @@ prose.glue(rec_angle=prose.num(rec_angle, 0),
            rec_same=("the angle this section's sweep chooses" if step2_angle == rec_angle else
                      f"this run's sweep chose {step2_angle:.0f}° instead, so the command no longer runs the learn "
                      f"split's choice"),
-           r8_rec=prose.pct(r8[REC]), rec_stacked=prose.pct(g[short[REC]].get("stacked boxes", float("nan"))),
+           r8_rec8=prose.pct(r8[REC]), r7_rec8=prose.pct(r7[REC]),
            v8_rec_split=prose.paired_word(paired_comparison(objects, REC, STEP2_REAL), "the convexity split",
                                           "Euclidean clustering"),
-           v8_rec_e2e=prose.paired_word(paired_comparison(objects, REC, "end-to-end 3D ShapeNets"), "ours",
+           rec_band_mm=f"{1e3 * real_training.REAL_SCAN_BAND:g}",
+           rec_band_default_mm=f"{1e3 * SegmentationConfig().plane_distance:g}",
+           r8_rec=prose.pct(r8[REC_BAND]),
+           rec_groups=", ".join(f"{k} {prose.pct(v)}" for k, v in g[short[REC_BAND]].drop("all").items()),
+           v8_rec_band=prose.paired_word(paired_comparison(objects, REC_BAND, REC), "the learn split's band",
+                                         "the simulated scans'"),
+           v8_rec_e2e=prose.paired_word(paired_comparison(objects, REC_BAND, "end-to-end 3D ShapeNets"), "ours",
                                         "end-to-end 3D ShapeNets"),
-           v8_rec_sq=prose.paired_word(paired_comparison(objects, REC, SQ_OURS), "the network",
+           v8_rec_sq=prose.paired_word(paired_comparison(objects, REC_BAND, SQ_OURS), "the network",
                                        "the superquadric peer"))
 
 # %% [markdown]
@@ -557,20 +577,25 @@ prose.glue(rec_angle=prose.num(rec_angle, 0),
 # **What `repro approximate` runs on recordings.** On a recording (a `.pcd` or `.ply`
 # file, or an mOSD scene; `--network auto`, the default) the command runs step 2 at
 # {glue:md}`rec_angle`° (`repro.real_training.REAL_SCAN_ANGLE`, {glue:md}`rec_same`), the
-# network trained on the learn split's real segments at that angle, and our convexity
-# split with stack cuts: the last row of the tables above. We chose that on the learn split
-# alone, in a three-fold hold-out (`scripts/real_default_holdout.py`: one learn scene in
-# three held out, the networks trained on the other scenes' segments): there this network
-# named more held-out objects right than chapter 3's network at the same angle, and as
-# many, give or take one object, as a network trained on simulated and real segments at
-# it, which takes five times as long to train; the two object splits named about as many
-# right, and the convexity split is the one that separates objects that touch (chapter 2). On the test split it names {glue:md}`r8_rec` of the objects right,
-# {glue:md}`rec_stacked` of the stacked boxes, and {glue:md}`r7_rec` of its own
-# segments ({glue:md}`w7_rec` of those of objects the convexity split finds whole; the
-# paper: {glue:md}`paper7_proposed`). Against the same network with Euclidean
-# clustering: {glue:md}`v8_rec_split`; against end-to-end 3D ShapeNets:
-# {glue:md}`v8_rec_e2e`; against the superquadric peer on the convexity split:
-# {glue:md}`v8_rec_sq`. Simulated scans keep chapter 3's network and chapter 2's angle;
+# desk's band at {glue:md}`rec_band_mm` mm (`repro.real_training.REAL_SCAN_BAND`, the band
+# that chapter 2 chooses on the learn split), the network trained on the learn split's
+# real segments cut at that angle and band, and our convexity split with stack cuts: the
+# last row of the tables above. We chose the network on the learn split alone, in a
+# three-fold hold-out (`scripts/real_default_holdout.py`: one learn scene in three held
+# out, the networks trained on the other scenes' segments; run at the simulated scans'
+# band, {glue:md}`rec_band_default_mm` mm): there it named more held-out objects right than
+# chapter 3's network at the same angle, and as many, give or take one object, as a
+# network trained on simulated and real segments at it, which takes five times as long to
+# train; the two object splits named about as many right, and the convexity split is the
+# one that separates objects that touch (chapter 2). On the test split it names
+# {glue:md}`r8_rec` of the objects right (by scene group: {glue:md}`rec_groups`), and
+# {glue:md}`r7_rec` of its own segments ({glue:md}`w7_rec` of those of objects the
+# convexity split finds whole; the paper: {glue:md}`paper7_proposed`). At the simulated
+# scans' band (the row before it) the same recipe names {glue:md}`r8_rec8` of the objects
+# right and {glue:md}`r7_rec8` of its segments: {glue:md}`v8_rec_band`. The convexity split
+# against Euclidean clustering, both at that band: {glue:md}`v8_rec_split`; against end-to-end 3D
+# ShapeNets: {glue:md}`v8_rec_e2e`; against the superquadric peer on the convexity split:
+# {glue:md}`v8_rec_sq`. Simulated scans keep chapter 3's network, chapter 2's angle and its band;
 # `--network real` or `--network simulated` chooses either for any scan.
 
 # %% [markdown]
@@ -725,9 +750,9 @@ _ = axes[0].set_ylabel("share of gaps")
 # sensor, a first-generation Kinect, coarser than the paper's Kinect V2. Step 2's angle
 # chosen again on the learn split (above) moves the simulated network by
 # {glue:md}`gain8_step2` on objects, where real segments in training moved it by
-# {glue:md}`gain8`. All three changes together (the convexity split, step 2's angle from
-# the learn split, real segments in training), what `repro approximate` runs on
-# recordings, name {glue:md}`r8_rec` of the objects right: still below the paper's
+# {glue:md}`gain8`. All four changes together (the convexity split, step 2's angle and the
+# desk's band from the learn split, real segments in training), what `repro approximate`
+# runs on recordings, name {glue:md}`r8_rec` of the objects right: still below the paper's
 # {glue:md}`paper8_proposed`, and on surfaces {glue:md}`r7_rec` against its
 # {glue:md}`paper7_proposed`. Training chapter 3's network on simulated scans of the first
 # Kinect instead of the Kinect V2 did not help: scored on the learn split

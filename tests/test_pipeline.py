@@ -214,8 +214,16 @@ def test_cli_runs_recordings_with_the_real_network_and_its_step_2(small_net, tmp
     assert "step 2 at 15 degrees" in capsys.readouterr().out
     assert main(["segment", str(recording), "--boundary-angle", "200", "--out", str(tmp_path / "s.npz")]) == 2
     assert "boundary_angle" in capsys.readouterr().err
-    # the desk's band: chapter 2's by default, --support-band in millimetres, checked
-    assert json.loads((tmp_path / "a.json").read_text())["support_band"] == SegmentationConfig().plane_distance
+    # the desk's band: the learn split's on recordings, chapter 2's on simulated scans, --support-band in
+    # millimetres, checked
+    assert json.loads((tmp_path / "a.json").read_text())["support_band"] == real_training.REAL_SCAN_BAND
+    assert json.loads((tmp_path / "b.json").read_text())["support_band"] == SegmentationConfig().plane_distance
+    assert real_training.REAL_SCAN_BAND != SegmentationConfig().plane_distance
+    band_helps = [" ".join(a.help.split()) for p in build_parser()._subparsers._group_actions[0].choices.values()
+                  for a in p._actions if "--support-band" in a.option_strings]
+    assert len(band_helps) == 2 and all(
+        f"{1e3 * real_training.REAL_SCAN_BAND:g} on recordings" in h and
+        f"{1e3 * SegmentationConfig().plane_distance:g} on repro simulate" in h for h in band_helps)
     assert main(["approximate", str(recording), "--support-band", "3.5", "--out", str(tmp_path / "d.json")]) == 0
     assert json.loads((tmp_path / "d.json").read_text())["support_band"] == 0.0035
     for bad in ("0", "-2", "500"):
@@ -225,3 +233,4 @@ def test_cli_runs_recordings_with_the_real_network_and_its_step_2(small_net, tmp
         assert len(err) == 1 and "--support-band is in millimetres" in err[0]
     usage = " ".join((paths.ROOT / "book" / "usage.md").read_text().split())
     assert f"at {real_training.REAL_SCAN_ANGLE:g}°" in usage and f"chapter 2's {SegmentationConfig().boundary_angle:g}°" in usage
+    assert f"{1e3 * real_training.REAL_SCAN_BAND:g} mm" in usage and f"{1e3 * SegmentationConfig().plane_distance:g} mm" in usage

@@ -195,8 +195,9 @@ def test_the_largest_step2_angle_within_five_objects_in_a_hundred_of_the_best_is
 
 
 def test_network_for_recordings_is_chapter_9s_step_2_network():
-    """``repro approximate``'s network for recordings shares its cache entry with the network chapter 9 trains
-    at the learn split's step-2 angle (when that is :data:`REAL_SCAN_ANGLE`), and differs from chapter 2's angle's."""
+    """The network for recordings at chapter 2's band shares its cache entry with the network chapter 9 trains
+    at the learn split's step-2 angle (when that is :data:`REAL_SCAN_ANGLE`), and differs from chapter 2's angle's;
+    ``repro approximate``'s (:func:`default_real_model`, at :data:`REAL_SCAN_BAND`) is chapter 9's last row's."""
     import dataclasses
 
     from repro.data.segments import DataConfig
@@ -204,10 +205,33 @@ def test_network_for_recordings_is_chapter_9s_step_2_network():
 
     data = DataConfig()
     at = lambda a: dataclasses.replace(data, segmentation=dataclasses.replace(SegmentationConfig(), boundary_angle=a))
-    key = real_training.network_key(real_training.FOR_REAL_SCANS, real_training.real_scan_data())[0]
+    key = real_training.network_key(real_training.FOR_REAL_SCANS, real_training.real_scan_data(support_band=None))[0]
     assert key == real_training.network_key("real", at(real_training.REAL_SCAN_ANGLE))[0]
     assert key != real_training.network_key("real", at(SegmentationConfig().boundary_angle))[0]
     assert real_training.real_scan_segmentation(SegmentationConfig(object_split="convexity")).object_split == "convexity"
+    chapter9 = DataConfig(n_train_scenes=150, n_val_scenes=60)          # notebook 09's full profile
+    assert (real_training.network_key(real_training.FOR_REAL_SCANS, real_training.real_scan_data(chapter9))[0] ==
+            real_training.network_key(real_training.FOR_REAL_SCANS, real_training.real_scan_data())[0])
+
+
+def test_band_for_recordings_is_the_one_chapter_2_chose_on_the_learn_split():
+    """:data:`REAL_SCAN_BAND` is what chapter 2's committed sweep over the mOSD learn split chooses, and the
+    network for recordings learns from segments cut at it (its cache entry differs from the 8 mm one's)."""
+    import pandas as pd
+
+    from repro import paths
+    from repro.data.segments import DataConfig
+    from repro.eval.objects import chosen_setting
+    from repro.segmentation import SegmentationConfig
+
+    sweep = pd.read_csv(paths.results_dir() / "object_split_bands.csv")
+    assert sweep.plane_distance.nunique() >= 4 and set(sweep.group) >= {"all", "boxes", "cylindric"}
+    assert chosen_setting(sweep, "plane_distance") == real_training.REAL_SCAN_BAND
+    data = real_training.real_scan_data()
+    assert data.segmentation.plane_distance == real_training.REAL_SCAN_BAND
+    old = real_training.real_scan_data(support_band=None)
+    assert old.segmentation.plane_distance == SegmentationConfig().plane_distance == DataConfig().segmentation.plane_distance
+    assert real_training.network_key("real", data)[0] != real_training.network_key("real", old)[0]
 
 
 def test_rates_beside_paper_draws_a_bar_per_method_and_the_papers_ticks():

@@ -46,7 +46,8 @@ def _segment(args) -> int:
 
     scan = _read_scan(Path(args.scan))
     cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split,
-                             boundary_angle=_step2_angle(args, _recorded(scan)), plane_distance=_support_band(args))
+                             boundary_angle=_step2_angle(args, _recorded(scan)),
+                             plane_distance=_support_band(args, _recorded(scan)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
         seg = segment(scan, cfg)
@@ -102,12 +103,14 @@ def _step2_angle(args, real: bool) -> float:
     return REAL_SCAN_ANGLE if real else SegmentationConfig().boundary_angle
 
 
-def _support_band(args) -> float:
-    """The desk's band in metres: ``--support-band`` (millimetres), else chapter 2's."""
+def _support_band(args, real: bool) -> float:
+    """The desk's band in metres: ``--support-band`` (millimetres), else the one for real recordings
+    (chosen on the mOSD learn split, chapter 2) where ``real``, else chapter 2's for simulated scans."""
+    from .real_training import REAL_SCAN_BAND
     from .segmentation import SegmentationConfig
 
     if args.support_band is None:
-        return SegmentationConfig().plane_distance
+        return REAL_SCAN_BAND if real else SegmentationConfig().plane_distance
     if not 0 < args.support_band <= 100:
         raise ValueError(f"--support-band is in millimetres and must lie in (0, 100], got {args.support_band:g}")
     return args.support_band / 1000
@@ -133,7 +136,7 @@ def _approximate(args) -> int:
     which = args.network if args.network != "auto" else ("real" if _recorded(scan) else "simulated")
     segmentation = SegmentationConfig(object_split=args.split,        # the network's step 2 unless told
                                       boundary_angle=_step2_angle(args, which == "real"),
-                                      plane_distance=_support_band(args))
+                                      plane_distance=_support_band(args, which == "real"))
     if args.model:
         net = network.load(args.model)
     elif which == "real":
@@ -153,7 +156,8 @@ def _approximate(args) -> int:
     kinds = ", ".join(o.primitive.label for o in result.objects) or "none"
     used = args.model or f"network for {'real recordings' if which == 'real' else 'simulated scans'}"
     print(f"wrote {args.out}: {len(result.objects)} objects ({kinds}) in {1e3 * result.timings['total']:.0f} ms "
-          f"({used}, step 2 at {segmentation.boundary_angle:g} degrees)")
+          f"({used}, step 2 at {segmentation.boundary_angle:g} degrees, "
+          f"support band {1e3 * segmentation.plane_distance:g} mm)")
     return 0
 
 
@@ -219,9 +223,9 @@ def _step2_option(parser) -> None:
 def _band_option(parser) -> None:
     parser.add_argument("--support-band", type=float, metavar="MM",
                         help="the desk's band in millimetres: points this close to the support plane are the "
-                             "desk; default 8 (chosen on simulated Kinect V2 scans, chapter 2). On the first "
-                             "Kinect's mOSD recordings a narrower band, chosen on their learn split in chapter 2, "
-                             "finds more flat objects whole; noisier sensors need a wider one")
+                             "desk; default: 3.5 on recordings (.pcd, .ply, mOSD scenes; chosen on the mOSD "
+                             "learn split, chapter 2), 8 on repro simulate's scans (chapter 2). A noisier sensor "
+                             "than the first Kinect needs a wider band")
 
 
 def _split_option(parser) -> None:

@@ -4,8 +4,9 @@ Chapter 9 compares three networks on the real test split: chapter 3's (simulated
 scans only), one trained on the learn split's real segments alone, and one trained on
 both. The segments are the step-2 segments of the learn scenes with the surface ground
 truth of :func:`repro.real_experiment.surface_truth`; the test split is never seen. The
-network trained on real segments alone, at step 2's angle for real recordings
-(:data:`REAL_SCAN_ANGLE`), is ``repro approximate``'s default on them (:func:`default_real_model`).
+network trained on real segments alone, at step 2's angle and the desk's band for real
+recordings (:data:`REAL_SCAN_ANGLE`, :data:`REAL_SCAN_BAND`), is ``repro approximate``'s default on
+them (:func:`default_real_model`).
 """
 
 from __future__ import annotations
@@ -148,8 +149,9 @@ def train_on(training_set: str, data=None, train_cfg=None, progress: bool = True
 
 FOR_REAL_SCANS = "real"
 """The training set of the network for real recordings (``repro approximate``'s default on
-them): the learn split's real segments alone, at step 2's angle :data:`REAL_SCAN_ANGLE`. In a
-three-fold hold-out on the learn split (``scripts/real_default_holdout.py``) it names more
+them): the learn split's real segments alone, at step 2's angle :data:`REAL_SCAN_ANGLE` and the
+desk's band :data:`REAL_SCAN_BAND`. In a three-fold hold-out on the learn split
+(``scripts/real_default_holdout.py``, run when the band was still chapter 2's 8 mm) it names more
 held-out objects right than chapter 3's network at that angle, and as many, give or take one,
 as a network trained on simulated and real segments at it, which takes five times as long to
 train; chapter 9 reports it on the test split."""
@@ -160,31 +162,43 @@ chooses on the mOSD learn split (:func:`repro.real_experiment.choose_step2_angle
 20 degrees were chosen on simulated Kinect V2 scans, whose normals are less noisy. Chapter 9
 checks that its sweep still chooses this angle and says so where it does not."""
 
+REAL_SCAN_BAND = 0.0035
+"""The desk's band (metres, ``SegmentationConfig.plane_distance``) on real first-Kinect recordings:
+the band chapter 2's sweep chooses on the mOSD learn split (:func:`repro.eval.objects.chosen_setting`
+over ``results/object_split_bands.csv``; a test checks the two agree). Chapter 2's 8 mm were chosen
+on simulated Kinect V2 scans, whose desk is noisier; at 8 mm the recordings lose the lowest
+millimetres of every flat object to the desk."""
+
 TRAIN_REAL_MINUTES = "about 5 minutes on 2 cores"
 
 
-def real_scan_segmentation(segmentation=None):
-    """``segmentation`` (default :class:`repro.segmentation.SegmentationConfig`) with step 2 at :data:`REAL_SCAN_ANGLE`."""
+def real_scan_segmentation(segmentation=None, support_band: float | None = REAL_SCAN_BAND):
+    """``segmentation`` (default :class:`repro.segmentation.SegmentationConfig`) with step 2 at
+    :data:`REAL_SCAN_ANGLE` and the desk's band at ``support_band`` (metres; ``None`` keeps
+    ``segmentation``'s own, which chapter 9's earlier rows use)."""
     import dataclasses
 
     from .segmentation import SegmentationConfig
 
-    return dataclasses.replace(segmentation or SegmentationConfig(), boundary_angle=REAL_SCAN_ANGLE)
+    segmentation = segmentation or SegmentationConfig()
+    band = segmentation.plane_distance if support_band is None else support_band
+    return dataclasses.replace(segmentation, boundary_angle=REAL_SCAN_ANGLE, plane_distance=band)
 
 
-def real_scan_data(data=None):
-    """``data`` (default :class:`repro.data.segments.DataConfig`) with its segmentation at :data:`REAL_SCAN_ANGLE`:
-    what the network for real recordings learns from."""
+def real_scan_data(data=None, support_band: float | None = REAL_SCAN_BAND):
+    """``data`` (default :class:`repro.data.segments.DataConfig`) with its segmentation set for real
+    recordings (:func:`real_scan_segmentation`): what the network for real recordings learns from."""
     import dataclasses
 
     from .data.segments import DataConfig
 
     data = data or DataConfig()
-    return dataclasses.replace(data, segmentation=real_scan_segmentation(data.segmentation))
+    return dataclasses.replace(data, segmentation=real_scan_segmentation(data.segmentation, support_band))
 
 
 def default_real_model(train: bool = False):
-    """The network for real recordings (:data:`FOR_REAL_SCANS` at :data:`REAL_SCAN_ANGLE`), as cached by
+    """The network for real recordings (:data:`FOR_REAL_SCANS` at :data:`REAL_SCAN_ANGLE` and
+    :data:`REAL_SCAN_BAND`), as cached by
     ``repro train --real`` or chapter 9.
 
     Raises

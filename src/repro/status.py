@@ -95,7 +95,14 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
                         + " / ".join(name for _, name in step2),
                         " / ".join(_pct(_rate(f8r, "rate", m)) for m, _ in step2), "—", "9"))
         rec = f8r[f8r.method == "ours: convexity split + step 2's angle from the learn split, trained on real segments"]
-        if len(rec):
+        band = f8r[f8r.method == ("ours: convexity split + step 2's angle and support band from the learn split, "
+                                  "trained on real segments")]
+        if len(rec) and len(band):
+            out.append(("the same with our convexity split, step 2's angle from the learn split and the real network, "
+                        "at the simulated scans' support band / at the band from the learn split (what `repro "
+                        "approximate` runs on recordings)",
+                        f"{_pct(rec.rate.iloc[0])} / {_pct(band.rate.iloc[0])}", "—", "9"))
+        elif len(rec):
             out.append(("the same with our convexity split, step 2's angle from the learn split and the real network "
                         "(what `repro approximate` runs on recordings)", _pct(rec.rate.iloc[0]), "—", "9"))
         sq = "superquadric (least squares)"
