@@ -320,11 +320,20 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # connection inside the merged object, between a face that looks up (the lower box's top)
 # and a piece rising above it: at that top's height every piece of the object with enough
 # points above and below is cut, and the pieces are joined again as before, except across
-# that height. Its three settings (a face "looks up" within {glue:md}`stack_face_angle`
-# degrees; {glue:md}`stack_margin_cm` cm of height; {glue:md}`stack_min_points` points a
-# part) were chosen on 20 contact scenes of the tuning seed range and checked
-# on 40 more of them; on the mOSD learn split it never fires, so it was not tuned on real
-# data at all. It is the default of the command line (`repro segment` and `repro
+# that height. Two faces that both look up, one higher than the other by more than the
+# margin (an upper box's top beside the lower box's), are never joined directly: at the
+# occlusion edge between them the normals are too ragged to judge, and often made the
+# connection look convex; the lower face is then a contact as well. A contact holds even
+# where no piece needs cutting (the boxes' faces already apart, joined only across the
+# contact's height). Its settings (a face "looks up" within {glue:md}`stack_face_angle`
+# degrees; {glue:md}`stack_margin_cm` cm of height; a piece is cut with
+# {glue:md}`stack_min_points` points below the contact and {glue:md}`stack_min_above`
+# above) were chosen on contact scenes of the tuning seed range: the first three on 20
+# of them, checked on 40 more; the last, with the two rules before it, on the first 40,
+# checked on the next 40 (the counts: `stacked_groups`' docstring), the simulated scenes
+# of the paper's kind unchanged to the bit. These cuts were not tuned on real data; on the mOSD learn split
+# the split with them finds {glue:md}`split_learn_s` of the objects whole (without:
+# {glue:md}`split_learn_c`). It is the default of the command line (`repro segment` and `repro
 # approximate`; `--split convexity` leaves the stack cuts out, `--split euclidean` gives
 # the paper's), since a user's scans are real table tops; chapters 3 to 8 reproduce the
 # paper and keep its split.
@@ -473,6 +482,7 @@ prose.glue(
     stack_face_angle=prose.num(stack_defaults["face_angle"].default),
     stack_margin_cm=prose.num(100 * stack_defaults["margin"].default),
     stack_min_points=prose.num(SegmentationConfig().min_segment_points),   # passed as min_piece
+    stack_min_above=prose.num(stack_defaults["min_above"].default),
     **{k: prose.pct(v) for k, v in rates.items()},
     split_contact_scenes=prose.num(len(contact_scans)),
     **{f"split_{what}_{m}": prose.pct(float(nc.loc[method, col]))
@@ -487,6 +497,10 @@ prose.glue(
     split_test_b=prose.pct(rate(test_table, BAND, "all")),
     split_test_under_b=prose.pct(rate(test_table, BAND, "all", "under_segmented")),
     split_learn_b=prose.pct(rate(real_learn, BAND, "all")),
+    split_groups_met_b=prose.num(sum(rate(test_table, BAND, g) >= 0.9 for g in (
+        "boxes", "stacked boxes", "occluded", "cylindric", "mixed"))),
+    split_under_met_b=("within the target" if rate(test_table, BAND, "all", "under_segmented") <= 0.05
+                       else "above the target"),
     **{f"split_{short}_b": prose.pct(rate(test_table, BAND, group)) for short, group in (
         ("stacked", "stacked boxes"), ("mixed", "mixed"), ("complex", "complex"), ("cyl", "cylindric"),
         ("boxes", "boxes"), ("occluded", "occluded"))})
@@ -503,11 +517,10 @@ prose.glue(
 # Euclidean clustering, {glue:md}`split_stacked_c` with ours): towers of three boxes and
 # boxes standing flush in a row, whose faces continue each other in one plane, so that
 # no geometric cue separates them (colour would). With the stack cuts the split finds
-# {glue:md}`split_test_s` whole ({glue:md}`split_learn_s` on the learn split, where the
-# cuts never fire), {glue:md}`split_test_under_s` under-segmented; stacked boxes
+# {glue:md}`split_test_s` whole ({glue:md}`split_learn_s` on the learn split),
+# {glue:md}`split_test_under_s` under-segmented; stacked boxes
 # {glue:md}`split_stacked_s`, mixed scenes {glue:md}`split_mixed_s`, complex ones
-# {glue:md}`split_complex_s`. Our targets (90 % in every group but the complex scenes, at
-# most 5 % under-segmented) are not met yet.
+# {glue:md}`split_complex_s`.
 #
 # With the support band chosen on the learn split ({glue:md}`band_chosen_mm` mm in place
 # of {glue:md}`band_default_mm` mm, {numref}`tab-split-bands`) the split with stack cuts
@@ -516,7 +529,9 @@ prose.glue(
 # {glue:md}`split_test_under_b` under-segmented: boxes {glue:md}`split_boxes_b`, stacked
 # boxes {glue:md}`split_stacked_b`, occluded {glue:md}`split_occluded_b`, cylindric
 # {glue:md}`split_cyl_b`, mixed {glue:md}`split_mixed_b`, complex
-# {glue:md}`split_complex_b`. It is what `repro segment` and `repro approximate` run on
+# {glue:md}`split_complex_b`. Our targets (90 % in every group but the complex scenes, at
+# most 5 % under-segmented) are met in {glue:md}`split_groups_met_b` of the five groups,
+# and under-segmentation is {glue:md}`split_under_met_b`. It is what `repro segment` and `repro approximate` run on
 # recordings by default (`repro.real_training.REAL_SCAN_BAND`, {glue:md}`band_same`; their
 # option `--support-band` sets another): chapter 9 trains its network for recordings on
 # segments cut at it and scores the methods at both bands. A noisier sensor than the first
@@ -532,8 +547,9 @@ prose.glue(
 # tuning scenes most of the stacked boxes that it merged had such a piece. (Cutting the
 # pieces finer, with a step-1 normal threshold of 10 to 20 degrees for the split alone,
 # made it worse there: the seam's normal change and depth step lie within a flat face's
-# noise, so more pieces meant more connections to misjudge.) The stack cuts cut exactly
-# those pieces ({numref}`fig-split-contact`): with them the split finds {glue:md}`split_contact_s` of the contact
+# noise, so more pieces meant more connections to misjudge.) The stack cuts cut those
+# pieces and keep an upper box's top apart from the lower box's ({numref}`fig-split-contact`):
+# with them the split finds {glue:md}`split_contact_s` of the contact
 # objects whole, stacks {glue:md}`split_contact_stack_s`, aligned rows
 # {glue:md}`split_contact_aligned_s`, rows that are not aligned
 # {glue:md}`split_contact_side_s` (without: {glue:md}`split_contact_side_c`). By

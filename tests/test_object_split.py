@@ -202,3 +202,42 @@ def test_a_connection_with_a_thin_band_is_judged_down_to_min_band_points():
     assert convex_groups(p, n, e, lab, radius=0.012).tolist() == [0, 1]
     assert convex_groups(p, n, e, lab, radius=0.012, min_band=15).tolist() == [0, 0]
     assert convex_groups(p, n, e, lab, radius=0.03, min_band=15).tolist() == [0, 1]    # a wide band: cut either way
+
+
+def test_two_tops_one_above_the_other_are_never_joined_directly():
+    """A lower box's top beside the upper box's, 6 cm higher: ragged normals at the occlusion edge make the
+    connection look convex to :func:`convex_groups`, and the stack rule cuts it."""
+    from repro.object_split import convex_groups, stacked_groups
+
+    x, y = np.meshgrid(np.arange(0.0, 0.2, 0.005), np.arange(0.0, 0.1, 0.005))
+    x, y = x.ravel(), y.ravel()
+    upper = x >= 0.1
+    pts = np.stack([x, y, np.where(upper, 0.16, 0.10)], 1)
+    nrm = np.tile([0.0, 0.0, 1.0], (len(x), 1))
+    edge = (~upper) & (x > 0.08)                              # the lower top's edge: normals tilted 5 degrees
+    nrm[edge] = [-np.sin(np.radians(5)), 0.0, np.cos(np.radians(5))]
+    lab = upper.astype(int)
+    i = np.arange(len(x)).reshape(20, 40)
+    e = np.concatenate([np.stack([i[:, :-1].ravel(), i[:, 1:].ravel()], 1),
+                        np.stack([i[:-1].ravel(), i[1:].ravel()], 1)])
+    assert convex_groups(pts, nrm, e, lab).tolist() == [0, 0]
+    pieces, group = stacked_groups(pts, nrm, e, lab, np.array([0, 0, 1.0, 0]))
+    assert pieces.tolist() == lab.tolist() and group[0] != group[1]
+
+
+@pytest.mark.parametrize("seed", [12, 13, 39])
+def test_stacks_that_the_first_stack_cuts_merged_are_found_whole(seed):
+    """Tuning contact scenes (never test scenes) whose stack of boxes 0 and 1 the stack cuts of 2026-12-21
+    merged: by two tops one above the other (12), by a strip of the upper box's front in the lower box's
+    front piece (13), by a contact with nothing to cut (39)."""
+    from repro.contact import simulate_contact
+    from repro.data.seeds import CONTACT_TUNE
+
+    assert seed in CONTACT_TUNE.seeds(40)
+    scan = simulate_contact(seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, SegmentationConfig(object_split="convexity+stacks"))
+    t = score_split(scan.labels["object_id"], seg.object_label, scan.valid)
+    assert [scan.meta["kinds"][o] for o in (0, 1)] == ["stack", "stack"]
+    assert t[t.object.isin([0, 1])].found.all(), t

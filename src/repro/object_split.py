@@ -29,7 +29,10 @@ piece that rises above it (the upper box). That face's height is the contact hei
 every piece of the group with enough points both above and below it is cut there, and
 the group's pieces are joined again, never across the contact (the constrained cuts of
 Schoeler et al. 2015, "Constrained planar cuts", with the cut plane taken as the
-supporting face instead of fitted to the concave edges).
+supporting face instead of fitted to the concave edges). Two faces that both look up, one
+higher than the other by more than the margin (the upper box's top beside the lower box's,
+where the normals at the occlusion edge between them are too ragged to judge), are never
+joined directly, and the lower one is a contact too.
 """
 
 from __future__ import annotations
@@ -178,7 +181,7 @@ def _mean_normals(labels, n_seg, normals):
 def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
                    plane: np.ndarray, radius: float = 0.03, smooth_angle: float = 45.0,
                    min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01,
-                   min_band: int = 5, step: float = 0.01):
+                   min_band: int = 5, step: float = 0.01, min_above: int = 10):
     """:func:`convex_groups`, with stacked objects cut apart at their contact height (see the module).
 
     Parameters
@@ -190,7 +193,17 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         ``n`` the unit normal out of the desk.
     min_piece : int
         A piece is cut only when at least this many of its points lie more than
-        ``margin`` above and as many more than ``margin`` below the contact height.
+        ``margin`` below the contact height ...
+    min_above : int
+        ... and at least this many more than ``margin`` above it. Fewer than
+        ``min_piece`` are enough: where step 1 grew the lower box's front a little way
+        up the upper box's, that strip joins the upper box to the lower one. Whatever is
+        cut off above a contact counts as above it, however little of it rises past the
+        margin. Chosen on the first 40 tuning contact scenes together with the two rules
+        of the module's last paragraph (2026-12-25; from 1 to 20 points alike, 40 and 60
+        worse): found whole there, stacks 82.1 -> 90.7 %, all kinds 83.7 -> 88.3 %; on the
+        next 40, all kinds 77.5 -> 80.9 %; on the mOSD learn split 95.9 -> 96.6 %; 30
+        validation scenes of the paper's kind identical.
     face_angle : float
         A piece whose mean normal is within this angle (degrees) of ``up`` is a face
         that looks up (the top of a box something may stand on).
@@ -234,17 +247,20 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
     labels = np.asarray(labels)
     up, offset = np.asarray(plane[:3], np.float64), float(plane[3])
     height = np.asarray(points, np.float64) @ up + offset
-    n_seg, pa, pb, join, _ = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs,
-                                                min_band, step)
-    group = _groups(n_seg, pa, pb, join)
+    n_seg, pa, pb, join, mids = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs,
+                                                   min_band, step)
     if not len(pa):
-        return labels, group
+        return labels, _groups(n_seg, pa, pb, join)
     members = _members(labels, n_seg)                  # the points of every piece
     looks_up = _mean_normals(labels, n_seg, normals) @ up > math.cos(math.radians(face_angle))
-    new, n_new, contacts = labels.copy(), n_seg, set()
+    med0 = np.array([np.median(height[m]) if len(m) else 0.0 for m in members])
+    tier = looks_up[pa] & looks_up[pb] & (np.abs(med0[pa] - med0[pb]) > margin)    # two tops, one above the other
+    join = join & ~tier
+    group = _groups(n_seg, pa, pb, join)
+    new, n_new, contacts, cut_at = labels.copy(), n_seg, set(), {}
     for k in np.flatnonzero(~join & (group[pa] == group[pb])):     # concave, yet joined some other way
         for face, riser in ((pa[k], pb[k]), (pb[k], pa[k])):
-            if not looks_up[face] or looks_up[riser]:
+            if not looks_up[face] or (looks_up[riser] and not (tier[k] and med0[riser] > med0[face])):
                 continue
             h0 = float(np.median(height[members[face]]))
             if height[members[riser]].max() <= h0 + margin or (group[face], h0) in contacts:
@@ -252,16 +268,20 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
             contacts.add((int(group[face]), h0))
             for piece in np.flatnonzero(group == group[face]):
                 m = members[piece][new[members[piece]] == piece]     # what earlier cuts left of it
-                if piece == face or ((height[m] > h0 + margin).sum() < min_piece
+                if piece == face or ((height[m] > h0 + margin).sum() < min_above
                                      or (height[m] < h0 - margin).sum() < min_piece):
                     continue
                 new[m[height[m] > h0]] = n_new
+                cut_at[n_new] = (int(group[face]), h0)      # the part above this contact
                 n_new += 1
-    if n_new == n_seg:
+    if not contacts:
         return labels, group
     n2, slices2 = n_new, _piece_slices(new, n_new)
-    pa2, pb2, join2, mids2 = _rejudged(points, normals, edges, labels, new, slices2, n_seg, pa, pb, join, radius,
-                                       smooth_angle, min_pairs, min_band, step)
+    if n_new == n_seg:                               # contacts, but nothing to cut: the first pass's connections
+        pa2, pb2, join2, mids2 = pa, pb, join, mids
+    else:
+        pa2, pb2, join2, mids2 = _rejudged(points, normals, edges, labels, new, slices2, n_seg, pa, pb, join, radius,
+                                           smooth_angle, min_pairs, min_band, step)
     parent = np.zeros(n2, np.int64)                  # the piece each new piece was cut from
     parent[new[new >= 0]] = labels[new >= 0]
     join2 &= parent[pa2] != parent[pb2]              # the parts of a cut piece never join each other directly
@@ -272,6 +292,7 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         med[p] = np.median(height[order2[start2[p]:start2[p + 1]]])
     for g, h0 in contacts:                           # nor anything across the contact, within its group
         above = med > h0 + margin
+        above[[p for p, c in cut_at.items() if c == (g, h0)]] = True     # what was cut off above it, all of it
         join2 &= ~((group[parent[pa2]] == g) & (above[pa2] != above[pb2]) & (np.abs(mid_h - h0) < 2 * margin))
     return new, _groups(n2, pa2, pb2, join2)
 
