@@ -330,7 +330,7 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # {glue:md}`stack_min_points` points below the contact and {glue:md}`stack_min_above`
 # above) were chosen on contact scenes of the tuning seed range: the first three on 20
 # of them, checked on 40 more; the last, with the two rules before it, on the first 40,
-# checked on the next 40 (the counts: `stacked_groups`' docstring), the simulated scenes
+# checked on the next 40 (the docstring of `stacked_groups` has the counts), the simulated scenes
 # of the paper's kind unchanged to the bit. These cuts were not tuned on real data; on the mOSD learn split
 # the split with them finds {glue:md}`split_learn_s` of the objects whole (without:
 # {glue:md}`split_learn_c`). It is the default of the command line (`repro segment` and `repro

@@ -618,9 +618,9 @@ display(plots_real.as_jpeg(fig))
 wrong_both = whole[whole[BOTH] != whole.truth]
 display(plots_real.as_jpeg(plots_real.object_failures(wrong_both.head(8), BOTH)))
 
-# %% mystnb={"figure": {"caption": "Objects that `repro approximate` names wrong on recordings (our convexity split, step 2's angle from the learn split, the network trained on real segments at it): the first eight of the test split, found whole or not.", "name": "fig-real-failures-rec"}, "image": {"alt": "Crops of real objects that the command's default setting for recordings names wrong."}}
-wrong_rec = objects[objects[REC] != objects.truth]
-display(plots_real.as_jpeg(plots_real.object_failures(wrong_rec.head(8), REC)))
+# %% mystnb={"figure": {"caption": "Objects that `repro approximate` names wrong on recordings (our convexity split, step 2's angle and the desk's band from the learn split, the network trained on real segments cut at them): the first eight of the test split, found whole or not.", "name": "fig-real-failures-rec"}, "image": {"alt": "Crops of real objects that the command's default setting for recordings names wrong."}}
+wrong_rec = objects[objects[REC_BAND] != objects.truth]
+display(plots_real.as_jpeg(plots_real.object_failures(wrong_rec.head(8), REC_BAND)))
 
 # %% [markdown]
 # ## The sensor: real and simulated scans side by side
