@@ -45,9 +45,9 @@ def _segment(args) -> int:
     from .segmentation import SegmentationConfig, save_segmentation, segment
 
     scan = _read_scan(Path(args.scan))
+    real = _recorded(scan)
     cfg = SegmentationConfig(step2=not args.step1_only, object_split=args.split,
-                             boundary_angle=_step2_angle(args, _recorded(scan)),
-                             plane_distance=_support_band(args, _recorded(scan)))
+                             boundary_angle=_step2_angle(args, real), plane_distance=_support_band(args, real))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # reported below, once
         seg = segment(scan, cfg)

@@ -253,7 +253,7 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         return labels, _groups(n_seg, pa, pb, join)
     members = _members(labels, n_seg)                  # the points of every piece
     looks_up = _mean_normals(labels, n_seg, normals) @ up > math.cos(math.radians(face_angle))
-    med0 = np.array([np.median(height[m]) if len(m) else 0.0 for m in members])
+    med0 = np.array([np.median(height[m]) if len(m) else 0.0 for m in members])   # every piece's height
     tier = looks_up[pa] & looks_up[pb] & (np.abs(med0[pa] - med0[pb]) > margin)    # two tops, one above the other
     join = join & ~tier
     group = _groups(n_seg, pa, pb, join)
@@ -262,7 +262,7 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         for face, riser in ((pa[k], pb[k]), (pb[k], pa[k])):
             if not looks_up[face] or (looks_up[riser] and not (tier[k] and med0[riser] > med0[face])):
                 continue
-            h0 = float(np.median(height[members[face]]))
+            h0 = float(med0[face])
             if height[members[riser]].max() <= h0 + margin or (group[face], h0) in contacts:
                 continue
             contacts.add((int(group[face]), h0))

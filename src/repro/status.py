@@ -97,14 +97,12 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
         rec = f8r[f8r.method == "ours: convexity split + step 2's angle from the learn split, trained on real segments"]
         band = f8r[f8r.method == ("ours: convexity split + step 2's angle and support band from the learn split, "
                                   "trained on real segments")]
-        if len(rec) and len(band):
-            out.append(("the same with our convexity split, step 2's angle from the learn split and the real network, "
-                        "at the simulated scans' support band / at the band from the learn split (what `repro "
-                        "approximate` runs on recordings)",
-                        f"{_pct(rec.rate.iloc[0])} / {_pct(band.rate.iloc[0])}", "—", "9"))
-        elif len(rec):
-            out.append(("the same with our convexity split, step 2's angle from the learn split and the real network "
-                        "(what `repro approximate` runs on recordings)", _pct(rec.rate.iloc[0]), "—", "9"))
+        if len(rec):                                 # results from before the band row: that row alone
+            shown = [rec, band] if len(band) else [rec]
+            bands = ", at the simulated scans' support band / at the band from the learn split" if len(band) else ""
+            out.append(("the same with our convexity split, step 2's angle from the learn split and the real network"
+                        + bands + " (what `repro approximate` runs on recordings)",
+                        " / ".join(_pct(r.rate.iloc[0]) for r in shown), "—", "9"))
         sq = "superquadric (least squares)"
         if (f8.method == sq).any() and (f8r.method == sq).any():
             sq_ours = f8r[f8r.method == "ours: convexity split + superquadric"]
