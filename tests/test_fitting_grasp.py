@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from repro.camera import KinectV2Noise
-from repro.fitting import FitError, fit_primitive, support_frame
+from repro.fitting import FitError, fit_primitive, median, percentiles, support_frame
 from repro.fusion import integrate, object_primitive
 from repro.grasp import GraspConfig, grasps
 from repro.primitives import ObjectPrimitive as OP, SurfacePrimitive as SP
@@ -155,6 +155,15 @@ def test_fit_bad_input():
         GraspConfig(max_opening=0)
 
 
+def test_percentiles_and_median_are_numpys_bit_for_bit():
+    # the fits call these instead of np.percentile / np.median for speed: the answers must not move
+    rng = np.random.default_rng(0)
+    for n in [1, 2, 3, 4, 5, 10, 11, 100, 101, 1499, 1500]:
+        for x in (rng.normal(size=n), np.round(rng.normal(size=n), 1), 0.003 * rng.random(n) + 0.7):
+            assert percentiles(x, (1, 99, 50, 25.0)) == [float(np.percentile(x, q)) for q in (1, 99, 50, 25.0)]
+            assert median(x) == float(np.median(x))
+
+
 def test_fusion_rules():
     L = np.array([[0.6, 0.4, 0, 0], [0.0, 0.1, 0.9, 0.0], [0.0, 0.2, 0.8, 0.0]])
     prim, surf, scores = object_primitive(L, np.array([100, 500, 400]))
@@ -238,3 +247,15 @@ def test_points_fallback_appends_box_and_slab_grasps_after_the_rules():
     assert len(fallback_grasps(None, pts, plane, cfg)) == len(extra) - len(boxed)
     # the rule grasps themselves carry no reach (the trial takes half the fitted shape's extent)
     assert all(g.reach is None and "reach" not in g.to_dict() for g in grasps(cyl, plane, pts, cfg))
+
+
+def test_mean_point_is_nanmean():
+    from repro.grasp import _mean_point
+
+    rng = np.random.default_rng(3)
+    for n in (1, 7, 1500, 4099):
+        p = rng.normal(size=(n, 3)) * 0.2 + [0, 0, 1]
+        assert np.array_equal(_mean_point(p), np.nanmean(p, axis=0))
+        p[0] = np.nan
+        if n > 1:
+            assert np.array_equal(_mean_point(p), np.nanmean(p, axis=0))

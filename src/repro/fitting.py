@@ -99,6 +99,39 @@ def _from_support(F, plane, q):
     return q @ F
 
 
+def percentiles(x: np.ndarray, qs) -> list:
+    """``[np.percentile(x, q) for q in qs]`` of a 1-D finite array, bit for bit, from one partition.
+
+    NumPy's linear method (the default): the order statistics either side of the virtual index
+    ``(n - 1) q / 100``, interpolated as NumPy's ``_lerp`` does. ``np.percentile`` costs ~40 us a
+    call on a few thousand points, most of it overhead; fitting calls it several times per object.
+    """
+    x = np.asarray(x, np.float64)
+    n = len(x)
+    spec = []
+    for q in qs:
+        vi = (n - 1) * (q / 100)
+        lo = math.floor(vi)
+        spec.append((lo, min(lo + 1, n - 1), vi - lo))
+    part = np.partition(x, sorted({k for lo, hi, _ in spec for k in (lo, hi)}))
+    out = []
+    for lo, hi, g in spec:
+        a, b = part[lo], part[hi]
+        d = b - a
+        out.append(float(b - d * (1 - g)) if g >= 0.5 else float(a + d * g))
+    return out
+
+
+def median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D finite array, bit for bit, from one partition (see :func:`percentiles`)."""
+    x = np.asarray(x, np.float64)
+    h = len(x) // 2
+    if len(x) % 2:
+        return float(np.partition(x, h)[h])
+    p = np.partition(x, [h - 1, h])
+    return float((p[h - 1] + p[h]) / 2)
+
+
 def _min_area_rect(xy: np.ndarray, lo: float = 1.0, hi: float = 99.0):
     """Minimum-area rectangle: ``(centre 2-vector, axis angle, (length, width))`` with percentile edges."""
     try:
@@ -107,17 +140,13 @@ def _min_area_rect(xy: np.ndarray, lo: float = 1.0, hi: float = 99.0):
         raise FitError(f"degenerate footprint ({len(xy)} points on a line?)") from e
     edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
     angles = np.unique(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2))
-    best = None
-    for a in angles:
-        R = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
-        r = hull @ R.T
-        area = np.prod(r.max(0) - r.min(0))
-        if best is None or area < best[0]:
-            best = (area, a)
-    a = best[1]
+    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]      # every edge direction at once
+    u, v = hull[:, 0] * c + hull[:, 1] * s, hull[:, 1] * c - hull[:, 0] * s
+    a = float(angles[np.argmin((u.max(1) - u.min(1)) * (v.max(1) - v.min(1)))])
     R = np.array([[math.cos(a), math.sin(a)], [-math.sin(a), math.cos(a)]])
     r = xy @ R.T
-    p_lo, p_hi = np.percentile(r, lo, axis=0), np.percentile(r, hi, axis=0)
+    (lo0, hi0), (lo1, hi1) = percentiles(r[:, 0], (lo, hi)), percentiles(r[:, 1], (lo, hi))
+    p_lo, p_hi = np.array([lo0, lo1]), np.array([hi0, hi1])
     centre = R.T @ ((p_lo + p_hi) / 2)
     return centre, a, p_hi - p_lo
 
@@ -126,7 +155,7 @@ def fit_hexahedron(points: np.ndarray, plane: np.ndarray) -> Fit:
     """Box resting on ``plane``: footprint rectangle from the projected points, height from the top."""
     F, q = _to_support(points, plane)
     centre, a, (l1, l2) = _min_area_rect(q[:, :2])
-    h = float(np.percentile(q[:, 2], 99))
+    h = percentiles(q[:, 2], (99,))[0]
     if h <= 0:
         raise FitError("the points lie below the support plane")
     u = np.array([math.cos(a), math.sin(a), 0.0])
@@ -146,7 +175,7 @@ def _linear_fit(A, b, residual, rounds: int = 2):
     x = np.linalg.lstsq(A, b, rcond=None)[0]
     for _ in range(rounds):
         r = residual(x)
-        sigma = 1.4826 * np.median(np.abs(r)) + 1e-6
+        sigma = 1.4826 * median(np.abs(r)) + 1e-6
         new = np.abs(r) < 3 * sigma
         if new.sum() < A.shape[1] + 2 or (new == keep).all():
             break
@@ -221,7 +250,7 @@ def _lying_hypothesis(q, nq, axis2):
     (s0, r_l), _ = _circle_resting(s[~cap], q[~cap, 2])
     if not r_l > 0:
         return None
-    t_lo, t_hi = np.percentile(t, 1), np.percentile(t, 99)
+    t_lo, t_hi = percentiles(t, (1, 99))
     rad = np.hypot(s - s0, q[:, 2] - r_l)
     d = np.where(cap, np.minimum(np.abs(t - t_lo), np.abs(t - t_hi)), np.abs(rad - r_l))
     n_err = 0.0
@@ -247,7 +276,7 @@ def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | No
     P = np.asarray(points, float)
     F, q = _to_support(P, plane)
     nq = None if normals is None else np.asarray(normals, float) @ F.T
-    top_h = float(np.percentile(q[:, 2], 99))
+    top_h = percentiles(q[:, 2], (99,))[0]
     candidates = []
     # Standing: axis = up. Side points have horizontal normals.
     side = np.ones(len(q), bool) if nq is None else np.abs(nq[:, 2]) < 0.6
@@ -256,7 +285,7 @@ def fit_cylinder(points: np.ndarray, plane: np.ndarray, normals: np.ndarray | No
         (x0, y0, r), _ = _circle(q[side, :2])
     else:                                                    # only the top disk seen
         x0, y0 = np.median(q[:, :2], axis=0)
-        r = float(np.percentile(np.hypot(q[:, 0] - x0, q[:, 1] - y0), 99))
+        r = percentiles(np.hypot(q[:, 0] - x0, q[:, 1] - y0), (99,))[0]
     rho = np.hypot(q[:, 0] - x0, q[:, 1] - y0)
     d = np.where(top, np.abs(q[:, 2] - top_h), np.abs(rho - r))
     if nq is not None:                  # normals the hypothesis predicts: radial on the side, up on top
@@ -319,10 +348,10 @@ def fit_primitive(primitive, points: np.ndarray, plane: np.ndarray, normals: np.
         Fewer than 10 finite points or a degenerate set.
     """
     P = np.asarray(points, float)
-    ok = np.all(np.isfinite(P), axis=1)
+    ok = np.isfinite(P).all(1)
     if normals is not None:
         normals = np.asarray(normals, float)
-        ok &= np.all(np.isfinite(normals), axis=1)
+        ok &= np.isfinite(normals).all(1)
         normals = normals[ok]
     P = P[ok]
     if len(P) < 10:

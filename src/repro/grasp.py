@@ -138,6 +138,13 @@ def width_along(fit: Fit, d: np.ndarray):
     return float(w) if w.ndim == 0 else w
 
 
+def _mean_point(points: np.ndarray) -> np.ndarray:
+    """``np.nanmean(points, axis=0)``, without its cost (~0.2 ms) where every point is finite, as
+    an object's points are: on finite input the two sum alike and so agree bit for bit."""
+    points = np.asarray(points, float)
+    return points.mean(0) if np.isfinite(points).all() else np.nanmean(points, axis=0)
+
+
 def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None,
              lying_from_above: bool = False) -> list[Surface]:
     """The approachable surfaces of ``fit`` resting on ``plane`` (the bottom is left out).
@@ -146,7 +153,7 @@ def surfaces(fit: Fit, plane: np.ndarray, points: np.ndarray | None = None,
     """
     up = support_frame(plane)[2]
     c, R, e = fit.center, fit.rotation, fit.extents
-    seen = _unit(np.nanmean(points, axis=0) - c) if points is not None and len(points) else _unit(-c)
+    seen = _unit(_mean_point(points) - c) if points is not None and len(points) else _unit(-c)
     out = []
     if fit.primitive == ObjectPrimitive.HEXAHEDRON:
         for i, name in ((0, "x"), (1, "y"), (2, "z")):
