@@ -325,13 +325,25 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # occlusion edge between them the normals are too ragged to judge, and often made the
 # connection look convex; the lower face is then a contact as well. A contact holds even
 # where no piece needs cutting (the boxes' faces already apart, joined only across the
-# contact's height). Its settings (a face "looks up" within {glue:md}`stack_face_angle`
+# contact's height). Where only a thin strip of the lower box's top shows, one step-1
+# piece often covers both boxes' fronts; the strip then meets that piece convexly at its
+# front edge and concavely at its back edge, and the connection judged as a whole looks
+# convex. Pixel by pixel the back edge still shows, since the wall's point of each pair
+# there lies above the strip's; so a face that looks up is also a contact where a wall
+# (normals within the same angle of horizontal) rises from it by more than
+# {glue:md}`stack_rise_mm` mm along at least {glue:md}`stack_rising_pairs` boundary pairs,
+# steeply (the wall's points there have normals within {glue:md}`stack_wall_angle` degrees
+# of horizontal; a sphere's side also rises above its cap, but slopes), and the wall reaches
+# {glue:md}`stack_wall_height_cm` cm above the face (along an object's own rim, noise alone
+# makes a tenth or more of the pairs rise by that many millimetres, but the rim reaches
+# only millimetres above the face).
+# Its settings (a face "looks up" within {glue:md}`stack_face_angle`
 # degrees; {glue:md}`stack_margin_cm` cm of height; a piece is cut with
 # {glue:md}`stack_min_points` points below the contact and {glue:md}`stack_min_above`
-# above) were chosen on contact scenes of the tuning seed range: the first three on 20
-# of them, checked on 40 more; the last, with the two rules before it, on the first 40,
-# checked on the next 40 (the docstring of `stacked_groups` has the counts), the simulated scenes
-# of the paper's kind unchanged to the bit. These cuts were not tuned on real data; on the mOSD learn split
+# above; the rising wall) were chosen on contact scenes of the tuning seed range: the first
+# three on 20 of them, checked on 40 more; the rest on the first 40, checked on the next 40
+# and on the mOSD learn split (the docstring of `stacked_groups` has the counts), the
+# simulated scenes of the paper's kind unchanged to the bit. These cuts were not tuned on real data; on the mOSD learn split
 # the split with them finds {glue:md}`split_learn_s` of the objects whole (without:
 # {glue:md}`split_learn_c`). It is the default of the command line (`repro segment` and `repro
 # approximate`; `--split convexity` leaves the stack cuts out, `--split euclidean` gives
@@ -483,6 +495,10 @@ prose.glue(
     stack_margin_cm=prose.num(100 * stack_defaults["margin"].default),
     stack_min_points=prose.num(SegmentationConfig().min_segment_points),   # passed as min_piece
     stack_min_above=prose.num(stack_defaults["min_above"].default),
+    stack_rising_pairs=prose.num(stack_defaults["rising_pairs"].default),
+    stack_rise_mm=prose.num(1000 * stack_defaults["rise"].default),
+    stack_wall_angle=prose.num(stack_defaults["wall_angle"].default),
+    stack_wall_height_cm=prose.num(100 * stack_defaults["wall_height"].default),
     **{k: prose.pct(v) for k, v in rates.items()},
     split_contact_scenes=prose.num(len(contact_scans)),
     **{f"split_{what}_{m}": prose.pct(float(nc.loc[method, col]))

@@ -225,19 +225,53 @@ def test_two_tops_one_above_the_other_are_never_joined_directly():
     assert pieces.tolist() == lab.tolist() and group[0] != group[1]
 
 
-@pytest.mark.parametrize("seed", [12, 13, 39])
-def test_stacks_that_the_first_stack_cuts_merged_are_found_whole(seed):
-    """Tuning contact scenes (never test scenes) whose stack of boxes 0 and 1 the stack cuts of 2026-12-21
-    merged: by two tops one above the other (12), by a strip of the upper box's front in the lower box's
-    front piece (13), by a contact with nothing to cut (39)."""
+def _stack_cut_objects(scan):
+    """Per-object scores of the convexity split with stack cuts on ``scan``."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SegmentationWarning)
+        seg = segment(scan, SegmentationConfig(object_split="convexity+stacks"))
+    return score_split(scan.labels["object_id"], seg.object_label, scan.valid)
+
+
+def _assert_tuning_stack_found(seed, pair):
     from repro.contact import simulate_contact
     from repro.data.seeds import CONTACT_TUNE
 
     assert seed in CONTACT_TUNE.seeds(40)
     scan = simulate_contact(seed)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", SegmentationWarning)
-        seg = segment(scan, SegmentationConfig(object_split="convexity+stacks"))
-    t = score_split(scan.labels["object_id"], seg.object_label, scan.valid)
-    assert [scan.meta["kinds"][o] for o in (0, 1)] == ["stack", "stack"]
-    assert t[t.object.isin([0, 1])].found.all(), t
+    t = _stack_cut_objects(scan)
+    assert [scan.meta["kinds"][o] for o in pair] == ["stack", "stack"]
+    assert t[t.object.isin(pair)].found.all(), t
+
+
+@pytest.mark.parametrize("seed", [12, 13, 39])
+def test_stacks_that_the_first_stack_cuts_merged_are_found_whole(seed):
+    """Tuning contact scenes (never test scenes) whose stack of boxes 0 and 1 the stack cuts of 2026-12-21
+    merged: by two tops one above the other (12), by a strip of the upper box's front in the lower box's
+    front piece (13), by a contact with nothing to cut (39)."""
+    _assert_tuning_stack_found(seed, (0, 1))
+
+
+@pytest.mark.parametrize("seed, pair", [(10, (0, 1)), (17, (0, 1)), (34, (4, 5))])
+def test_stacks_whose_lower_top_shows_as_a_strip_are_found_whole(seed, pair):
+    """Tuning contact scenes (never test scenes) where only a strip of the lower box's top shows and
+    one step-1 piece covers both fronts: the strip's connection to it looks convex as a whole, and
+    the stack cuts of 2026-12-25 merged the two boxes until a wall rising from a face became a contact."""
+    _assert_tuning_stack_found(seed, pair)
+
+
+@pytest.mark.parametrize("seeds, seed, obj, primitive", [("VALIDATION", 50056, 9, "sphere"),
+                                                         ("TRAIN", 200, 6, "cylinder")])
+def test_an_objects_own_rim_is_no_rising_wall(seeds, seed, obj, primitive):
+    """Scenes of the paper's kind (validation and training seeds, not test scenes) where a piece of the
+    object rises above a face of the same object along the boundary: a sphere's side above its cap
+    (it slopes), a lying cylinder's end disk beside its top strip (it reaches only millimetres higher,
+    by noise). Neither is a contact, and every object stays whole."""
+    from repro.data import seeds as seed_ranges
+    from repro.scene import SceneConfig, simulate
+
+    assert seed in getattr(seed_ranges, seeds).seeds(300)
+    scan = simulate(seed, SceneConfig())
+    t = _stack_cut_objects(scan)
+    assert scan.meta["objects"][obj]["primitive"] == primitive
+    assert t.found.all(), t

@@ -32,7 +32,16 @@ Schoeler et al. 2015, "Constrained planar cuts", with the cut plane taken as the
 supporting face instead of fitted to the concave edges). Two faces that both look up, one
 higher than the other by more than the margin (the upper box's top beside the lower box's,
 where the normals at the occlusion edge between them are too ragged to judge), are never
-joined directly, and the lower one is a contact too.
+joined directly, and the lower one is a contact too. And where only a thin strip of the
+lower box's top shows, step 1 often grows one piece over both boxes' fronts, so the strip
+meets that piece twice: convexly at its front edge (its own box's front) and concavely at
+its back edge (the upper box's front), and the connection, judged as a whole, looks convex.
+The back edge still shows, pixel by pixel: there the wall's point of each boundary pair
+lies above the strip's. A face that looks up is a contact too where a wall (a piece whose
+normals are within ``face_angle`` of horizontal) rises from it along enough boundary pairs,
+steeply (the wall's points there have near-horizontal normals: a sphere's side above its
+cap rises too, but slopes), and reaches well above it (an object's own rim rises, by noise,
+only millimetres).
 """
 
 from __future__ import annotations
@@ -135,13 +144,18 @@ def judged_connections(points, normals, edges, labels, radius: float = 0.03, smo
     mids : (C, 3)
         The middle of each connection's shared boundary.
     """
+    return _judged(points, normals, edges, labels, radius, smooth_angle, min_pairs, min_band, step)[:5]
+
+
+def _judged(points, normals, edges, labels, radius, smooth_angle, min_pairs, min_band, step):
+    """:func:`judged_connections`, and each connection's boundary edges (as :func:`piece_connections`)."""
     n_seg = int(labels.max()) + 1 if labels.size and labels.max() >= 0 else 0
     pa, pb, _, boundary = piece_connections(labels, edges, min_pairs) if n_seg else (np.zeros(0, np.int64),) * 4
     if not len(pa):
-        return n_seg, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 3))
+        return n_seg, np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool), np.zeros((0, 3)), []
     pa, pb, mids = pa.astype(np.int64), pb.astype(np.int64), _boundary_middles(points, edges, boundary)
     join = _judge(points, normals, _piece_slices(labels, n_seg), pa, pb, mids, radius, smooth_angle, step, min_band)
-    return n_seg, pa, pb, join, mids
+    return n_seg, pa, pb, join, mids, boundary
 
 
 def _piece_slices(labels: np.ndarray, n: int):
@@ -181,7 +195,8 @@ def _mean_normals(labels, n_seg, normals):
 def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, labels: np.ndarray,
                    plane: np.ndarray, radius: float = 0.03, smooth_angle: float = 45.0,
                    min_pairs: int = 4, min_piece: int = 60, face_angle: float = 30.0, margin: float = 0.01,
-                   min_band: int = 5, step: float = 0.01, min_above: int = 10):
+                   min_band: int = 5, step: float = 0.01, min_above: int = 10, rising_pairs: int = 8,
+                   rise: float = 0.002, wall_angle: float = 40.0, wall_height: float = 0.03):
     """:func:`convex_groups`, with stacked objects cut apart at their contact height (see the module).
 
     Parameters
@@ -204,9 +219,26 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         worse): found whole there, stacks 82.1 -> 90.7 %, all kinds 83.7 -> 88.3 %; on the
         next 40, all kinds 77.5 -> 80.9 %; on the mOSD learn split 95.9 -> 96.6 %; 30
         validation scenes of the paper's kind identical.
+    rising_pairs, rise, wall_angle, wall_height : int, float, float, float
+        A joined connection between a face that looks up and a wall is a contact when at
+        least ``rising_pairs`` of its boundary pairs have the wall's point more than
+        ``rise`` metres above the face's, with that point's normal within ``wall_angle``
+        degrees of horizontal, and the wall reaches ``wall_height`` metres above the face
+        (0 pairs: never; see the module). Chosen on the tuning contact scenes, the mOSD
+        learn split and scenes of the paper's kind from the training and validation seeds
+        (2026-12-25): on the first 40 tuning scenes found whole 88.3 -> 91.0 % (stacks
+        90.7 -> 96.4 %); on the next 40, 80.9 -> 84.3 %; on the learn split unchanged at 8
+        pairs (4 pairs, or 1 mm, cut one cylindric object there; 3 mm loses an aligned
+        row). Noise alone lets 10-20 % of a flat rim's pairs "rise" by 2 mm, so the last two
+        conditions keep objects' own rims out: at 50 degrees a sphere's side rose from its
+        cap (validation), and without ``wall_height`` a lying cylinder's end disk rose from
+        its top strip (training scenes; the walls of stacks reach 6 cm and more above the
+        face, 2 to 5 cm give the same counts); with both, the object labels of 230
+        validation and 300 training scenes of the paper's kind are unchanged.
     face_angle : float
         A piece whose mean normal is within this angle (degrees) of ``up`` is a face
-        that looks up (the top of a box something may stand on).
+        that looks up (the top of a box something may stand on); one whose mean normal is
+        within it of horizontal is a wall.
     margin : float
         Metres: what rises less than this above a contact height does not stand on it.
 
@@ -247,23 +279,31 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
     labels = np.asarray(labels)
     up, offset = np.asarray(plane[:3], np.float64), float(plane[3])
     height = np.asarray(points, np.float64) @ up + offset
-    n_seg, pa, pb, join, mids = judged_connections(points, normals, edges, labels, radius, smooth_angle, min_pairs,
-                                                   min_band, step)
+    n_seg, pa, pb, join, mids, boundary = _judged(points, normals, edges, labels, radius, smooth_angle, min_pairs,
+                                                  min_band, step)
     if not len(pa):
         return labels, _groups(n_seg, pa, pb, join)
     members = _members(labels, n_seg)                  # the points of every piece
-    looks_up = _mean_normals(labels, n_seg, normals) @ up > math.cos(math.radians(face_angle))
+    mean_up = _mean_normals(labels, n_seg, normals) @ up
+    looks_up = mean_up > math.cos(math.radians(face_angle))
+    wall = np.abs(mean_up) < math.sin(math.radians(face_angle))        # within face_angle of vertical
     med0 = np.array([np.median(height[m]) if len(m) else 0.0 for m in members])   # every piece's height
     tier = looks_up[pa] & looks_up[pb] & (np.abs(med0[pa] - med0[pb]) > margin)    # two tops, one above the other
     join = join & ~tier
     group = _groups(n_seg, pa, pb, join)
     new, n_new, contacts, cut_at = labels.copy(), n_seg, set(), {}
-    for k in np.flatnonzero(~join & (group[pa] == group[pb])):     # concave, yet joined some other way
-        for face, riser in ((pa[k], pb[k]), (pb[k], pa[k])):
+    steep = np.abs(np.asarray(normals, np.float64) @ up) < math.sin(math.radians(wall_angle))
+    rising = _rising(edges, labels, height, steep, pa, pb, boundary, join & (group[pa] == group[pb]), looks_up, wall,
+                     rising_pairs, rise) if rising_pairs else np.zeros((len(pa), 2), bool)
+    for k in np.flatnonzero((~join | rising.any(1)) & (group[pa] == group[pb])):   # concave or rising, yet joined
+        for side, (face, riser) in enumerate(((pa[k], pb[k]), (pb[k], pa[k]))):
+            if join[k] and not rising[k, side]:
+                continue
             if not looks_up[face] or (looks_up[riser] and not (tier[k] and med0[riser] > med0[face])):
                 continue
             h0 = float(med0[face])
-            if height[members[riser]].max() <= h0 + margin or (group[face], h0) in contacts:
+            top = height[members[riser]].max()
+            if top <= h0 + (wall_height if join[k] else margin) or (group[face], h0) in contacts:
                 continue
             contacts.add((int(group[face]), h0))
             for piece in np.flatnonzero(group == group[face]):
@@ -295,6 +335,21 @@ def stacked_groups(points: np.ndarray, normals: np.ndarray, edges: np.ndarray, l
         above[[p for p, c in cut_at.items() if c == (g, h0)]] = True     # what was cut off above it, all of it
         join2 &= ~((group[parent[pa2]] == g) & (above[pa2] != above[pb2]) & (np.abs(mid_h - h0) < 2 * margin))
     return new, _groups(n2, pa2, pb2, join2)
+
+
+def _rising(edges, labels, height, steep, pa, pb, boundary, which, looks_up, wall, min_pairs: int, rise: float):
+    """``(C, 2)`` bool: connection ``k`` (among ``which``) joins a face that looks up (``pa[k]``:
+    column 0, ``pb[k]``: column 1) to a wall that rises from it along at least ``min_pairs`` of their
+    boundary edges, each wall point more than ``rise`` metres above its neighbour on the face and
+    itself ``steep`` (its normal near horizontal)."""
+    out = np.zeros((len(pa), 2), bool)
+    for k in np.flatnonzero(which & ((looks_up[pa] & wall[pb]) | (looks_up[pb] & wall[pa]))):
+        i, j = edges[boundary[k], 0], edges[boundary[k], 1]
+        a_first = labels[i] == pa[k]
+        ia, ib = np.where(a_first, i, j), np.where(a_first, j, i)       # each pair's point on pa[k], on pb[k]
+        out[k] = (looks_up[pa[k]] and ((height[ib] > height[ia] + rise) & steep[ib]).sum() >= min_pairs,
+                  looks_up[pb[k]] and ((height[ia] > height[ib] + rise) & steep[ia]).sum() >= min_pairs)
+    return out
 
 
 def _members(labels: np.ndarray, n: int) -> list:
