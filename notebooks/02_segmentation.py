@@ -343,7 +343,9 @@ fig = plots.segmentation_overlay(real_mug, seg_mug)
 # above; the rising wall) were chosen on contact scenes of the tuning seed range: the first
 # three on 20 of them, checked on 40 more; the rest on the first 40, checked on the next 40
 # and on the mOSD learn split (the docstring of `stacked_groups` has the counts), the
-# simulated scenes of the paper's kind unchanged to the bit. These cuts were not tuned on real data; on the mOSD learn split
+# simulated scenes of the paper's kind unchanged to the bit. These cuts were tuned on
+# simulated scenes; the mOSD learn split only checked them (it ruled out a rising wall of 4
+# pairs or of 1 mm, either of which cut a cylindric object there). On the learn split
 # the split with them finds {glue:md}`split_learn_s` of the objects whole (without:
 # {glue:md}`split_learn_c`). It is the default of the command line (`repro segment` and `repro
 # approximate`; `--split convexity` leaves the stack cuts out, `--split euclidean` gives
