@@ -199,6 +199,7 @@ STEP2_REAL = "proposed, step 2's angle from the learn split, trained on real seg
 REC = "ours: convexity split + step 2's angle from the learn split, trained on real segments"
 REC_BAND = ("ours: convexity split + step 2's angle and support band from the learn split, "
             "trained on real segments")   # what repro approximate runs on recordings
+VOTE = "ours: vote of the recordings' network, end-to-end 3D ShapeNets and the superquadric"
 CONVEX = SegmentationConfig(object_split="convexity+stacks")   # chapter 2's, with its stack cuts
 with reused_segmentations(), network.reused_likelihoods():   # every segmentation and every network's answers on it computed once
     scenes = list(test_scenes) or mosd.scenes("test")
@@ -240,6 +241,10 @@ with reused_segmentations(), network.reused_likelihoods():   # every segmentatio
     band_cfg = real_training.real_scan_segmentation(CONVEX)
     objects[REC_BAND] = rx.proposed_object_labels(scans, net_band, PipelineConfig(segmentation=band_cfg))
     pred_band = rx.segment_groups(rx.surface_rows(scans, net_band, band_cfg, method=REC_BAND), scans, band_cfg)
+    sq_threshold_band = superquadric.choose_threshold(*superquadric.object_exponents(learn_scans, band_cfg))
+    votes = rx.voted_object_labels(scans, net_band, e2e, sq_threshold_band,
+                                   PipelineConfig(segmentation=band_cfg))   # on that same split
+    objects[VOTE] = list(votes.vote)
     objects = rx.with_found_whole(objects, scans)
 print(f"{len(scans)} test scenes: {len(pred)} segments with a surface primitive, {len(objects)} objects "
       f"with an object primitive ({sum(len(s.meta['other_objects']) for s in scans)} other objects apart); "
@@ -376,7 +381,7 @@ fig = plots.confusions([(name, rates.confusion_matrix([labels.index(t) for t in 
 # %% tags=["hide-input"]
 object_methods = ["curvature", CGAL_METHOD, SUPERQUADRIC_METHOD, "end-to-end 3D ShapeNets", "proposed", REAL, BOTH]
 fig8_all = object_success_table(objects, object_methods + [OURS, SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC,
-                                                          REC_BAND],
+                                                          REC_BAND, VOTE],
                                 paper.FIG8_OBJECT_PRIMITIVE)
 fig8_whole = object_success_table(objects[objects.found_whole], object_methods + [STEP2, STEP2_REAL],
                                   paper.FIG8_OBJECT_PRIMITIVE)
@@ -393,8 +398,9 @@ display(prose.table(prose.method_table(fig8_all, per_class=False), name="tab-fig
     "with another threshold), with chapter 3's network and with one trained on the learn split's "
     "real segments at that angle; chapter 3's network at that angle with the convexity split; and "
     "the network trained on real segments at that angle with the convexity split, at the simulated "
-    "scans' support band and at the band chosen on the learn split (chapter 2), the last what `repro "
-    "approximate` runs on recordings.")))
+    "scans' support band and at the band chosen on the learn split (chapter 2), that last one what `repro "
+    "approximate` runs on recordings. The very last: the majority vote of that network, end-to-end 3D "
+    "ShapeNets and the superquadric peer on the same split (below).")))
 display(prose.table(prose.method_table(fig8_whole, per_class=False), name="tab-fig8-real-whole", caption=(
     "The same on the objects that the object split finds whole.")))
 P8 = "proposed (surfaces + fusion)"
@@ -403,15 +409,17 @@ short = {"proposed": "proposed (simulated)", REAL: "proposed (real)", BOTH: "pro
          SUPERQUADRIC_METHOD: "superquadric", SQ_OURS: "ours (convexity split + superquadric)",
          STEP2: "proposed (step 2 from learn)", STEP2_OURS: "ours (convexity split + step 2 from learn)",
          STEP2_REAL: "proposed (step 2 from learn, real)", REC: "ours (convexity split + step 2 from learn, real)",
-         REC_BAND: "ours (convexity split + step 2 and band from learn, real)"}
+         REC_BAND: "ours (convexity split + step 2 and band from learn, real)",
+         VOTE: "ours (vote of three)"}
 groups = rx.group_table(objects, ["proposed", REAL, BOTH, "end-to-end 3D ShapeNets", SUPERQUADRIC_METHOD, OURS,
-                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC, REC_BAND], short)
+                                  SQ_OURS, STEP2, STEP2_REAL, STEP2_OURS, REC, REC_BAND, VOTE], short)
 groups.to_csv(out / "fig8_real_groups.csv", index=False)
 narrow = {short[m]: h for m, h in (("proposed", "simulated"), (REAL, "real"), (BOTH, "sim. + real"),
                                     ("end-to-end 3D ShapeNets", "end-to-end"), (SUPERQUADRIC_METHOD, "superq."),
                                     (OURS, "ours"), (SQ_OURS, "ours + superq."), (STEP2, "step 2"),
                                     (STEP2_REAL, "step 2 + real"), (STEP2_OURS, "ours + step 2"),
-                                    (REC, "ours + step 2 + real"), (REC_BAND, "ours + step 2 + band + real"))}
+                                    (REC, "ours + step 2 + real"), (REC_BAND, "ours + step 2 + band + real"),
+                                    (VOTE, "vote of three"))}
 display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for c in groups.columns[2:]})
                                .set_index("group").rename(columns=narrow)), name="tab-fig8-real-groups", caption=(
     "Object primitives per scene group of the test split: *objects*, the labelled objects with a "
@@ -425,7 +433,8 @@ display(prose.table(prose.tidy(groups.assign(**{c: groups[c].map(prose.pct) for 
     "*ours + step 2*, chapter 3's network at that angle with our convexity split, *ours + step 2 + "
     "real*, the network trained on real segments at that angle with our convexity split, and *ours + "
     "step 2 + band + real*, the same at the support band chosen on the learn split (what `repro "
-    "approximate` runs on recordings; `results/fig8_real_groups.csv`).")))
+    "approximate` runs on recordings), and *vote of three*, the majority of that network, end-to-end "
+    "3D ShapeNets and the superquadric peer on the same split (`results/fig8_real_groups.csv`).")))
 r8, w8 = dict(zip(fig8_all.method, fig8_all.rate)), dict(zip(fig8_whole.method, fig8_whole.rate))
 paired8 = [paired_comparison(objects, m, "end-to-end 3D ShapeNets") for m in ("proposed", REAL, BOTH)]
 g = groups.set_index("group")
@@ -532,6 +541,7 @@ prose.glue(step2_angle=prose.num(step2_angle, 0), step2_default=prose.num(Segmen
            n_step2_real=prose.num(net_step2_real.meta["n_train_segments"]),
            gain8_step2=prose.points(r8[STEP2] - r8[P8]))
 rec_angle = real_training.REAL_SCAN_ANGLE
+agree = ((votes.proposed == votes["end-to-end"]) & (votes.proposed == votes.superquadric)).values
 prose.glue(rec_angle=prose.num(rec_angle, 0),
            rec_same=("the angle this section's sweep chooses" if step2_angle == rec_angle else
                      f"this run's sweep chose {step2_angle:.0f}° instead, so the command no longer runs the learn "
@@ -548,7 +558,16 @@ prose.glue(rec_angle=prose.num(rec_angle, 0),
            v8_rec_e2e=prose.paired_word(paired_comparison(objects, REC_BAND, "end-to-end 3D ShapeNets"), "ours",
                                         "end-to-end 3D ShapeNets"),
            v8_rec_sq=prose.paired_word(paired_comparison(objects, REC_BAND, SQ_OURS), "the network",
-                                       "the superquadric peer"))
+                                       "the superquadric peer"),
+           r8_vote=prose.pct(r8[VOTE]), vote_agree=prose.pct(agree.mean()),
+           vote_agree_right=prose.pct((votes.vote == objects.truth.values)[agree].mean()), sq_threshold_band=prose.num(sq_threshold_band, 2),
+           vote_groups=", ".join(f"{k} {prose.pct(v)}" for k, v in g[short[VOTE]].drop("all").items()),
+           v8_vote_rec=prose.paired_word(paired_comparison(objects, VOTE, REC_BAND), "the vote", "the network alone"),
+           v8_vote_sq=prose.paired_word(paired_comparison(objects, VOTE, SQ_OURS), "the vote",
+                                        "the superquadric peer alone"),
+           v8_vote_e2e=prose.paired_word(paired_comparison(objects, VOTE, "end-to-end 3D ShapeNets"), "the vote",
+                                         "end-to-end 3D ShapeNets"),
+           vote_paper=("reaches" if r8[VOTE] >= paper.FIG8_OBJECT_PRIMITIVE["proposed"] else "stays below"))
 
 # %% [markdown]
 # At {glue:md}`step2_angle`° step 2 leaves {glue:md}`s2_learn_seg` learn segments
@@ -597,6 +616,23 @@ prose.glue(rec_angle=prose.num(rec_angle, 0),
 # ShapeNets: {glue:md}`v8_rec_e2e`; against the superquadric peer on the convexity split:
 # {glue:md}`v8_rec_sq`. Simulated scans keep chapter 3's network, chapter 2's angle and its band;
 # `--network real` or `--network simulated` chooses either for any scan.
+#
+# **A vote of three** (beyond the paper). The network, end-to-end 3D ShapeNets and the
+# superquadric peer name a primitive from different evidence (the segments' voxels one
+# surface at a time, the whole object's voxels, one fitted superquadric's two exponents), and
+# on the convexity split at the learn split's band they all three name the same
+# primitive for only {glue:md}`vote_agree` of the test objects. So the last row lets them
+# vote on each object of that split: the primitive that two of the three name wins, and
+# where all three differ, the network's (`repro.real_experiment.majority`; where the
+# three agree they are right for {glue:md}`vote_agree_right` of those objects). The rule has nothing to tune; the superquadric's
+# threshold is learnt again on the learn split's objects at this split
+# ({glue:md}`sq_threshold_band`). It names {glue:md}`r8_vote` of the test objects right
+# (by scene group: {glue:md}`vote_groups`): against the network alone,
+# {glue:md}`v8_vote_rec`; against the superquadric peer alone on the convexity split,
+# {glue:md}`v8_vote_sq`; against end-to-end 3D ShapeNets, {glue:md}`v8_vote_e2e`. It
+# {glue:md}`vote_paper` the paper's {glue:md}`paper8_proposed`. The vote only names a
+# primitive; the size, pose and grasp that `repro approximate` returns stay the
+# network's.
 
 # %% [markdown]
 # ## Failures

@@ -244,3 +244,21 @@ def test_rates_beside_paper_draws_a_bar_per_method_and_the_papers_ticks():
     assert len(ax.patches) == 3 and [x.get_text() for x in ax.get_yticklabels()] == ["proposed", "ours: x", "curvature"]
     assert list(ax.get_yticks()) == [2, 1, 0]                 # the table's first row on top
     assert len(ax.collections[-1].get_offsets()) == 1       # one paper tick: only the proposed method has one
+
+
+def test_majority_takes_two_votes_and_else_the_proposed_answer():
+    assert rx.majority("cylinder", "hexahedron", "hexahedron") == "hexahedron"
+    assert rx.majority("hexahedron", "cylinder", "hexahedron") == "hexahedron"
+    assert rx.majority("sphere", "cylinder", "hexahedron") == "sphere"       # no two agree: the network's
+    assert rx.majority("", "cylinder", "cylinder") == "cylinder"             # no answer is no vote
+    assert rx.majority("", "cylinder", "") == ""
+    assert rx.majority("sphere", "", "") == "sphere"
+
+
+def test_voted_object_labels_gives_one_row_per_true_object():
+    from repro.network import ShapeNets3D
+    scans = [rx.labelled_scan("test0")]
+    votes = rx.voted_object_labels(scans, ShapeNets3D().eval(), ShapeNets3D(n_classes=3).eval(), 0.5)
+    assert list(votes.columns) == ["proposed", "end-to-end", "superquadric", "vote"]
+    assert len(votes) == len(scans[0].meta["objects"])
+    assert all(rx.majority(p, e, q) == v for p, e, q, v in votes.itertuples(index=False))

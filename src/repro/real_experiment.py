@@ -445,3 +445,47 @@ def step2_rates(sweep: pd.DataFrame) -> pd.DataFrame:
              "rate": getattr(r, f"{what}_right") / max(getattr(r, what), 1)}
             for r in sweep.itertuples() for what in ("segments", "objects")]
     return pd.DataFrame(rows)
+
+
+def majority(proposed: str, *others: str) -> str:
+    """The object primitive most of the answers name, counting ``""`` (no answer) as no vote; where no name has
+    two votes, ``proposed``'s answer.
+
+    Not in the paper: three classifiers of one object that err on different objects
+    outvote each other's mistakes, with nothing to tune.
+    """
+    votes = [a for a in (proposed, *others) if a]
+    best = max(set(votes), key=votes.count, default="")
+    return best if votes.count(best) >= 2 else proposed
+
+
+def voted_object_labels(scans, net, end_to_end_net, round_exponent: float, cfg=None) -> pd.DataFrame:
+    """Per true object (rows as in :func:`proposed_object_labels`), three answers on the same segmentation and
+    their :func:`majority`.
+
+    Columns ``proposed`` (the proposed method with ``net``), ``end-to-end`` (end-to-end 3D
+    ShapeNets, ``end_to_end_net``), ``superquadric`` (the superquadric peer with threshold
+    ``round_exponent``) and ``vote``; ``""`` where a method gives no answer. ``cfg`` is the
+    :class:`repro.pipeline.PipelineConfig` (default: the paper's method, Euclidean clustering).
+    """
+    from .baselines import end_to_end, superquadric
+    from .eval.matching import estimate_of_each_object
+    from .pipeline import PipelineConfig, approximate
+    from .voxel import VoxelConfig
+
+    cfg = cfg or PipelineConfig()
+    scans = list(scans)
+    results = [approximate(scan, net, cfg) for scan in scans]
+    rows = []
+    for scan, res, sq in zip(scans, results,
+                             superquadric.exponents_of_segmentations(scans, [r.segmentation for r in results])):
+        proposed = {o.object_label: o.primitive.label for o in res.objects}
+        e2e = {k: ObjectPrimitive(v).label
+               for k, v in end_to_end.classify(end_to_end_net, scan, res.segmentation, cfg.voxel).items()}
+        matched = estimate_of_each_object(scan.labels["object_id"], res.segmentation.object_label,
+                                          len(scan.meta["objects"]))
+        for m in (int(m) for m in matched):
+            row = {"proposed": proposed.get(m, ""), "end-to-end": e2e.get(m, ""),
+                   "superquadric": superquadric.name_of(sq.get(m), round_exponent)}
+            rows.append({**row, "vote": majority(*row.values())})
+    return pd.DataFrame(rows, columns=["proposed", "end-to-end", "superquadric", "vote"])

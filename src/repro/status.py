@@ -110,6 +110,10 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
                         + (" / real, our convexity split" if len(sq_ours) else ""),
                         " / ".join([_pct(_rate(f8, "rate", sq)), _pct(_rate(f8r, "rate", sq))]
                                    + [_pct(x) for x in sq_ours.rate.iloc[:1]]), "—", "6, 9"))
+        vote = f8r[f8r.method.str.startswith("ours: vote of")]
+        if len(vote):
+            out.append(("real objects, a vote of the recordings' network, end-to-end 3D ShapeNets and the superquadric"
+                        " (beyond the paper)", _pct(vote.rate.iloc[0]), "—", "9"))
     if (r / "everyday_surfaces.csv").is_file():
         s, o, g = read("everyday_surfaces.csv"), read("everyday_objects.csv"), read("everyday_grasps.csv")
         scales = sorted(s.scale.unique())
