@@ -27,6 +27,7 @@ n_train_scenes = 150     # the networks of chapters 3 and 6 (loaded from the cac
 n_val_scenes = 60
 epochs = 5
 n_curvature_scenes = 150 # training scenes the curvature baseline learns its class centres from
+n_superquadric_scenes = 30  # chapter 6's training scenes the superquadric peer's threshold is learnt on
 n_grasp_trials = 20      # grasp trials per YCB mesh (nine meshes) and grasp setting (two)
 n_sweep_dev = 20         # development trials per primitive that chose the closing-sweep check
 small_sizes = [[0.04, 0.04, 0.04], [0.08, 0.08, 0.06]]   # their size range (metres)
@@ -39,6 +40,7 @@ PROFILES = {   # the other profiles: the values each one changes (python -m repr
         "n_val_scenes": 2,
         "epochs": 1,
         "n_curvature_scenes": 4,
+        "n_superquadric_scenes": 2,
         "n_grasp_trials": 1,
         "n_sweep_dev": 1,
         "n_points_dev": 1,
@@ -91,13 +93,15 @@ import pandas as pd
 from IPython.display import display
 
 from repro import network, paper, paths, plots, plots_grasping, prose
-from repro.approximation_experiment import (CGAL_METHOD, object_predictions, object_success_table, paired_comparison,
-                                            success_table, surface_predictions)
-from repro.baselines import curvature, end_to_end
+from repro.approximation_experiment import (CGAL_METHOD, SUPERQUADRIC_METHOD, object_predictions,
+                                            object_success_table, paired_comparison, success_table,
+                                            surface_predictions)
+from repro.baselines import curvature, end_to_end, superquadric
 from repro.data.seeds import train_seeds
 from repro.data.segments import DataConfig
 from repro.everyday import YCB_OBJECTS, EverydayConfig, simulate_everyday
 from repro.progress import bar
+from repro.fusion import majority
 from repro.segmentation import segment
 from repro.training import train_or_load
 
@@ -107,6 +111,7 @@ data = DataConfig(n_train_scenes=n_train_scenes, n_val_scenes=n_val_scenes)
 net, _, _ = train_or_load(data, network.TrainConfig(epochs=epochs))
 e2e, _, _ = end_to_end.train_or_load(data, network.TrainConfig(epochs=epochs))
 curv = curvature.fit(*curvature.training_features_cached(train_seeds(n_curvature_scenes)))
+sq_threshold = superquadric.threshold_from_scenes(train_seeds(n_superquadric_scenes), progress=False)   # chapter 6's
 sets = {}
 for scale in scales:
     cfg = EverydayConfig(scale=scale)
@@ -136,14 +141,18 @@ fig.savefig(out / "everyday_examples.png", dpi=110)
 # each size; then the object rates per mesh.
 
 # %% tags=["hide-input"]
-methods = ["curvature", CGAL_METHOD, "end-to-end 3D ShapeNets", "proposed"]
-surf_rows, obj_rows, mesh_rows, paired, obj_paired = [], [], [], [], []
+VOTE = "ours: vote of three (network, end-to-end, superquadric)"   # beyond the paper: chapter 9's majority
+methods = ["curvature", CGAL_METHOD, SUPERQUADRIC_METHOD, "end-to-end 3D ShapeNets", "proposed", VOTE]
+surf_rows, obj_rows, mesh_rows, paired, obj_paired, vote_paired = [], [], [], [], [], []
 for scale, scans in sets.items():
     pred = surface_predictions(scans, net, progress=False)
     t = success_table(pred, ["proposed", "RANSAC", CGAL_METHOD], {}).drop(columns="paper_rate")
     surf_rows.append(t.assign(scale=scale))
     paired += [dict(paired_comparison(pred, "proposed", m), scale=scale) for m in ("RANSAC", CGAL_METHOD)]
-    objects = object_predictions(scans, net, e2e, curv, progress=False)
+    objects = object_predictions(scans, net, e2e, curv, progress=False, superquadric_threshold=sq_threshold)
+    objects[VOTE] = [majority(p, e, q) for p, e, q in
+                     zip(objects["proposed"], objects["end-to-end 3D ShapeNets"], objects[SUPERQUADRIC_METHOD])]
+    vote_paired.append(dict(paired_comparison(objects, VOTE, "proposed"), scale=scale))
     obj_paired.append(dict(paired_comparison(objects, "proposed", "end-to-end 3D ShapeNets"), scale=scale))
     t = object_success_table(objects, methods, {}).drop(columns="paper_rate")
     obj_rows.append(t.assign(scale=scale))
@@ -223,6 +232,14 @@ prose.glue(
     ev_paper_gap=prose.points(paper.FIG7_SURFACE_PRIMITIVE["proposed"] - paper.FIG7_SURFACE_PRIMITIVE["RANSAC"]),
     ev_surf_verdict=prose.paired_verdict(vs_ransac, scales, "the network", "RANSAC"),
     ev_obj_verdict=prose.paired_verdict(vs_e2e, scales, "the proposed method", "the end-to-end network"),
+    ev_obj_sq=both(objs, SUPERQUADRIC_METHOD), ev_obj_vote=both(objs, VOTE), ev_sq_threshold=prose.num(sq_threshold, 2),
+    ev_vote_verdict=prose.paired_verdict(pd.DataFrame(vote_paired).set_index("scale"), scales, "the vote",
+                                         "the proposed method"),
+    ev_sq_meat=per_mesh("YcbPottedMeatCan", f"{SUPERQUADRIC_METHOD} rate"),
+    ev_vote_meat=per_mesh("YcbPottedMeatCan", f"{VOTE} rate"),
+    ev_vote_chips=per_mesh("YcbChipsCan", f"{VOTE} rate"),
+    ev_vote_e2e=" / ".join(f"{prose.points(abs(d))} {'above' if d >= 0 else 'below'}"
+                           for d in (cell(objs, x, VOTE) - cell(objs, x, E2E) for x in scales)),
     ev_gap_direction=("towards the paper's" if min(cell(surf, x, P7) - cell(surf, x, "RANSAC") for x in scales)
                       > float(fig7.rate[fig7.method == P7].iloc[0] - fig7.rate[fig7.method == "RANSAC"].iloc[0])
                       else "not consistently towards the paper's"),
@@ -281,6 +298,19 @@ fig.savefig(out / "everyday_objects.png", dpi=120)
 #   longer and more faceted (a 37-sided hull) than any other here. The set is small (five
 #   meshes), so we read this as a warning about rounded boxes for the proposed method
 #   and about long cans for the end-to-end one rather than as a verdict.
+# * **A vote of three (beyond the paper).** Chapter 9's majority, unchanged: the proposed
+#   method, end-to-end 3D ShapeNets and the superquadric peer (its round-exponent
+#   threshold, {glue:md}`ev_sq_threshold`, learnt on chapter 6's simulated training
+#   scenes, never on these meshes) each name a primitive; the one two of them name wins,
+#   and where all three differ the proposed method's answer stands. The superquadric
+#   alone names {glue:md}`ev_obj_sq` of the objects right, the vote {glue:md}`ev_obj_vote`
+#   ({glue:md}`ev_vote_e2e` end-to-end 3D ShapeNets); paired against the proposed
+#   method, {glue:md}`ev_vote_verdict`. On the chips can, the end-to-end network's weak
+#   object, the vote names {glue:md}`ev_vote_chips` right. The rounded box is another
+#   matter: the superquadric reads the potted-meat can's rounded sides as round too
+#   ({glue:md}`ev_sq_meat` right), so it cannot outvote the proposed method's mistakes
+#   there, and the vote names the can right in {glue:md}`ev_vote_meat`. The vote only
+#   names the primitive; the sizes and grasps below are the proposed method's.
 # * **The curvature method collapses** ({glue:md}`ev_obj_curv`): its class centres were
 #   learnt on the exact primitives of the training scenes, 10 to 31 cm across, and the
 #   small everyday objects, with their creases and bevels, are more curved than any

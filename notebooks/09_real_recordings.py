@@ -623,7 +623,7 @@ prose.glue(rec_angle=prose.num(rec_angle, 0),
 # on the convexity split at the learn split's band they all three name the same
 # primitive for only {glue:md}`vote_agree` of the test objects. So the last row lets them
 # vote on each object of that split: the primitive that two of the three name wins, and
-# where all three differ, the network's (`repro.real_experiment.majority`; where the
+# where all three differ, the network's (`repro.fusion.majority`; where the
 # three agree they are right for {glue:md}`vote_agree_right` of those objects). The rule has nothing to tune; the superquadric's
 # threshold is learnt again on the learn split's objects at this split
 # ({glue:md}`sq_threshold_band`). It names {glue:md}`r8_vote` of the test objects right

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from repro import prose
+from repro import fusion, prose
 from repro import real_experiment as rx
 from repro import real_training
 from repro.data import mosd
@@ -247,12 +247,12 @@ def test_rates_beside_paper_draws_a_bar_per_method_and_the_papers_ticks():
 
 
 def test_majority_takes_two_votes_and_else_the_proposed_answer():
-    assert rx.majority("cylinder", "hexahedron", "hexahedron") == "hexahedron"
-    assert rx.majority("hexahedron", "cylinder", "hexahedron") == "hexahedron"
-    assert rx.majority("sphere", "cylinder", "hexahedron") == "sphere"       # no two agree: the network's
-    assert rx.majority("", "cylinder", "cylinder") == "cylinder"             # no answer is no vote
-    assert rx.majority("", "cylinder", "") == ""
-    assert rx.majority("sphere", "", "") == "sphere"
+    assert fusion.majority("cylinder", "hexahedron", "hexahedron") == "hexahedron"
+    assert fusion.majority("hexahedron", "cylinder", "hexahedron") == "hexahedron"
+    assert fusion.majority("sphere", "cylinder", "hexahedron") == "sphere"       # no two agree: the network's
+    assert fusion.majority("", "cylinder", "cylinder") == "cylinder"             # no answer is no vote
+    assert fusion.majority("", "cylinder", "") == ""
+    assert fusion.majority("sphere", "", "") == "sphere"
 
 
 def test_voted_object_labels_gives_one_row_per_true_object():
@@ -261,4 +261,4 @@ def test_voted_object_labels_gives_one_row_per_true_object():
     votes = rx.voted_object_labels(scans, ShapeNets3D().eval(), ShapeNets3D(n_classes=3).eval(), 0.5)
     assert list(votes.columns) == ["proposed", "end-to-end", "superquadric", "vote"]
     assert len(votes) == len(scans[0].meta["objects"])
-    assert all(rx.majority(p, e, q) == v for p, e, q, v in votes.itertuples(index=False))
+    assert all(fusion.majority(p, e, q) == v for p, e, q, v in votes.itertuples(index=False))

@@ -84,3 +84,25 @@ def object_likelihoods(likelihoods: np.ndarray, points: np.ndarray | None = None
     for s, o in OBJECT_OF_SURFACE.items():
         out[o.label] += float(mean[s])
     return out
+
+
+def majority(proposed: str, *others: str) -> str:
+    """The object primitive most of the answers name, counting ``""`` (no answer) as no vote; where no name has
+    two votes, ``proposed``'s answer.
+
+    Not in the paper, and not a likelihood rule: chapters 8 and 9 let the proposed method,
+    end-to-end 3D ShapeNets and the superquadric peer vote on each object, so that where
+    two of three are right they outvote the third, with nothing to tune.
+
+    Examples
+    --------
+    >>> majority("cylinder", "hexahedron", "hexahedron")
+    'hexahedron'
+    >>> majority("sphere", "cylinder", "hexahedron")
+    'sphere'
+    >>> majority("", "cylinder", "cylinder")
+    'cylinder'
+    """
+    votes = [a for a in (proposed, *others) if a]
+    best = max(set(votes), key=votes.count, default="")
+    return best if votes.count(best) >= 2 else proposed

@@ -170,10 +170,11 @@ def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(
     """Success rates (95 % Wilson intervals) of the same methods on several test sets.
 
     ``tables`` maps a test-set name to a table with ``method, rate, ci_low, ci_high``
-    rows; methods are matched by name and drawn in the order of the first table.
+    rows; methods are matched by name and drawn in the order of the first table, then any
+    that only later tables have (a test set without one leaves its bar out).
     """
     names = list(tables)
-    methods = list(tables[names[0]].method)
+    methods = list(dict.fromkeys(m for t in tables.values() for m in t.method))
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     width = 0.8 / len(names)
     x = np.arange(len(methods))

@@ -32,6 +32,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from . import fusion
 from .data import mosd
 from .io import Scan
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
@@ -447,21 +448,9 @@ def step2_rates(sweep: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def majority(proposed: str, *others: str) -> str:
-    """The object primitive most of the answers name, counting ``""`` (no answer) as no vote; where no name has
-    two votes, ``proposed``'s answer.
-
-    Not in the paper: three classifiers of one object that err on different objects
-    outvote each other's mistakes, with nothing to tune.
-    """
-    votes = [a for a in (proposed, *others) if a]
-    best = max(set(votes), key=votes.count, default="")
-    return best if votes.count(best) >= 2 else proposed
-
-
 def voted_object_labels(scans, net, end_to_end_net, round_exponent: float, cfg=None) -> pd.DataFrame:
     """Per true object (rows as in :func:`proposed_object_labels`), three answers on the same segmentation and
-    their :func:`majority`.
+    their :func:`repro.fusion.majority`.
 
     Columns ``proposed`` (the proposed method with ``net``), ``end-to-end`` (end-to-end 3D
     ShapeNets, ``end_to_end_net``), ``superquadric`` (the superquadric peer with threshold
@@ -487,5 +476,5 @@ def voted_object_labels(scans, net, end_to_end_net, round_exponent: float, cfg=N
         for m in (int(m) for m in matched):
             row = {"proposed": proposed.get(m, ""), "end-to-end": e2e.get(m, ""),
                    "superquadric": superquadric.name_of(sq.get(m), round_exponent)}
-            rows.append({**row, "vote": majority(*row.values())})
+            rows.append({**row, "vote": fusion.majority(*row.values())})
     return pd.DataFrame(rows, columns=["proposed", "end-to-end", "superquadric", "vote"])

@@ -124,6 +124,13 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
              f"{at(s, proposed7)} and {at(s, 'RANSAC')}", "—", "8"),
             (f"everyday objects ({label}): objects, proposed / end-to-end / curvature",
              f"{at(o, proposed8)}; {at(o, e2e)}; {at(o, 'curvature')}", "—", "8"),
+        ]
+        vote = next((m for m in o.method.unique() if m.startswith("ours: vote of")), None)
+        if vote and (o.method == "superquadric (least squares)").any():
+            out.append((f"everyday objects ({label}): objects, superquadric peer / a vote of the proposed method, "
+                        "end-to-end and the superquadric (beyond the paper)",
+                        f"{at(o, 'superquadric (least squares)')}; {at(o, vote)}", "—", "8"))
+        out += [
             ("everyday objects grasped (pybullet, JACO2), the paper's rules: "
              + " / ".join(g["mesh"].str.replace("Ycb", "")),
              " / ".join(str(int(k)) for k in g.successes) + f" of {int(g.trials.iloc[0])} trials", "—", "8"),
