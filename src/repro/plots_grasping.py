@@ -177,6 +177,7 @@ def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(
     methods = list(dict.fromkeys(m for t in tables.values() for m in t.method))
     fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
     width = 0.8 / len(names)
+    small = 11 if len(methods) <= 5 else 9           # more groups, narrower bars: smaller labels
     x = np.arange(len(methods))
     colours = ("#8c8c8c", "#c44e52", "#4c72b0", "#55a868")
     for k, name in enumerate(names):
@@ -187,8 +188,8 @@ def rates_side_by_side(tables: dict, title, ylabel="success rate [%]", figsize=(
         ax.bar(pos, r, width, yerr=err, capsize=3, color=colours[k % len(colours)], label=name)
         for p, v, top in zip(pos, r, 100 * t.ci_high.to_numpy()):
             if np.isfinite(v):
-                ax.text(p, (top if np.isfinite(top) else v) + 1, f"{v:.1f}", ha="center", fontsize=11)
-    ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 14) for m in methods])
+                ax.text(p, (top if np.isfinite(top) else v) + 1, f"{v:.1f}", ha="center", fontsize=small)
+    ax.set_xticks(x, [textwrap.fill(m.split(" (")[0], 12) for m in methods], fontsize=small + 1)
     ax.set_ylim(0, 108)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
