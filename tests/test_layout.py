@@ -23,7 +23,7 @@ LAYERS = [
      "repro.pipeline", "repro.data.mosd", "repro.eval.objects", "repro.user_mesh", "repro.data.real"},
     # 3: experiments
     {"repro.approximation_experiment", "repro.sim.settings", "repro.sim.world", "repro.sim.trial",
-     "repro.sim.experiment", "repro.benchmarks", "repro.real_experiment", "repro.real_training"},
+     "repro.sim.experiment", "repro.benchmarks", "repro.real_experiment", "repro.real_training", "repro.data.rounded"},
     # 4: what people run and look at
     {"repro.plots", "repro.cli", "repro.reproduce", "repro.regress", "repro.status", "repro.prose", "repro.plots_split",
      "repro.plots_grasping", "repro.plots_real"},

@@ -221,3 +221,55 @@ def proposed_scores(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig
             o_ok += int(p is not None and p == ObjectPrimitive[d["primitive"].upper()])
     return {"segments": s_n, "surface_rate": s_ok / s_n if s_n else np.nan,
             "objects": o_n, "object_rate": o_ok / o_n if o_n else np.nan}
+
+
+def surface_rows(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
+                 method: str = "proposed") -> pd.DataFrame:
+    """The network's surface primitive of every segment with ground truth under ``seg_cfg``.
+
+    Columns ``scene, segment, truth`` and ``method``, as the rows of
+    :func:`surface_predictions` (without the baselines), so that a
+    segmentation other than the default one can be scored on its own segments.
+    """
+    from . import network
+    from .data.segments import label_segments
+
+    rows = []
+    for scan in scans:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SegmentationWarning)
+            seg = segment(scan, seg_cfg)
+        lab = seg.segment_label.ravel()
+        ids, proba = network.segment_likelihoods(net, scan.points.reshape(-1, 3).astype(np.float64), lab,
+                                                 min_points=min_points)
+        truth, _ = label_segments(lab, scan.labels["surface_primitive"], ids)
+        rows += [{"scene": scan.meta["seed"], "segment": int(i), "truth": SurfacePrimitive(int(t)).label,
+                  method: SurfacePrimitive(int(np.argmax(p))).label}
+                 for i, t, p in zip(ids, truth, proba) if t >= 0]
+    return pd.DataFrame(rows, columns=["scene", "segment", "truth", method])
+
+
+def proposed_labels(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30) -> list:
+    """The network's surface primitive of every segment with ground truth, in the rows' order of
+    :func:`surface_predictions` (to score another network on the same
+    segments): :func:`surface_rows`' answers alone."""
+    return list(surface_rows(scans, net, seg_cfg, min_points)["proposed"])
+
+
+def proposed_object_labels(scans, net, cfg=None) -> list:
+    """The proposed method's object primitive of every true object with ``net`` as its surface network, in the
+    rows' order of :func:`object_predictions` (``""``: no answer).
+
+    ``cfg`` is the :class:`repro.pipeline.PipelineConfig` (default: the paper's method, Euclidean clustering).
+    """
+    from .pipeline import PipelineConfig, approximate
+
+    cfg = cfg or PipelineConfig()
+    out = []
+    for scan in scans:
+        res = approximate(scan, net, cfg)
+        found = {o.object_label: o.primitive.label for o in res.objects}
+        matched = estimate_of_each_object(scan.labels["object_id"], res.segmentation.object_label,
+                                          len(scan.meta["objects"]))
+        out += [found.get(int(m), "") for m in matched]
+    return out

@@ -35,6 +35,7 @@ import pandas as pd
 from . import fusion
 from .data import mosd
 from .io import Scan
+from .approximation_experiment import proposed_labels, proposed_object_labels, surface_rows  # noqa: F401  (re-exported: chapter 9 calls them here)
 from .primitives import NONE, ObjectPrimitive, SurfacePrimitive
 from .segmentation import SegmentationConfig, SegmentationWarning, segment
 
@@ -325,33 +326,6 @@ def rule_check(table: pd.DataFrame | None = None, path=None) -> pd.DataFrame:
     return check
 
 
-def proposed_labels(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30) -> list:
-    """The network's surface primitive of every segment with ground truth, in the rows' order of
-    :func:`repro.approximation_experiment.surface_predictions` (to score another network on the same
-    segments): :func:`surface_rows`' answers alone."""
-    return list(surface_rows(scans, net, seg_cfg, min_points)["proposed"])
-
-
-def proposed_object_labels(scans, net, cfg=None) -> list:
-    """The proposed method's object primitive of every true object with ``net`` as its surface network, in the
-    rows' order of :func:`repro.approximation_experiment.object_predictions` (``""``: no answer).
-
-    ``cfg`` is the :class:`repro.pipeline.PipelineConfig` (default: the paper's method, Euclidean clustering).
-    """
-    from .eval.matching import estimate_of_each_object
-    from .pipeline import PipelineConfig, approximate
-
-    cfg = cfg or PipelineConfig()
-    out = []
-    for scan in scans:
-        res = approximate(scan, net, cfg)
-        found = {o.object_label: o.primitive.label for o in res.objects}
-        matched = estimate_of_each_object(scan.labels["object_id"], res.segmentation.object_label,
-                                          len(scan.meta["objects"]))
-        out += [found.get(int(m), "") for m in matched]
-    return out
-
-
 def group_table(objects: pd.DataFrame, methods, names=None) -> pd.DataFrame:
     """Per scene group (and overall): labelled objects, the share the split found whole, each method's rate."""
     order = [g for _, _, g in mosd.GROUPS["test"]]
@@ -368,32 +342,6 @@ def group_table(objects: pd.DataFrame, methods, names=None) -> pd.DataFrame:
 
 STEP2_ANGLES = (5.0, 10.0, 15.0, 20.0)
 """Step 2's boundary angles (degrees) that :func:`step2_sweep` tries on the learn split; 20 is chapter 2's."""
-
-
-def surface_rows(scans, net, seg_cfg: SegmentationConfig = SegmentationConfig(), min_points: int = 30,
-                 method: str = "proposed") -> pd.DataFrame:
-    """The network's surface primitive of every segment with ground truth under ``seg_cfg``.
-
-    Columns ``scene, segment, truth`` and ``method``, as the rows of
-    :func:`repro.approximation_experiment.surface_predictions` (without the baselines), so that a
-    segmentation other than the default one can be scored on its own segments.
-    """
-    from . import network
-    from .data.segments import label_segments
-
-    rows = []
-    for scan in scans:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SegmentationWarning)
-            seg = segment(scan, seg_cfg)
-        lab = seg.segment_label.ravel()
-        ids, proba = network.segment_likelihoods(net, scan.points.reshape(-1, 3).astype(np.float64), lab,
-                                                 min_points=min_points)
-        truth, _ = label_segments(lab, scan.labels["surface_primitive"], ids)
-        rows += [{"scene": scan.meta["seed"], "segment": int(i), "truth": SurfacePrimitive(int(t)).label,
-                  method: SurfacePrimitive(int(np.argmax(p))).label}
-                 for i, t, p in zip(ids, truth, proba) if t >= 0]
-    return pd.DataFrame(rows, columns=["scene", "segment", "truth", method])
 
 
 def step2_sweep(scans, net, angles=STEP2_ANGLES, base: SegmentationConfig = SegmentationConfig()) -> pd.DataFrame:

@@ -66,7 +66,7 @@ def real_segments(scenes, cfg=None, progress: bool = True):
     from io import StringIO
 
     from . import cache
-    from .data.segments import DataConfig, scan_segments
+    from .data.segments import DataConfig, labelled_segment_arrays
     from .progress import bar
 
     cfg = cfg or DataConfig()
@@ -74,16 +74,9 @@ def real_segments(scenes, cfg=None, progress: bool = True):
 
     def make():
         table = shapes()
-        grids, tables = [], []
-        for s in bar(scenes, desc="real segments", enabled=progress, mininterval=5.0):
-            g, t, _ = scan_segments(labelled_scan(s, table, cfg.segmentation), cfg.segmentation, cfg.voxel,
-                                    cfg.min_points)
-            t["scene"] = s
-            keep = t.label.to_numpy() >= 0
-            grids.append(g[keep])
-            tables.append(t[keep])
-        t = pd.concat(tables, ignore_index=True)
-        return {"grids": np.concatenate(grids), "labels": t.label.to_numpy(np.int64), "table": np.array(t.to_json())}
+        return labelled_segment_arrays(((s, labelled_scan(s, table, cfg.segmentation))
+                                        for s in bar(scenes, desc="real segments", enabled=progress,
+                                                     mininterval=5.0)), cfg)
 
     z = cache.load_or_make(segments_key(scenes, cfg), make, cache.save_arrays, cache.load_arrays)
     return z["grids"], z["labels"], pd.read_json(StringIO(str(z["table"])))

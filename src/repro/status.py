@@ -130,6 +130,12 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
             out.append((f"everyday objects ({label}): objects, superquadric peer / a vote of the proposed method, "
                         "end-to-end and the superquadric (beyond the paper)",
                         f"{at(o, 'superquadric (least squares)')}; {at(o, vote)}", "—", "8"))
+        rounded = "ours: network trained with rounded shapes"
+        if (o.method == rounded).any() and (s.method == rounded).any():
+            vote_r = next((m for m in o.method.unique() if m.startswith("ours: vote of three, network trained")), None)
+            out.append((f"everyday objects ({label}), a network trained also on simulated rounded boxes and cans "
+                        "(beyond the paper): surfaces / objects" + (" / its vote of three" if vote_r else ""),
+                        f"{at(s, rounded)}; {at(o, rounded)}" + (f"; {at(o, vote_r)}" if vote_r else ""), "—", "8"))
         out += [
             ("everyday objects grasped (pybullet, JACO2), the paper's rules: "
              + " / ".join(g["mesh"].str.replace("Ycb", "")),

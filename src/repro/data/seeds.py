@@ -5,9 +5,10 @@ may use only the ``train`` and ``validation`` ranges; the experiments report on 
 ``test`` ranges; benchmarks time scenes of their own. Ranges of one generator never
 overlap (a test checks it), so no test scene can be trained on by accident.
 
-Three generators draw from seeds: :func:`repro.scene.simulate` (and the everyday scenes
+Four generators draw from seeds: :func:`repro.scene.simulate` (and the everyday scenes
 of :func:`repro.everyday.simulate_everyday`, which offset their seed by the start of
-their range), the contact scenes of :func:`repro.contact.simulate_contact`, and the grasp
+their range), the contact scenes of :func:`repro.contact.simulate_contact`, the
+rounded-box training scenes of :func:`repro.data.rounded.simulate_rounded`, and the grasp
 trials of :mod:`repro.sim` (object, pose and noise of one trial).
 """
 
@@ -63,9 +64,11 @@ GRASP_DEVELOPMENT = SeedRange("grasp trials the simulation was tuned on (chapter
                               0, 1000)
 GRASP_TRIALS = SeedRange("grasp trials of primitives (chapter 7)", "grasp trial", "test", 1000, 2000)
 MESH_TRIALS = SeedRange("grasp trials of YCB meshes (chapter 8)", "grasp trial", "test", 2000, 3000)
+ROUNDED_TRAIN = SeedRange("training scenes of boxes with rounded edges (chapter 8)", "rounded-box scene", "train",
+                          0, 1_000_000)
 
 REGISTRY = (TRAIN, VALIDATION, BENCH_SCANS, BENCH_SEGMENTATION, BENCH_APPROXIMATE, TEST, EVERYDAY_TEST,
-            CONTACT_TUNE, CONTACT_TEST, GRASP_DEVELOPMENT, GRASP_TRIALS, MESH_TRIALS)
+            CONTACT_TUNE, CONTACT_TEST, GRASP_DEVELOPMENT, GRASP_TRIALS, MESH_TRIALS, ROUNDED_TRAIN)
 """Every range, in one place."""
 
 TEST_SEED_BASE = TEST.start

@@ -80,6 +80,24 @@ def scan_segments(scan, seg_cfg: SegmentationConfig = SegmentationConfig(), vox_
     return grids, table, seg
 
 
+def labelled_segment_arrays(named_scans, cfg: DataConfig) -> dict:
+    """The labelled step-2 segments of ``(name, scan)`` pairs as a cache entry's arrays.
+
+    ``grids``, ``labels`` and ``table`` (its JSON, with each segment's ``scene`` name): every
+    segment of at least ``cfg.min_points`` points whose majority truth is a surface
+    primitive, segmented and voxelized with ``cfg``'s settings (:func:`scan_segments`).
+    """
+    grids, tables = [], []
+    for name, scan in named_scans:
+        g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
+        t["scene"] = name
+        keep = t.label.to_numpy() >= 0
+        grids.append(g[keep])
+        tables.append(t[keep])
+    t = pd.concat(tables, ignore_index=True)
+    return {"grids": np.concatenate(grids), "labels": t.label.to_numpy(np.int64), "table": np.array(t.to_json())}
+
+
 def _labelled_segments(scan, cfg: DataConfig):
     """Grids and table rows of the segments of one scan that have a label (one job of :func:`build_split`)."""
     g, t, _ = scan_segments(scan, cfg.segmentation, cfg.voxel, cfg.min_points)
