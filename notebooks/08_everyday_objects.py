@@ -172,8 +172,9 @@ for scale, scans in sets.items():
     objects[VOTE_ROUNDED] = [majority(p, e, q) for p, e, q in
                              zip(objects[ROUNDED], objects["end-to-end 3D ShapeNets"], objects[SUPERQUADRIC_METHOD])]
     vote_paired.append(dict(paired_comparison(objects, VOTE, "proposed"), scale=scale))
-    rounded_paired += [dict(paired_comparison(pred, ROUNDED, "proposed"), scale=scale, of="segments")]
-    rounded_paired += [dict(paired_comparison(objects, a, b), scale=scale, of="objects")
+    rounded_paired += [dict(paired_comparison(pred, ROUNDED, "proposed"), scale=scale, of="segments",
+                            first=ROUNDED, second="proposed")]
+    rounded_paired += [dict(paired_comparison(objects, a, b), scale=scale, of="objects", first=a, second=b)
                        for a, b in ((ROUNDED, "proposed"), (VOTE_ROUNDED, "proposed"), (ROUNDED, E2E),
                                     (VOTE_ROUNDED, E2E))]
     obj_paired.append(dict(paired_comparison(objects, "proposed", "end-to-end 3D ShapeNets"), scale=scale))
@@ -384,13 +385,18 @@ display(prose.table(prose.tidy(rounded_check.assign(surface_rate=rounded_check.s
     "cylinders and spheres; the paper's test set), beside chapter 3's network: the proposed "
     "method's surface and object primitives with each.")))
 rp = pd.DataFrame(rounded_paired)
-display(prose.table(prose.tidy(rp.assign(scale=rp.scale.map(lambda x: f"×{x:g}"))
-                               .rename(columns={"items": "items", "a_only": "only the first right",
-                                                "b_only": "only the second right", "p_value": "p (exact McNemar)"})
-                               .set_index(["methods", "of", "scale"])), name="tab-everyday-rounded-paired", caption=(
-    "The network trained with rounded shapes, and the vote with it, against the proposed method "
-    "(chapter 3's network) and end-to-end 3D ShapeNets on the same everyday segments and objects, "
-    "per size: how many only one of the two names right, and the exact McNemar test on those.")))
+short_r = {ROUNDED: "rounded-shape network", VOTE_ROUNDED: "its vote of three", "proposed": "chapter 3's network",
+           E2E: "end-to-end 3D ShapeNets"}
+rp_view = rp.assign(pair=rp["first"].map(short_r) + " vs " + rp["second"].map(short_r),
+                    scale=rp.scale.map(lambda x: f"size ×{x:g}"),
+                    cell=[f"{a} to {b} (p = {p:.3f})" for a, b, p in zip(rp.a_only, rp.b_only, rp.p_value)])
+rp_view = rp_view.pivot(index=["pair", "of"], columns="scale", values="cell").reindex(
+    pd.MultiIndex.from_frame(rp_view[["pair", "of"]].drop_duplicates())).rename_axis(["methods", "on"])
+display(prose.table(rp_view.rename_axis(columns=None), name="tab-everyday-rounded-paired", caption=(
+    "The network trained with rounded shapes (the proposed method with it), and the vote of three "
+    "with it, against chapter 3's network and end-to-end 3D ShapeNets on the same everyday segments "
+    "and objects, per size: how many only the first names right to how many only the second, and "
+    "the two-sided p-value of the exact McNemar test on those.")))
 rcfg = RoundedConfig(n_scenes=n_rounded_scenes)
 pick = lambda a, b, of: rp[(rp.methods == f"{a} vs {b}") & (rp.of == of)].set_index("scale")  # noqa: E731
 check_at = rounded_check.set_index("network")
