@@ -564,8 +564,13 @@ runs = {k: grasp_experiment.run_experiment(n_grasp_trials, net, c, objects=list(
                                            seed0=grasp_experiment.MESH_TRIAL_SEED_BASE)[0]
         for k, c in settings_.items()}
 grasp_trials, fb_trials = runs["paper"], runs["ours"]
+rounded_trials = grasp_experiment.run_experiment(n_grasp_trials, net_rounded, settings_["ours"],
+                                                 objects=list(GRASP_OBJECTS),
+                                                 seed0=grasp_experiment.MESH_TRIAL_SEED_BASE)[0]
 grasps = grasp_experiment.mesh_grasp_table(grasp_trials, reference=fig11)
 grasps_fb = grasp_experiment.mesh_grasp_table(fb_trials, reference=fig11)
+grasps_rounded = grasp_experiment.mesh_grasp_table(rounded_trials, reference=fig11)
+grasps_rounded.to_csv(out / "everyday_grasps_rounded.csv", index=False)
 grasps.to_csv(out / "everyday_grasps.csv", index=False)
 grasp_trials.to_csv(out / "everyday_grasp_trials.csv", index=False)
 grasps_fb.to_csv(out / "everyday_grasps_ours.csv", index=False)
@@ -594,9 +599,15 @@ display(prose.table(shown(grasps_fb, fb_trials), name="tab-everyday-grasps-ours"
     "no grasp of the fitted primitive fits the hand, the box fitted to the object's points is "
     "grasped), the closing-sweep check, lying cylinders grasped from above and grasps from the "
     "points (tried where nothing before them can be executed). The columns as in the previous table.")))
+display(prose.table(shown(grasps_rounded, rounded_trials), name="tab-everyday-grasps-rounded", caption=(
+    "The same trials with our four additions and, in place of chapter 3's network, the network "
+    "trained also with rounded shapes (the section above) as the method's surface classifier. "
+    "The columns as in the first table.")))
 fails = grasp_experiment.failure_table(grasp_trials, by="mesh")
 fails_fb = grasp_experiment.failure_table(fb_trials, by="mesh")
-g, gf = grasps.set_index("mesh"), grasps_fb.set_index("mesh")
+g, gf, gr = grasps.set_index("mesh"), grasps_fb.set_index("mesh"), grasps_rounded.set_index("mesh")
+reached = lambda t, ok: [m.removeprefix("Ycb") for m in GRASP_OBJECTS  # noqa: E731
+                         if (t.rate[m] >= (0.8 if GRASP_OBJECTS[m] is not None else 0.6)) == ok]
 lifted = lambda m, t=g: f"{int(t.successes[m])} of {int(t.trials[m])}"  # noqa: E731
 both_lifted = lambda m: f"{lifted(m)} → {lifted(m, gf)}"  # noqa: E731
 prim_trials = fig11.set_index("primitive")
@@ -640,11 +651,18 @@ prose.glue(
     gr_banana_slip=prose.num(fails_fb.loc["slip during the lift", "YcbBanana"]),
     gr_drill_slip=prose.num(fails_fb.loc["slip during the lift", "YcbPowerDrill"]),
     gr_pts_bar=pts_said("bent bar", 0, 1), gr_pts_block=pts_said("handled block", 1, 2),
-    gr_targets=("; ".join(f"{'these reach it' if ok else 'these miss it'}: " + (", ".join(ms) or "none") for ok, ms in (
-        (True, [m.removeprefix("Ycb") for m in GRASP_OBJECTS
-                if gf.rate[m] >= (0.8 if GRASP_OBJECTS[m] is not None else 0.6)]),
-        (False, [m.removeprefix("Ycb") for m in GRASP_OBJECTS
-                 if gf.rate[m] < (0.8 if GRASP_OBJECTS[m] is not None else 0.6)])))),
+    gr_targets="; ".join(f"{'these reach it' if ok else 'these miss it'}: " + (", ".join(reached(gf, ok)) or "none")
+                         for ok in (True, False)),
+    gr_targets_rounded="; ".join(f"{'these reach it' if ok else 'these miss it'}: "
+                                 + (", ".join(reached(gr, ok)) or "none") for ok in (True, False)),
+    gr_rounded=", ".join(f"{m.removeprefix('Ycb')} {lifted(m, gf)} → {int(gr.successes[m])}" for m in GRASP_OBJECTS
+                         if int(gr.successes[m]) != int(gf.successes[m])) or "no object's count changed",
+    gr_rounded_all=prose.pct(rounded_trials.success.astype(bool).mean()),
+    gr_rd_seen=", ".join(f"{m.removeprefix('Ycb')} {int(gf.predicted_hexahedron[m])} → {int(gr.predicted_hexahedron[m])}"
+                         for m in GRASP_OBJECTS if gr.primitive[m] == "hexahedron"),
+    gr_rd_cracker_failed=prose.num(int(gr.trials["YcbCrackerBox"] - gr.successes["YcbCrackerBox"])),
+    gr_rd_cracker_wide=prose.num(grasp_experiment.failure_table(rounded_trials, by="mesh")
+                                 .loc["wider than the opening", "YcbCrackerBox"]),
     gr_fb_gained=prose.num((~paper_ok & ours_ok).sum()), gr_fb_lost=prose.num((paper_ok & ~ours_ok).sum()),
     gr_fb_total=prose.num(len(paper_ok)),
     gr_paper_all=prose.pct(paper_ok.mean()), gr_ours_all=prose.pct(ours_ok.mean()),
@@ -747,6 +765,14 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   {glue:md}`gr_fb_gained` trials gained and {glue:md}`gr_fb_lost` lost. Our targets were
 #   at least 80 % for every object with a primitive and 60 % for the others; with ours,
 #   {glue:md}`gr_targets`.
+# * **With the network trained also with rounded shapes** (the section above; our four
+#   additions as before, the same trials) the share lifted is {glue:md}`gr_rounded_all`.
+#   The objects whose count moved (ours with chapter 3's network → with this one):
+#   {glue:md}`gr_rounded`. The boxes are seen as hexahedra more often (trials, chapter 3's
+#   network → this one: {glue:md}`gr_rd_seen`); of the cracker box's
+#   {glue:md}`gr_rd_cracker_failed` failed trials, {glue:md}`gr_rd_cracker_wide` are its
+#   pose lying flat, where every grasp is wider than the hand. Against the targets,
+#   {glue:md}`gr_targets_rounded`.
 #
 # These meshes were never used to train or tune anything: nothing above was adjusted to
 # them (the box fallback and the lying-cylinder grasp have no parameter; their ideas came

@@ -132,7 +132,8 @@ STAGES: dict[str, Stage] = {s.name: s for s in (
           ("repro.segmentation", "repro.baselines.curvature")),
     Stage("superquadric-exponents", 1, "datasets", ("scans",), ("numpy", "scipy", "open3d", "numba"),
           ("repro.segmentation", "repro.baselines.superquadric")),
-    Stage("grasp-trials", 3, "trials", ("surface-network",),    # 2: lowest point from the shape, not the AABB; 3: ordered contact pairs
+    # grasp-trials 2: lowest point from the shape, not the AABB; 3: ordered contact pairs
+    Stage("grasp-trials", 3, "trials", ("surface-network", "rounded-surface-network"),
           ("numpy", "scipy", "open3d", "numba", "pybullet", "torch", "ompl", "example-robot-data"),
           ("repro.sim.settings", "repro.sim.world", "repro.sim.trial", "repro.sim.robot", "repro.sim.planning",
            "repro.pipeline", "repro.grasp", "repro.fitting", "repro.fusion", "repro.everyday", "repro.scene",

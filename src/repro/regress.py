@@ -76,7 +76,8 @@ points between an AVX2 machine and one with native bfloat16 on 2026-12-21.)"""
 VARYING_FILES = ("everyday_surfaces.csv", "everyday_objects.csv", "everyday_by_object.csv",
                  "object_split_contact.csv", "fig7_real.csv", "fig7_real_groups.csv", "fig8_real.csv",
                  "fig8_real_groups.csv", "fig11.csv", "grasp_settings.csv", "everyday_grasps.csv",
-                 "everyday_grasps_ours.csv", "everyday_points_development.csv", "real_step2_sweep.csv")
+                 "everyday_grasps_ours.csv", "everyday_grasps_rounded.csv", "everyday_points_development.csv",
+                 "real_step2_sweep.csv")
 """Tables that move like a new random draw when a CPU with other vector units trains
 slightly different networks. Chapter 8's scoring tables: the networks meet shapes they
 were never trained on. Chapter 9's real recordings are as far from the simulated training

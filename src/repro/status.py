@@ -147,6 +147,11 @@ def rows(results: Path) -> list[tuple[str, str, str, str]]:
                         "grasps from the points)",
                         " / ".join(str(int(k)) for k in f.successes) + f" of {int(f.trials.iloc[0])} trials", "—",
                         "8"))
+        if (r / "everyday_grasps_rounded.csv").is_file():
+            f = read("everyday_grasps_rounded.csv")
+            out.append(("the same, with the network trained also on rounded shapes (beyond the paper)",
+                        " / ".join(str(int(k)) for k in f.successes) + f" of {int(f.trials.iloc[0])} trials", "—",
+                        "8"))
     out.append(("Figure 11: grasp success, hexahedron / cylinder / sphere (pybullet, JACO2)",
                 " / ".join(_pct(x) for x in f11.rate) + f" ({int(f11.successes.sum())} of {int(f11.trials.sum())} trials)",
                 " / ".join(_pct(paper.FIG11_GRASP_SUCCESS[p]) for p in f11.primitive), "7"))

@@ -91,7 +91,8 @@ class RoundedConfig:
 
 
 def _axis(half: float, inner: float, step: float, band_steps: int) -> np.ndarray:
-    """Grid coordinates along one edge of the outer box: ``band_steps`` in each rounded band, about ``step`` apart between."""
+    """Grid coordinates along one edge of the outer box: ``band_steps`` in each rounded band,
+    about ``step`` apart between them."""
     flat = np.linspace(-inner, inner, max(2, int(math.ceil(2 * inner / step)) + 1))
     band = np.linspace(inner, half, band_steps + 1)[1:]
     return np.concatenate([-band[::-1], flat, band])
