@@ -774,8 +774,9 @@ fig.savefig(out / "everyday_grasp_frames.png", dpi=100)
 #   pose lying flat, where every grasp is wider than the hand. Against the targets,
 #   {glue:md}`gr_targets_rounded`.
 #
-# These meshes were never used to train or tune anything: nothing above was adjusted to
-# them (the box fallback and the lying-cylinder grasp have no parameter; their ideas came
+# These meshes were never used to train or tune anything: no grasp setting above was
+# adjusted to them (the rounded-shape network's one development step is told in its
+# section; the box fallback and the lying-cylinder grasp have no parameter; their ideas came
 # from the bottle and the lying cans; the sweep check's was chosen on simulated
 # primitives, and its 1 cm and the grasps from the points on the two shapes made of
 # boxes, after the banana and the drill had failed in the last run), and chapter 7's
